@@ -23,13 +23,13 @@ def config_data_files():
 
 CONSOLE_SCRIPTS = [
     # command-line tools
-    'squeal-predict = squeal_ros.predict_cli:main',
-    'squeal-detect = squeal_ros.detect_cli:main',
-    'squeal-synth = squeal_ros.synth_cli:main',
-    'squeal-analyze = squeal_ros.analyze_cli:main',
-    'squeal-replay = squeal_ros.replay_cli:main',
-    'squeal-record = squeal_ros.record_cli:main',
-    'squeal-demo = squeal_ros.demo:main',
+    'squeal-predict = squeal_ros.cli.predict:main',
+    'squeal-detect = squeal_ros.cli.detect:main',
+    'squeal-synth = squeal_ros.cli.synth:main',
+    'squeal-analyze = squeal_ros.cli.analyze:main',
+    'squeal-replay = squeal_ros.cli.replay:main',
+    'squeal-record = squeal_ros.cli.record:main',
+    'squeal-demo = squeal_ros.cli.demo:main',
     # nodes
     'squeal-predictor = squeal_ros.nodes.predictor_node:main',
     'squeal-detector = squeal_ros.nodes.detector_node:main',

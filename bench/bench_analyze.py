@@ -9,21 +9,18 @@ Run: .venv/bin/python bench/bench_analyze.py [--minutes N]
 """
 from __future__ import annotations
 
-import os
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+import numpy as np  # noqa: E402
 from common import pin_one_core  # noqa: E402  (before numpy: one core, one BLAS thread)
 
-import numpy as np  # noqa: E402
-
-
-from squeal_ros.analysis import AnalysisConfig, analyze_bag, analyze_wav
 from squeal_ros.detection import synthetic
 from squeal_ros.detection.wavio import write_wav
+from squeal_ros.runtime.analysis import AnalysisConfig, analyze_bag, analyze_wav
 
 FS = 48000.0
 TARGET_S_PER_HOUR = 30.0

@@ -17,21 +17,19 @@ from __future__ import annotations
 
 import argparse
 import os
-import time
-
 import sys as _sys
+import time
 from pathlib import Path as _Path
 
 _sys.path.insert(0, str(_Path(__file__).resolve().parent))
 import common  # noqa: E402  (before numpy: one core, one BLAS thread)
-
 import numpy as np  # noqa: E402
 
 from squeal_ros.detection import synthetic as syn
 from squeal_ros.detection.audio import AudioConditioner
-from squeal_ros.detection.spectrum import StreamingSpectrum
 from squeal_ros.detection.detector import Detector, DetectorConfig
 from squeal_ros.detection.matching import PredictedTone
+from squeal_ros.detection.spectrum import StreamingSpectrum
 
 FS = 48000.0
 GOAL_RTF = 500.0

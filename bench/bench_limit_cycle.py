@@ -20,14 +20,12 @@ from __future__ import annotations
 import math
 import os
 import sys
-from pathlib import Path
 import time
+from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from common import pin_one_core, speed_note  # noqa: E402  (before numpy: one core, one BLAS thread)
-
 import numpy as np  # noqa: E402
-
+from common import pin_one_core, speed_note  # noqa: E402  (before numpy: one core, one BLAS thread)
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from bench_stability import forty_mode_wheel  # noqa: E402  (same 40-mode wheel as the stability bench)

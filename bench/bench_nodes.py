@@ -71,6 +71,7 @@ class Session:
         self.ex.add_node(self.node)
         self.status: dict = {}
         from diagnostic_msgs.msg import DiagnosticArray
+
         from squeal_ros.nodes.qos import EVENTS
         self.node.create_subscription(DiagnosticArray, '/diagnostics', self._diag, EVENTS)
 
@@ -125,6 +126,7 @@ def trigger_blocks(x: np.ndarray) -> list[int]:
 
 def bench_latency(s: Session, n_bursts: int) -> dict:
     from std_msgs.msg import Bool, Float32MultiArray
+
     from squeal_ros.nodes.qos import LATCHED
     x = burst_signal(n_bursts, 0.6, 0.8)
     triggers = trigger_blocks(x)

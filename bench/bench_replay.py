@@ -90,7 +90,7 @@ def main() -> int:
         env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN))
         load = os.getloadavg()[0]
         steal0, total0 = cpu_times()
-        proc = subprocess.run([sys.executable, '-m', 'squeal_ros.replay_cli', str(bag), '--rate', str(args.rate),
+        proc = subprocess.run([sys.executable, '-m', 'squeal_ros.cli.replay', str(bag), '--rate', str(args.rate),
                                '--delay', '0', '--wait-for-subscribers', '--wait-for-all-acked'],
                               cwd=ROOT, env=env, capture_output=True, text=True, timeout=args.seconds / args.rate + 60)
         steal1, total1 = cpu_times()

@@ -11,14 +11,12 @@ block, for the default spectrum settings and finer references.
 from __future__ import annotations
 
 import argparse
-import time
-
 import sys as _sys
+import time
 from pathlib import Path as _Path
 
 _sys.path.insert(0, str(_Path(__file__).resolve().parent))
 import common  # noqa: E402,F401  (before numpy: one core, one BLAS thread)
-
 import numpy as np  # noqa: E402
 
 from squeal_ros.detection.audio import AudioConditioner, AudioConfig

@@ -12,17 +12,14 @@ Run: .venv/bin/python bench/bench_stability.py [--quick]
 from __future__ import annotations
 
 import math
-import os
 import sys
-from pathlib import Path
 import time
 from dataclasses import replace
+from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from common import pin_one_core  # noqa: E402  (before numpy: one core, one BLAS thread)
-
 import numpy as np  # noqa: E402
-
+from common import pin_one_core  # noqa: E402  (before numpy: one core, one BLAS thread)
 
 from squeal_ros.model.friction import ShenHedrickElkins
 from squeal_ros.model.mobility import ContactSystem

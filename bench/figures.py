@@ -16,11 +16,12 @@ from dataclasses import replace
 from pathlib import Path
 
 import matplotlib
+
 matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from squeal_ros import predict_cli  # noqa: E402
+from squeal_ros.cli import predict as predict_cli  # noqa: E402
 from squeal_ros.model.friction import ConstantFriction, ShenHedrickElkins  # noqa: E402
 from squeal_ros.model.mobility import ContactSystem  # noqa: E402
 from squeal_ros.model.rail import Rail, load_rail  # noqa: E402

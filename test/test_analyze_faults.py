@@ -4,9 +4,9 @@ from pathlib import Path
 
 import numpy as np
 
-from squeal_ros import analyze_cli
 from squeal_ros.bags import messages
 from squeal_ros.bags.writer import BagWriter
+from squeal_ros.cli import analyze as analyze_cli
 from squeal_ros.detection import synthetic
 from squeal_ros.detection.wavio import write_wav
 

@@ -4,8 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from squeal_ros.curvature import CurvatureConfig, CurvatureEstimator, check_radius, check_speed
-from squeal_ros.model.validation import ParameterError
+from squeal_ros.runtime.curvature import CurvatureConfig, CurvatureEstimator
+from squeal_ros.validation import ParameterError, check_radius, check_speed
 
 
 def feed(est, t, yaw, v):

@@ -7,10 +7,10 @@ ROS_DOMAIN_ID, recorded, and compared with its ground truth and with squeal-anal
 """
 import pytest
 
-from squeal_ros import demo
-from squeal_ros.analysis import analyze_bag
-from squeal_ros.synth_cli import write_recording
-from squeal_ros.synthesis import synthesise
+from squeal_ros.cli import demo
+from squeal_ros.cli.synth import write_recording
+from squeal_ros.cli.synthesis import synthesise
+from squeal_ros.runtime.analysis import analyze_bag
 
 SITE = {
     'name': 'short_site', 'mounting': 'wayside', 'scenario': 'metro_wheel', 'sample_rate_hz': 24000.0,

@@ -1,8 +1,8 @@
 """Reference lubrication controller: application time, lockout, hourly limit, edges."""
 import pytest
 
-from squeal_ros.lubrication import Lubricator, LubricatorConfig
-from squeal_ros.model.validation import ParameterError
+from squeal_ros.runtime.lubrication import Lubricator, LubricatorConfig
+from squeal_ros.validation import ParameterError
 
 
 def test_application_lasts_apply_duration():

@@ -1,4 +1,4 @@
-"""Tests of the squeal-predict command (squeal_ros.predict_cli)."""
+"""Tests of the squeal-predict command (squeal_ros.cli.predict)."""
 import csv
 import json
 import math
@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from squeal_ros import predict_cli
+from squeal_ros.cli import predict as predict_cli
 from squeal_ros.model.scenario import load_scenario
 
 
@@ -26,7 +26,7 @@ def test_json_lists_unstable_tones(capsys):
     fundamentals = [t for t in tones if t['harmonic_of'] is None]
     assert len(fundamentals) >= 3
     for t in tones:
-        assert set(t) >= {'frequency_hz', 'mode', 'loop_gain', 'growth_rate_per_s', 'slip_velocity_mps',
+        assert set(t) >= {'frequency_hz', 'mode', 'loop_gain', 'growth_rate_per_s', 'slip_velocity_m_s',
                           'contact_force_n', 'lw_db', 'spl_db', 'spl_dba', 'harmonic_of'}
     for t in fundamentals:
         assert t['loop_gain'] > 1.0

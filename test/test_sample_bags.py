@@ -9,11 +9,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from squeal_ros import analyze_cli
-from squeal_ros.analysis import AnalysisConfig, analyze_bag
 from squeal_ros.bags.reader import BagReader
-from squeal_ros.report import compare_with_truth
-from squeal_ros.synthesis import synthesise
+from squeal_ros.cli import analyze as analyze_cli
+from squeal_ros.cli.report import compare_with_truth
+from squeal_ros.cli.synthesis import synthesise
+from squeal_ros.runtime.analysis import AnalysisConfig, analyze_bag
 
 BAGS = Path(__file__).resolve().parents[1] / 'bags'
 

@@ -15,10 +15,10 @@ Only :mod:`~squeal_ros.bags.convert` imports rclpy (rclpy messages <-> CDR,
 QoS profiles, message definitions of installed types); it is not imported
 here, so the rest works without ROS.
 """
-from .qos import TopicQos, make_qos, topic_qos
-from .reader import BagError, BagMessage, BagReader, TopicInfo, jazzy_typestore, read_bag
-from .timing import PlaybackClock, Window, play_window
-from .writer import BagWriter
+from squeal_ros.bags.qos import TopicQos, make_qos, topic_qos
+from squeal_ros.bags.reader import BagError, BagMessage, BagReader, TopicInfo, jazzy_typestore, read_bag
+from squeal_ros.bags.timing import PlaybackClock, Window, play_window
+from squeal_ros.bags.writer import BagWriter
 
 __all__ = [
     'BagError', 'BagMessage', 'BagReader', 'BagWriter', 'PlaybackClock', 'TopicInfo', 'TopicQos',

@@ -26,9 +26,9 @@ from rosbags.typesys import get_types_from_msg
 from rosbags.typesys.base import Nodetype
 from rosbags.typesys.store import Typestore
 
-from ..model.validation import ParameterError
-from .qos import INFINITE, TopicQos
-from .reader import jazzy_typestore
+from squeal_ros.bags.qos import INFINITE, TopicQos
+from squeal_ros.bags.reader import jazzy_typestore
+from squeal_ros.validation import ParameterError
 
 _INFINITE_NS = 2**63 - 1
 

@@ -7,15 +7,15 @@ type of the message field. No ROS imports here.
 """
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
-from typing import Mapping, Sequence
 
 import numpy as np
 from rosbags.typesys.store import Typestore
 
-from ..model.validation import ParameterError, check_choice, check_real
-from .reader import jazzy_typestore
+from squeal_ros.bags.reader import jazzy_typestore
+from squeal_ros.validation import ParameterError, check_choice, check_real
 
 #: diagnostic_msgs/msg/DiagnosticStatus levels.
 DIAGNOSTIC_LEVELS = {'OK': 0, 'WARN': 1, 'ERROR': 2, 'STALE': 3}

@@ -10,8 +10,8 @@ transient-local only if every offer was transient-local. No ROS imports here;
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 from rosbags.interfaces import (
     Qos,
@@ -22,7 +22,7 @@ from rosbags.interfaces import (
     QosTime,
 )
 
-from ..model.validation import check_int
+from squeal_ros.validation import check_int
 
 #: rmw's ``RMW_DURATION_INFINITE`` (2**63 - 1 ns) split as rosbag2 writes it.
 INFINITE = QosTime(9223372036, 854775807)

@@ -20,10 +20,10 @@ Example::
 """
 from __future__ import annotations
 
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
-from typing import Iterable, Iterator, Sequence
 
 from rosbags.interfaces import Connection, MessageDefinitionFormat, Qos
 from rosbags.rosbag2 import Reader
@@ -31,8 +31,8 @@ from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_
 from rosbags.typesys.store import Typestore
 from ruamel.yaml import YAML
 
-from ..model.validation import ParameterError
-from .salvage import Salvage, salvage_mcap, salvage_sqlite3
+from squeal_ros.bags.salvage import Salvage, salvage_mcap, salvage_sqlite3
+from squeal_ros.validation import ParameterError
 
 STORAGE_SUFFIXES = {'.mcap': 'mcap', '.db3': 'sqlite3'}
 

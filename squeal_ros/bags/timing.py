@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..model.validation import ParameterError, check_real
+from squeal_ros.validation import ParameterError, check_real
 
 NS_PER_S = 1_000_000_000
 

@@ -20,17 +20,17 @@ No ROS imports here.
 from __future__ import annotations
 
 import shutil
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from types import TracebackType
-from typing import Mapping, Sequence
 
 from rosbags.interfaces import Connection, Qos
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys.store import Typestore
 
-from ..model.validation import ParameterError, check_choice
-from .qos import make_qos
-from .reader import jazzy_typestore
+from squeal_ros.bags.qos import make_qos
+from squeal_ros.bags.reader import jazzy_typestore
+from squeal_ros.validation import ParameterError, check_choice
 
 STORAGES = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
 #: Metadata version written by rosbag2 in ROS 2 Jazzy.
@@ -125,7 +125,7 @@ class BagWriter:
 
     def write_message(self, topic: str, timestamp_ns: int, message: object) -> None:
         """Serialise a rosbags message object and write it; adds the topic on first use."""
-        msgtype = getattr(message, '__msgtype__')
+        msgtype = message.__msgtype__
         if topic not in self._topics:
             self.add_topic(topic, msgtype)
         self.write(topic, timestamp_ns, self.typestore.serialize_cdr(message, msgtype))

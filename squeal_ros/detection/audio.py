@@ -32,7 +32,7 @@ from scipy.signal import butter, lfilter, lfilter_zi
 
 from squeal_ros.acoustics import P_REF_PA
 from squeal_ros.detection.spectrum import SAMPLE_RATE_RANGE_HZ
-from squeal_ros.model.validation import ParameterError, check_real
+from squeal_ros.validation import ParameterError, check_real
 
 
 class IssueKind(str, enum.Enum):

@@ -28,10 +28,11 @@ injected clock); nothing here reads the wall clock.
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping
+from typing import Any
 
-from squeal_ros.model.validation import ParameterError, check_choice, check_int, check_real
+from squeal_ros.validation import ParameterError, check_choice, check_int, check_real
 
 __all__ = ['POLICIES', 'SEGMENTATIONS', 'DecisionConfig', 'FrictionModifierDecision', 'Request', 'Suppression']
 

@@ -21,8 +21,8 @@ itself to the new rate (open tracks are closed; stream time continues).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Callable, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -34,7 +34,7 @@ from squeal_ros.detection.matching import MatchingConfig, PredictedTone, match_f
 from squeal_ros.detection.spectrum import SAMPLE_RATE_RANGE_HZ, SpectrumConfig, StreamingSpectrum
 from squeal_ros.detection.tonal import TonalAnalyzer, TonalConfig
 from squeal_ros.detection.tracking import Event, EventBuilder, ToneTracker, Track, TrackingConfig, edge_power_fraction
-from squeal_ros.model.validation import ParameterError, check_real
+from squeal_ros.validation import ParameterError, check_real, check_speed
 
 __all__ = ['Detector', 'DetectorConfig', 'DetectorUpdate', 'FrameResult', 'TrackState']
 
@@ -226,9 +226,9 @@ class Detector:
         self._tones = tones
         self._match_epoch += 1
 
-    def set_speed(self, speed_mps: float) -> None:
+    def set_speed(self, speed_m_s: float) -> None:
         """Train speed, m/s, for the Doppler tolerance of a wayside microphone."""
-        self._speed = check_real('speed_mps', speed_mps, 0.0, 150.0, unit='m/s')
+        self._speed = check_speed(speed_m_s)
         self._match_epoch += 1
 
     def train_start(self, time_s: float | None = None) -> None:

@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from squeal_ros.acoustics import P_REF_PA
 from squeal_ros.detection.tracking import Event
-from squeal_ros.model.validation import ParameterError, check_real
+from squeal_ros.validation import ParameterError, check_real
 
 __all__ = ['FlangingConfig', 'FlangingFeatures', 'FlangingSegmenter', 'flanging_features']
 

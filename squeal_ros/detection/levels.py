@@ -33,7 +33,7 @@ from scipy import signal
 
 from squeal_ros.acoustics import P_REF_PA, a_weighting_db, c_weighting_db
 from squeal_ros.detection.spectrum import SAMPLE_RATE_RANGE_HZ
-from squeal_ros.model.validation import ParameterError, check_choice, check_real
+from squeal_ros.validation import ParameterError, check_choice, check_real
 
 #: IEC 61672-1 Annex E pole frequencies, Hz (eqs E.2-E.5; same values as squeal_ros.acoustics).
 _F1, _F2, _F3, _F4 = 20.598997, 107.65265, 737.86223, 12194.217

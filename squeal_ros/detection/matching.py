@@ -20,12 +20,13 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 from squeal_ros.acoustics import SPEED_OF_SOUND_M_S
-from squeal_ros.model.validation import ParameterError, check_choice, check_int, check_real, join
+from squeal_ros.validation import ParameterError, check_choice, check_int, check_real, join
 
 __all__ = [
     'MOUNTINGS', 'Match', 'MatchingConfig', 'PredictedTone', 'doppler_band_hz', 'load_predicted_tones',
@@ -166,7 +167,7 @@ class MatchingConfig:
         check_int('matching.max_harmonic', self.max_harmonic, 1, 20)
 
 
-def doppler_band_hz(frequency_hz: float, speed_mps: float, relative_uncertainty: float,
+def doppler_band_hz(frequency_hz: float, speed_m_s: float, relative_uncertainty: float,
                     mounting: str = 'wayside', speed_of_sound_m_s: float = SPEED_OF_SOUND_M_S) -> tuple[float, float]:
     """Band of received frequencies, Hz, that a predicted tone explains.
 
@@ -176,7 +177,7 @@ def doppler_band_hz(frequency_hz: float, speed_mps: float, relative_uncertainty:
     f = check_real('frequency_hz', frequency_hz, 0.0, lo_open=True, unit='Hz')
     u = check_real('relative_uncertainty', relative_uncertainty, 0.0, 0.5, hi_open=True)
     c = check_real('speed_of_sound_m_s', speed_of_sound_m_s, 0.0, lo_open=True, unit='m/s')
-    v = check_real('speed_mps', speed_mps, 0.0, c, hi_open=True, unit='m/s')
+    v = check_real('speed_m_s', speed_m_s, 0.0, c, hi_open=True, unit='m/s')
     lo, hi = _band_factors(u, v / c if check_choice('mounting', mounting, MOUNTINGS) == 'wayside' else 0.0)
     return f * lo, f * hi
 
@@ -211,20 +212,20 @@ class Match:
 
 
 def match_frequency(frequency_hz: float, level_db: float | None, tones: Sequence[PredictedTone],
-                    speed_mps: float, config: MatchingConfig) -> Match | None:
+                    speed_m_s: float, config: MatchingConfig) -> Match | None:
     """The predicted tone (or harmonic) that explains a measured tone, or ``None``.
 
     Args:
         frequency_hz: measured frequency, Hz.
         level_db: measured level, dB re 20 uPa (``None``: no level comparison).
         tones: the predicted tones.
-        speed_mps: train speed, m/s (0 when unknown: only the model uncertainty).
+        speed_m_s: train speed, m/s (0 when unknown: only the model uncertainty).
         config: the tolerance.
     """
     if not tones:
         return None
     # Called for every open track and frame: the checks are done once here, not per tone.
-    v = check_real('speed_mps', speed_mps, 0.0, SPEED_OF_SOUND_M_S, hi_open=True, unit='m/s')
+    v = check_real('speed_m_s', speed_m_s, 0.0, SPEED_OF_SOUND_M_S, hi_open=True, unit='m/s')
     lo_k, hi_k = _band_factors(config.relative_uncertainty,
                                v / SPEED_OF_SOUND_M_S if config.mounting == 'wayside' else 0.0)
     best: tuple[float, int, Match] | None = None

@@ -44,7 +44,7 @@ from squeal_ros.acoustics import (
     third_octave_centres_hz,
     third_octave_edges_hz,
 )
-from squeal_ros.model.validation import ParameterError, check_choice, check_int, check_real
+from squeal_ros.validation import ParameterError, check_choice, check_int, check_real
 
 #: Windows accepted by :class:`SpectrumConfig` (scipy.signal.get_window names).
 WINDOWS = ('hann', 'hamming', 'blackman', 'blackmanharris', 'flattop')

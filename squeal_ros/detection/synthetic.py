@@ -36,7 +36,7 @@ critical band around the tone, ECMA-74 Annex D) equals the requested ratio.
 """
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -44,7 +44,7 @@ from scipy.signal import butter, sosfilt
 
 from squeal_ros.acoustics import P_REF_PA, SPEED_OF_SOUND_M_S
 from squeal_ros.detection.tonal import critical_band_edges_hz
-from squeal_ros.model.validation import ParameterError, check_int, check_real
+from squeal_ros.validation import ParameterError, check_int, check_real
 
 __all__ = [
     'amplitude_from_level', 'band_power_pa2', 'chirp', 'doppler_passby',
@@ -140,7 +140,7 @@ def chirp(duration_s: float, sample_rate_hz: float, f_start_hz: float, f_end_hz:
         _phase_from_frequency(freq, sample_rate_hz, 0.0))
 
 
-def passby_emission_time(t_s: ArrayLike, speed_mps: float, closest_distance_m: float,
+def passby_emission_time(t_s: ArrayLike, speed_m_s: float, closest_distance_m: float,
                          closest_time_s: float, speed_of_sound_m_s: float = SPEED_OF_SOUND_M_S) -> NDArray[np.float64]:
     """Emission time tau, s, of the sound received at ``t_s`` from a moving source.
 
@@ -151,14 +151,14 @@ def passby_emission_time(t_s: ArrayLike, speed_mps: float, closest_distance_m: f
     (c^2 - V^2)`` (subsonic source).
     """
     c = float(speed_of_sound_m_s)
-    v = check_real('speed_mps', speed_mps, 0.0, c, hi_open=True, unit='m/s')
+    v = check_real('speed_m_s', speed_m_s, 0.0, c, hi_open=True, unit='m/s')
     d = check_real('closest_distance_m', closest_distance_m, 0.0, lo_open=True, unit='m')
     big_t = np.asarray(t_s, dtype=float) - closest_time_s
     u = (c * c * big_t - np.sqrt(c * c * v * v * big_t * big_t + d * d * (c * c - v * v))) / (c * c - v * v)
     return u + closest_time_s
 
 
-def passby_received_frequency(t_s: ArrayLike, frequency_hz: float, speed_mps: float, closest_distance_m: float,
+def passby_received_frequency(t_s: ArrayLike, frequency_hz: float, speed_m_s: float, closest_distance_m: float,
                               closest_time_s: float,
                               speed_of_sound_m_s: float = SPEED_OF_SOUND_M_S) -> NDArray[np.float64]:
     """Instantaneous received frequency, Hz, of a pass-by: ``f0 dtau/dt``.
@@ -168,14 +168,14 @@ def passby_received_frequency(t_s: ArrayLike, frequency_hz: float, speed_mps: fl
     the source approaches).
     """
     c = float(speed_of_sound_m_s)
-    tau = passby_emission_time(t_s, speed_mps, closest_distance_m, closest_time_s, c)
+    tau = passby_emission_time(t_s, speed_m_s, closest_distance_m, closest_time_s, c)
     u = tau - closest_time_s
-    r = np.sqrt((speed_mps * u) ** 2 + closest_distance_m**2)
-    return frequency_hz / (1.0 + speed_mps * speed_mps * u / (c * r))
+    r = np.sqrt((speed_m_s * u) ** 2 + closest_distance_m**2)
+    return frequency_hz / (1.0 + speed_m_s * speed_m_s * u / (c * r))
 
 
 def doppler_passby(duration_s: float, sample_rate_hz: float, frequency_hz: float, level_db: float,
-                   speed_mps: float, closest_distance_m: float, closest_time_s: float,
+                   speed_m_s: float, closest_distance_m: float, closest_time_s: float,
                    harmonic_levels_db: Sequence[float] = (),
                    speed_of_sound_m_s: float = SPEED_OF_SOUND_M_S) -> NDArray[np.float64]:
     """Tone of a moving source as received by a wayside microphone (retarded time).
@@ -188,8 +188,8 @@ def doppler_passby(duration_s: float, sample_rate_hz: float, frequency_hz: float
     """
     n = _n_samples(duration_s, sample_rate_hz)
     t = np.arange(n) / sample_rate_hz
-    tau = passby_emission_time(t, speed_mps, closest_distance_m, closest_time_s, speed_of_sound_m_s)
-    r = np.sqrt((speed_mps * (tau - closest_time_s)) ** 2 + closest_distance_m**2)
+    tau = passby_emission_time(t, speed_m_s, closest_distance_m, closest_time_s, speed_of_sound_m_s)
+    r = np.sqrt((speed_m_s * (tau - closest_time_s)) ** 2 + closest_distance_m**2)
     spread = closest_distance_m / r
     out = amplitude_from_level(level_db) * np.sin(2.0 * np.pi * frequency_hz * tau)
     for k, rel in enumerate(harmonic_levels_db, start=2):

@@ -32,7 +32,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from squeal_ros.acoustics import P_REF_PA, nominal_third_octave_hz, third_octave_edges_hz
 from squeal_ros.detection.spectrum import interpolate_peak
-from squeal_ros.model.validation import ParameterError, check_choice, check_int, check_real
+from squeal_ros.validation import ParameterError, check_choice, check_int, check_real
 
 __all__ = [
     'COMBINE', 'TonalAnalyzer', 'TonalConfig', 'ToneCandidates', 'critical_band_edges_hz',
@@ -268,7 +268,7 @@ class ToneCandidates:
     def __len__(self) -> int:
         return int(self.row.size)
 
-    def select(self, mask: NDArray[np.bool_]) -> 'ToneCandidates':
+    def select(self, mask: NDArray[np.bool_]) -> ToneCandidates:
         """The candidates where ``mask`` is true."""
         return ToneCandidates(*(getattr(self, name)[mask] for name in self.__dataclass_fields__))
 

@@ -24,15 +24,16 @@ tolerance) into one event of the fundamental with ``harmonics_hz``.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.signal import get_window
 
-from squeal_ros.model.validation import check_int, check_real
+from squeal_ros.validation import check_int, check_real
 
 __all__ = ['Event', 'EventBuilder', 'Track', 'ToneTracker', 'TrackingConfig', 'edge_power_fraction']
 
@@ -151,7 +152,7 @@ class Event:
         return self.end_s - self.start_s
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON form (the fields of issue 4 first, then the extra ones)."""
+        """JSON form, with the keys of :data:`squeal_ros.wire.EVENT_KEYS` in that order."""
         def num(v: float | None, nd: int = 4) -> float | None:
             return None if v is None or not math.isfinite(v) else round(float(v), nd)
         return {

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from squeal_ros.model.validation import ParameterError, check_choice, check_int, check_real
+from squeal_ros.validation import ParameterError, check_choice, check_int, check_real
 
 _PCM = 0x0001
 _FLOAT = 0x0003

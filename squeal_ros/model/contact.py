@@ -61,7 +61,7 @@ from scipy.interpolate import PchipInterpolator
 from scipy.optimize import brentq
 from scipy.special import ellipe, ellipkm1
 
-from .validation import ParameterError, check_choice, check_real
+from squeal_ros.validation import ParameterError, check_choice, check_real
 
 DIRECTIONS = ('lateral', 'longitudinal')
 

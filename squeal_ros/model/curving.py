@@ -81,15 +81,16 @@ Formulas (all quasi-static, steady curving, SI units):
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .presets import load_source, merge_preset
-from .validation import ParameterError, build_rooted, check_keys, check_real, check_real_array, join
+from squeal_ros.model.presets import load_source, merge_preset
+from squeal_ros.validation import ParameterError, build_rooted, check_keys, check_real, check_real_array
 
 #: Standard gravity, m/s^2.
 G_M_S2 = 9.80665

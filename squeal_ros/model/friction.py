@@ -55,13 +55,14 @@ References:
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Mapping
 from dataclasses import MISSING, dataclass, fields
-from typing import Any, Callable, ClassVar, Mapping, NamedTuple
+from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .validation import ParameterError, check_choice, check_keys, check_real, join
+from squeal_ros.validation import ParameterError, check_choice, check_keys, check_real, join
 
 Array = NDArray[np.float64]
 
@@ -215,7 +216,7 @@ class _Law:
             _check_creep_pair(values, field)
 
     def _level(self) -> float:
-        return float(getattr(self, 'mu_static'))
+        return float(self.mu_static)
 
     def _velocity_factor(self, sliding_m_s: Array) -> tuple[Array, Array]:
         raise NotImplementedError
@@ -223,8 +224,8 @@ class _Law:
     def evaluate(self, creepage: ArrayLike, normal_load_n: ArrayLike, speed_m_s: ArrayLike) -> FrictionValue:
         """mu, dmu/ds and dmu/dN at creepage s (-), load N (N) and rolling speed V (m/s)."""
         s, n, v = _inputs(creepage, normal_load_n, speed_m_s)
-        return _saturated(s, n, v, self._level(), getattr(self, 'creep_stiffness_n'),
-                          getattr(self, 'reference_load_n'), getattr(self, 'load_exponent'),
+        return _saturated(s, n, v, self._level(), self.creep_stiffness_n,
+                          self.reference_load_n, self.load_exponent,
                           self._velocity_factor)
 
     def coefficient(self, creepage: ArrayLike, normal_load_n: ArrayLike, speed_m_s: ArrayLike) -> Array:

@@ -68,16 +68,16 @@ fundamental. No ROS imports.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field, replace
 from functools import lru_cache
-from typing import Iterable, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .mobility import ContactSystem, closed_contact
-from .stability import Crossing, OperatingPoint, StabilityResult
-from .validation import ParameterError, check_int, check_real
+from squeal_ros.model.mobility import ContactSystem, closed_contact
+from squeal_ros.model.stability import Crossing, OperatingPoint, StabilityResult
+from squeal_ros.validation import ParameterError, check_int, check_real
 
 #: Harmonic orders reported above each fundamental.
 HARMONIC_ORDERS = (2, 3, 4, 5)

@@ -23,9 +23,9 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import contact
-from .validation import check_real
-from .wheel import ModalWheel
+from squeal_ros.model import contact
+from squeal_ros.model.wheel import ModalWheel
+from squeal_ros.validation import check_real
 
 N, T = 0, 1  # matrix indices: normal, tangential
 

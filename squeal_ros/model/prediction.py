@@ -18,23 +18,21 @@ from __future__ import annotations
 
 import math
 from collections import OrderedDict
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from . import curving, limit_cycle
-from ..acoustics import AIR_DENSITY_KG_M3, SPEED_OF_SOUND_M_S, W_REF_W
-from .radiation import Receiver, WheelRadiator, load_receiver, radiation_efficiency
-from .rail import load_rail
-from .scenario import Scenario, friction_for
-from .stability import OperatingPoint, StabilityResult, find_crossings
-from .validation import ParameterError, check_real
-
-#: Columns of the predictor node's /squeal/predicted_tones message.
-PREDICTED_COLUMNS = ('frequency_hz', 'spl_db', 'spl_dba', 'lw_db', 'slip_velocity_mps', 'loop_gain',
-                     'harmonic_of_hz')
+from squeal_ros.acoustics import AIR_DENSITY_KG_M3, SPEED_OF_SOUND_M_S, W_REF_W
+from squeal_ros.model import curving, limit_cycle
+from squeal_ros.model.radiation import Receiver, WheelRadiator, load_receiver, radiation_efficiency
+from squeal_ros.model.rail import load_rail
+from squeal_ros.model.scenario import Scenario, friction_for
+from squeal_ros.model.stability import OperatingPoint, StabilityResult, find_crossings
+from squeal_ros.validation import ParameterError, check_radius, check_real, check_speed
+from squeal_ros.wire import PREDICTED_COLUMNS
 
 #: Friction-modifier law used when a scenario does not give its own (a positive
 #: characteristic at 0.2, within the 0.1-0.35 of top-of-rail products).
@@ -58,7 +56,7 @@ class Tone:
         order: 1 for a fundamental, k for the harmonic at k times its frequency.
         loop_gain: Re H at the Nyquist crossing (NaN for harmonics).
         growth_rate_per_s: linear growth rate, 1/s (NaN for harmonics or where not estimated).
-        slip_velocity_mps: amplitude of the lateral sliding velocity at this frequency, m/s (A for
+        slip_velocity_m_s: amplitude of the lateral sliding velocity at this frequency, m/s (A for
             a fundamental); NaN where no limit cycle exists.
         contact_force_n: amplitude of the tangential contact force at this frequency, N.
         lw_db: sound power level of the wheel at this frequency, dB re 1 pW.
@@ -73,7 +71,7 @@ class Tone:
     order: int = 1
     loop_gain: float = math.nan
     growth_rate_per_s: float = math.nan
-    slip_velocity_mps: float = math.nan
+    slip_velocity_m_s: float = math.nan
     contact_force_n: float = math.nan
     lw_db: float = math.nan
     spl_db: float = math.nan
@@ -88,7 +86,7 @@ class Tone:
 
     def to_json(self) -> dict[str, Any]:
         out: dict[str, Any] = {}
-        for key in ('frequency_hz', 'mode', 'order', 'loop_gain', 'growth_rate_per_s', 'slip_velocity_mps',
+        for key in ('frequency_hz', 'mode', 'order', 'loop_gain', 'growth_rate_per_s', 'slip_velocity_m_s',
                     'contact_force_n', 'lw_db', 'spl_db', 'spl_dba', 'harmonic_of', 'limit_cycle'):
             value = getattr(self, key)
             if isinstance(value, float) and not math.isfinite(value):
@@ -255,7 +253,7 @@ def predict(
                               abs(cyc.tangential_force_n), float(lw[i]), float(spl[i]), float(spla[i]), None,
                               'stable cycle'))
         else:
-            tones.append(Tone(h.frequency_hz, c.mode, h.order, slip_velocity_mps=abs(h.slip_velocity_m_s),
+            tones.append(Tone(h.frequency_hz, c.mode, h.order, slip_velocity_m_s=abs(h.slip_velocity_m_s),
                               contact_force_n=abs(h.force_t_n), lw_db=float(lw[i]), spl_db=float(spl[i]),
                               spl_dba=float(spla[i]), harmonic_of=cyc.frequency_hz,
                               limit_cycle='harmonic of a stable cycle'))
@@ -290,7 +288,7 @@ def operating_point_for(scenario: Scenario, speed_m_s: float, radius_m: float):
     track). None with a note when nothing can squeal: standstill, tangent
     track (no lateral creepage), an unloaded inner wheel.
     """
-    v = check_real('speed_m_s', speed_m_s, 0.0, 150.0, unit='m/s')
+    v = check_speed(speed_m_s)
     r = check_real('radius_m', radius_m, 0.0, lo_open=True, allow_inf=True, unit='m')
     vehicle = scenario.vehicle or curving.load_vehicle('metro_bogie')
     track = scenario.track or curving.Track()
@@ -341,22 +339,26 @@ class SquealPredictor:
     def predict_for(self, speed_m_s: float, radius_m: float, friction_modifier_on: bool = False) -> Prediction:
         """Tones for a train at ``speed_m_s`` (m/s) in a curve of ``radius_m`` (m, inf: tangent).
 
-        Raises ParameterError for NaN, negative or absurd speed (> 150 m/s) and radius <= 0.
+        Raises ParameterError for NaN, negative or absurd speed (> MAX_SPEED_M_S, 150 m/s) and radius <= 0.
         """
-        check_real('speed_m_s', speed_m_s, 0.0, 150.0, unit='m/s')
-        check_real('radius_m', radius_m, 0.0, lo_open=True, allow_inf=True, unit='m')
+        check_speed(speed_m_s)
+        check_radius(radius_m)
         key = self._key(float(speed_m_s), float(radius_m), friction_modifier_on)
         hit = self._cache.get(key)
         if hit is not None:
             self._cache.move_to_end(key)
             return hit
-        pred = self._compute(key[0], key[1], key[2])
+        pred = self.compute(key[0], key[1], key[2])
         self._cache[key] = pred
         if len(self._cache) > self._size:
             self._cache.popitem(last=False)
         return pred
 
-    def _compute(self, speed: float, radius: float, fm: bool) -> Prediction:
+    def compute(self, speed_m_s: float, radius_m: float, friction_modifier_on: bool = False) -> Prediction:
+        """The prediction at exactly this point, uncached (the caller caches: see the runtime's PredictorCore)."""
+        check_speed(speed_m_s)
+        check_radius(radius_m)
+        speed, radius, fm = float(speed_m_s), float(radius_m), bool(friction_modifier_on)
         self.evaluations += 1
         op, cp, note = operating_point_for(self.scenario, speed, radius)
         if op is None:

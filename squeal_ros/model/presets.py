@@ -15,12 +15,13 @@ from __future__ import annotations
 
 import os
 import sys
+from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import Any
 
 import yaml
 
-from squeal_ros.model.validation import ParameterError, join
+from squeal_ros.validation import ParameterError, join
 
 PACKAGE = 'squeal_ros'
 PRESET_SUFFIX = '.yaml'

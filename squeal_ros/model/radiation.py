@@ -78,17 +78,18 @@ the tyre running surface's radial velocity). Pass an rms value with
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.special import expit, gammaln
 
-from ..acoustics import AIR_DENSITY_KG_M3, SPEED_OF_SOUND_M_S, a_weighting_db, power_level_db
-from .presets import load_source, merge_preset
-from .validation import ParameterError, build_rooted, check_choice, check_keys, check_real, check_real_array
+from squeal_ros.acoustics import AIR_DENSITY_KG_M3, SPEED_OF_SOUND_M_S, a_weighting_db, power_level_db
+from squeal_ros.model.presets import load_source, merge_preset
+from squeal_ros.validation import ParameterError, build_rooted, check_choice, check_keys, check_real, check_real_array
 
 #: Mode families with a radiation model. 'circumferential' uses the radial
 #: model with the radial (normal) velocity of the tyre.
@@ -232,14 +233,14 @@ class WheelRadiator:
 
     @classmethod
     def disk(cls, radius_m: float, mass_kg: float, tyre_width_m: float = DEFAULT_TYRE_WIDTH_M,
-             web_fraction: float = DEFAULT_WEB_FRACTION) -> 'WheelRadiator':
+             web_fraction: float = DEFAULT_WEB_FRACTION) -> WheelRadiator:
         """Radiator with S = web_fraction * 2 pi a^2 (both faces, hub excluded)."""
         frac = check_real('radiator.web_fraction', web_fraction, 0.0, 1.0, lo_open=True)
         a = check_real('radiator.radius_m', radius_m, 0.0, 5.0, lo_open=True, unit='m')
         return cls(a, frac * 2.0 * math.pi * a * a, mass_kg, tyre_width_m)
 
     @classmethod
-    def from_geometry(cls, geometry: Any, tyre_width_m: float = DEFAULT_TYRE_WIDTH_M) -> 'WheelRadiator':
+    def from_geometry(cls, geometry: Any, tyre_width_m: float = DEFAULT_TYRE_WIDTH_M) -> WheelRadiator:
         """From an object with ``radius_m``, ``radiating_area_m2`` and ``modal_mass_kg``.
 
         That is :class:`squeal_ros.model.wheel.WheelRadiatingGeometry`, the

@@ -54,16 +54,17 @@ from __future__ import annotations
 
 import contextlib
 import os
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import Any, Iterator, Mapping
+from typing import Any
 
 import numpy as np
 import yaml
 from numpy.typing import ArrayLike, NDArray
 
 from squeal_ros.model import presets
-from squeal_ros.model.validation import ParameterError, check_choice, check_keys, check_real, join
+from squeal_ros.validation import ParameterError, check_choice, check_keys, check_real, join
 
 #: Beam theories; ``rigid`` is an immobile rail (zero mobility).
 BEAMS = ('timoshenko', 'euler_bernoulli', 'rigid')

@@ -25,7 +25,7 @@ model needs::
     analysis: {f_min_hz: 20, f_max_hz: 10000}
 
 Every field is checked when the file is loaded: a bad value raises
-:class:`~squeal_ros.model.validation.ParameterError` naming the field
+:class:`~squeal_ros.validation.ParameterError` naming the field
 (``operating_point.speed_m_s``), the value and the allowed range; unknown
 keys are refused so that a typo never falls back silently to a default.
 ``creep_stiffness_n: hertz`` in a Shen-Hedrick-Elkins-type law takes
@@ -34,18 +34,20 @@ G a b C22 from the Hertz ellipse at the operating load (Kalker's C22).
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import yaml
 
-from . import contact, friction as friction_laws, presets
-from .mobility import ContactSystem
-from .rail import Rail, load_rail
-from .stability import OperatingPoint
-from .validation import ParameterError, check_choice, check_keys, check_real, join
-from .wheel import ModalWheel, wheel_from_dict
+from squeal_ros.model import contact, presets
+from squeal_ros.model import friction as friction_laws
+from squeal_ros.model.mobility import ContactSystem
+from squeal_ros.model.rail import Rail, load_rail
+from squeal_ros.model.stability import OperatingPoint
+from squeal_ros.model.wheel import ModalWheel, wheel_from_dict
+from squeal_ros.validation import MAX_SPEED_M_S, ParameterError, check_choice, check_keys, check_real, join
 
 _TOP_REQUIRED = ('name', 'wheel', 'rail', 'contact', 'friction', 'operating_point')
 _TOP_OPTIONAL = ('description', 'analysis', 'vehicle', 'track', 'receiver', 'mitigation')
@@ -135,7 +137,7 @@ class Scenario:
         kn, kt = self.contact.stiffnesses(op.normal_load_n)
         return ContactSystem(self.wheel, self.rail, self.contact.contact_angle_rad, op.lateral_offset_m, kn, kt)
 
-    def with_operating_point(self, **changes: float) -> 'Scenario':
+    def with_operating_point(self, **changes: float) -> Scenario:
         """The same scenario at another operating point (fields of OperatingPoint)."""
         return replace(self, operating_point=replace(self.operating_point, **changes))
 
@@ -181,7 +183,7 @@ def _contact_from_dict(data: Any, fld: str = 'contact') -> ContactGeometry:
 def _operating_point_from_dict(data: Any, fld: str = 'operating_point') -> OperatingPoint:
     check_keys(fld, data, _OP_KEYS, ('lateral_offset_m',))
     return OperatingPoint(
-        speed_m_s=check_real(join(fld, 'speed_m_s'), data['speed_m_s'], 0.0, 150.0, lo_open=True, unit='m/s'),
+        speed_m_s=check_real(join(fld, 'speed_m_s'), data['speed_m_s'], 0.0, MAX_SPEED_M_S, lo_open=True, unit='m/s'),
         creepage=check_real(join(fld, 'creepage'), data['creepage'], 0.0, 0.5, lo_open=True),
         normal_load_n=check_real(join(fld, 'normal_load_n'), data['normal_load_n'], 0.0, 1e6, lo_open=True,
                                  unit='N'),
@@ -240,7 +242,7 @@ def scenario_from_dict(data: Any, path: Path | None = None) -> Scenario:
     check_keys('analysis', band, (), ('f_min_hz', 'f_max_hz'))
     f_min = check_real('analysis.f_min_hz', band.get('f_min_hz', 20.0), 1.0, 1e4, unit='Hz')
     f_max = check_real('analysis.f_max_hz', band.get('f_max_hz', 10000.0), f_min, 5e4, lo_open=True, unit='Hz')
-    from . import curving, radiation  # noqa: PLC0415 (curving and radiation import this module's helpers)
+    from squeal_ros.model import curving, radiation  # noqa: PLC0415 (curving and radiation import this module's helpers)
     vehicle = curving.vehicle_from_dict(_part(data['vehicle'], 'vehicle', path), 'vehicle') \
         if 'vehicle' in data else None
     track = curving.track_from_dict(data['track'], 'track') if 'track' in data else None

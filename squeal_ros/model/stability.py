@@ -25,14 +25,14 @@ relied upon.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Callable, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .mobility import ContactSystem, N, T, closed_contact
-from .validation import ParameterError, check_real
+from squeal_ros.model.mobility import ContactSystem, N, T, closed_contact
+from squeal_ros.validation import MAX_SPEED_M_S, ParameterError, check_real
 
 
 @dataclass(frozen=True)
@@ -52,7 +52,7 @@ class OperatingPoint:
     lateral_offset_m: float = 0.0
 
     def __post_init__(self) -> None:
-        check_real('operating_point.speed_m_s', self.speed_m_s, 0.0, 150.0, lo_open=True, unit='m/s')
+        check_real('operating_point.speed_m_s', self.speed_m_s, 0.0, MAX_SPEED_M_S, lo_open=True, unit='m/s')
         check_real('operating_point.creepage', self.creepage, 0.0, 0.5, lo_open=True)
         check_real('operating_point.normal_load_n', self.normal_load_n, 0.0, 1e6, lo_open=True, unit='N')
         check_real('operating_point.lateral_offset_m', self.lateral_offset_m, -0.1, 0.1, unit='m')

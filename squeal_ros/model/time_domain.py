@@ -79,11 +79,11 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from .contact import rotation_vl_to_nt
-from .mobility import ContactSystem
-from .rail import Rail
-from .stability import OperatingPoint
-from .validation import ParameterError, check_choice, check_int, check_real
+from squeal_ros.model.contact import rotation_vl_to_nt
+from squeal_ros.model.mobility import ContactSystem
+from squeal_ros.model.rail import Rail
+from squeal_ros.model.stability import OperatingPoint
+from squeal_ros.validation import ParameterError, check_choice, check_int, check_real
 
 NORMAL_LAWS = ('linear', 'hertz')
 #: A run whose peak sliding velocity falls below this fraction of the initial perturbation has decayed.
@@ -223,7 +223,7 @@ class _Model:
     normal_law: str
     relaxation_m: float               # L; 0 for a rigid tangential contact
     steady: NDArray[np.float64]       # f0 = (N, T)
-    table: '_FrictionTable | None' = None
+    table: _FrictionTable | None = None
 
 
 class _FrictionTable:

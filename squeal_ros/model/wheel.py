@@ -24,15 +24,16 @@ rad/(m sqrt(kg)), frequencies in Hz, pulsations in rad/s.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .presets import load_source, merge_preset
-from .validation import ParameterError, check_choice, check_int, check_keys, check_real, join
+from squeal_ros.model.presets import load_source, merge_preset
+from squeal_ros.validation import ParameterError, check_choice, check_int, check_keys, check_real, join
 
 MODE_FAMILIES = ('axial', 'radial', 'circumferential', 'rigid')
 
@@ -175,7 +176,7 @@ class ModalWheel:
         phi = self.mode_shapes(lateral_offset_m)
         return np.einsum('...k,ik,jk->...ij', d, phi, phi)
 
-    def with_added_damping(self, loss_factor: float) -> 'ModalWheel':
+    def with_added_damping(self, loss_factor: float) -> ModalWheel:
         """The same wheel with an added loss factor eta on every mode (zeta += eta / 2).
 
         Stands for wheel dampers or a resilient wheel (mitigation what-if).
@@ -184,7 +185,7 @@ class ModalWheel:
         modes = tuple(replace(m, damping_ratio=min(m.damping_ratio + eta / 2.0, 0.999)) for m in self.modes)
         return replace(self, modes=modes, _arrays={})
 
-    def with_damping_ratio(self, damping_ratio: float) -> 'ModalWheel':
+    def with_damping_ratio(self, damping_ratio: float) -> ModalWheel:
         """The same wheel with every modal damping ratio set to ``damping_ratio``."""
         z = check_real('wheel.damping_ratio', damping_ratio, 0.0, 1.0, lo_open=True, hi_open=True)
         return replace(self, modes=tuple(replace(m, damping_ratio=z) for m in self.modes), _arrays={})

@@ -9,8 +9,9 @@ Modules:
 - :mod:`.lubricator_sim_node`: reference lubrication controller.
 - :mod:`.curvature_estimator_node`: curve radius from an IMU yaw rate.
 - :mod:`.run_all`: every node in one process (``squeal-run``).
-- :mod:`.logic` (no ROS imports), :mod:`.messages`, :mod:`.qos`,
-  :mod:`.params`, :mod:`.diagnostics`, :mod:`.runner`: shared pieces.
+- :mod:`.messages`, :mod:`.qos`,
+  :mod:`.params`, :mod:`.diagnostics`, :mod:`.runner`: shared pieces (the decisions are in
+  :mod:`squeal_ros.runtime`).
 
 Importing this package does not import rclpy; the node modules do.
 """

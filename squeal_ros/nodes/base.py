@@ -1,14 +1,15 @@
 """Common base of the squeal nodes: parameters, clock, diagnostics."""
 from __future__ import annotations
 
-from typing import Any, Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
 
 from rclpy.node import Node
 
-from squeal_ros.model.validation import ParameterError
 from squeal_ros.nodes.diagnostics import Diagnostics, Health
-from squeal_ros.nodes.logic import InputMonitor
 from squeal_ros.nodes.params import Param, declare, on_set_callback
+from squeal_ros.runtime.monitor import InputMonitor
+from squeal_ros.validation import ParameterError
 
 __all__ = ['HARDWARE_ID', 'SquealNode']
 

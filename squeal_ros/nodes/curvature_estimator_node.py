@@ -12,32 +12,33 @@ Topics (names remappable):
 - ``/diagnostics`` at 1 Hz.
 
 R = V / yaw rate with the filter and thresholds of
-:mod:`squeal_ros.curvature` (low-pass on curvature, hold below a minimum
+:mod:`squeal_ros.runtime.curvature` (low-pass on curvature, hold below a minimum
 speed, tangent above a maximum radius with hysteresis). The filter runs on
 the arrival time of the IMU messages (node clock).
 """
 from __future__ import annotations
 
 import math
-from typing import Any, Mapping, Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 from sensor_msgs.msg import Imu
 from std_msgs.msg import Float64
 
-from squeal_ros.curvature import CurvatureConfig, CurvatureEstimator, check_speed
-from squeal_ros.model.validation import ParameterError
 from squeal_ros.nodes.base import SquealNode, callback_or_log
 from squeal_ros.nodes.diagnostics import ERROR, OK, STALE, WARN, Health
-from squeal_ros.nodes.logic import InputMonitor
 from squeal_ros.nodes.params import Param
 from squeal_ros.nodes.qos import EVENTS, SENSOR
 from squeal_ros.nodes.runner import spin_node
+from squeal_ros.runtime.curvature import CurvatureConfig, CurvatureEstimator
+from squeal_ros.runtime.monitor import InputMonitor
+from squeal_ros.validation import ParameterError, check_speed
 
 __all__ = ['CurvatureEstimatorNode', 'PARAMS', 'main']
 
 PARAMS = (
     Param('time_constant_s', 1.0, 'low-pass time constant on curvature 1/R', 's', 0.0, 60.0, lo_open=True),
-    Param('min_speed_mps', 2.0, 'below this speed the radius is held (yaw rate / V ill conditioned)', 'm/s',
+    Param('min_speed_m_s', 2.0, 'below this speed the radius is held (yaw rate / V ill conditioned)', 'm/s',
           0.1, 50.0),
     Param('max_radius_m', 3000.0, 'radii above this are tangent track (published as +inf)', 'm', 10.0, 1.0e6),
     Param('hysteresis', 0.8, 'a curve returns to tangent below hysteresis / max_radius_m', '', 0.0, 1.0,
@@ -67,7 +68,7 @@ class CurvatureEstimatorNode(SquealNode):
 
     @staticmethod
     def _config(values: Mapping[str, Any]) -> CurvatureConfig:
-        return CurvatureConfig(values['time_constant_s'], values['min_speed_mps'], values['max_radius_m'],
+        return CurvatureConfig(values['time_constant_s'], values['min_speed_m_s'], values['max_radius_m'],
                                values['hysteresis'], values['max_yaw_rate_rad_s'])
 
     def check_params(self, values: Mapping[str, Any]) -> None:

@@ -24,7 +24,7 @@ Topics and services (names remappable):
 - ``/diagnostics`` at 1 Hz.
 
 Threading: the audio callback only decodes the block and puts it in a
-bounded :class:`~squeal_ros.nodes.logic.AudioIntake` (oldest dropped and
+bounded :class:`~squeal_ros.runtime.AudioIntake` (oldest dropped and
 counted when full); a worker thread runs the detection library on the queue
 and publishes. So a burst of 10x real-time traffic costs one copy per block
 in the executor, and the queue never grows beyond ``queue_blocks``.
@@ -35,29 +35,30 @@ catches up: no loss) from lost time (a gap), at most ``gap_tolerance_s``.
 """
 from __future__ import annotations
 
-import math
 import threading
 import time
-from collections import Counter, deque
-from typing import Any, Mapping, Sequence
+from collections import deque
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 from std_msgs.msg import Bool, Float32MultiArray, Float64, Float64MultiArray
 from std_srvs.srv import Trigger
 
-from squeal_ros.curvature import check_speed
-from squeal_ros.detection.audio import INVALIDATING, IssueKind
 from squeal_ros.detection.decision import DecisionConfig
-from squeal_ros.detection.detector import Detector, DetectorConfig, DetectorUpdate
+from squeal_ros.detection.detector import DetectorConfig
 from squeal_ros.detection.matching import MOUNTINGS, MatchingConfig, PredictedTone, tones_from_rows
-from squeal_ros.model.validation import ParameterError
 from squeal_ros.nodes.base import SquealNode, callback_or_log
 from squeal_ros.nodes.diagnostics import ERROR, OK, STALE, WARN, Health
-from squeal_ros.nodes.logic import DETECTION_COLUMNS, AudioIntake, InputMonitor, detection_rows
 from squeal_ros.nodes.messages import decode_audio, decode_table, encode_table
 from squeal_ros.nodes.params import Param
 from squeal_ros.nodes.qos import EVENTS, LATCHED, SENSOR, sensor
 from squeal_ros.nodes.runner import spin_node
+from squeal_ros.runtime.detector_core import DetectorCore, RequestChange
+from squeal_ros.runtime.intake import AudioBlock, AudioIntake
+from squeal_ros.runtime.monitor import InputMonitor
+from squeal_ros.validation import ParameterError, check_speed
+from squeal_ros.wire import DETECTION_COLUMNS
 
 __all__ = ['DetectorNode', 'PARAMS', 'main', 'tones_from_rows']
 
@@ -104,14 +105,13 @@ class DetectorNode(SquealNode):
         p = self.params
         self.last_error = ''
         self._lock = threading.Lock()
-        self._req_lock = threading.Lock()  # the worker and the stale-input timer both set the request
         self._wake = threading.Event()
         self._stop = threading.Event()
         self.audio_in = InputMonitor('audio', p['audio_timeout_s'])
         self.tones_in = InputMonitor('predicted_tones', p['predicted_timeout_s'])
         self.speed_in = InputMonitor('speed', p['speed_timeout_s'])
         self.intake = AudioIntake(p['sample_rate_hz'], p['queue_blocks'], p['gap_tolerance_s'])
-        self.detector = Detector(self._config(p), clock=self._stream_clock)
+        self.core = DetectorCore(self._config(p), clock=self._stream_clock)
         self._rebuild = False
         self._tones_dirty = False
         self._tones: tuple[PredictedTone, ...] = ()
@@ -121,18 +121,10 @@ class DetectorNode(SquealNode):
         self._now_arrival = 0.0
         self.samples_in = 0
         self._samples_window: deque[tuple[float, int]] = deque(maxlen=100000)
-        self.issues: Counter[str] = Counter()
-        self.last_issue = ''
-        self._last_issue_s = -math.inf
         self.blocks_processed = 0
         self.proc_s: deque[float] = deque(maxlen=200)
         self.proc_total_s = 0.0
-        self.request_flag = False
-        self.requests = 0
-        self.last_request = 'none'
-        self.last_suppression = 'none'
-        self.state = 'idle'
-        self._events = 0
+        self._req_lock = threading.Lock()  # publications of the latch keep the order of its changes
         # Start-up recovery as the node sees it (DDS discovery of the microphone excluded): the
         # arrival of the first audio block and the first published detection, s.
         self._first_audio_s: float | None = None
@@ -181,21 +173,21 @@ class DetectorNode(SquealNode):
         try:
             samples = decode_audio(msg)
         except ParameterError as exc:
-            self._issue(now, 'wrong_layout', str(exc))
+            self.core.note_issue(now, 'wrong_layout', str(exc))
             self.audio_in.reject(now, str(exc))
             return
         n = samples.shape[0]
         limit = self.params['max_block_s'] * self.params['sample_rate_hz']
         if n == 0 or n > limit:
             why = 'empty block (0 samples)' if n == 0 else f'block of {n} samples > max_block_s = {limit:.0f} samples'
-            self._issue(now, 'empty' if n == 0 else 'too_long', why)
+            self.core.note_issue(now, 'empty' if n == 0 else 'too_long', why)
             self.audio_in.reject(now, why)
             return
         with self._lock:
             dropped = self.intake.dropped_blocks
             self.intake.offer(now, samples)
             if self.intake.dropped_blocks > dropped:
-                self._issue(now, 'dropped', f'queue full ({self.intake.max_blocks} blocks): oldest block dropped')
+                self.core.note_issue(now, 'dropped', f'queue full ({self.intake.max_blocks} blocks): oldest block dropped')
         self.samples_in += n
         if self._first_audio_s is None:
             self._first_audio_s = now
@@ -226,8 +218,7 @@ class DetectorNode(SquealNode):
             if not self.tones_in.fresh(now) and self._tones:
                 self._tones = ()
                 self._tones_dirty = True
-        if self.request_flag and not self.audio_in.fresh(now):
-            self._set_request(False, 'audio stale')
+        self._publish_changes(self.core.watch(now, self.audio_in.fresh(now)))
 
     # --- worker thread ----------------------------------------------------------------------
     def _stream_clock(self) -> float:
@@ -242,13 +233,13 @@ class DetectorNode(SquealNode):
                 with self._lock:
                     block = self.intake.take(self.now_s())
                     if self._rebuild:
-                        self.detector = Detector(self._config(self.params), clock=self._stream_clock)
+                        self.core.rebuild(self._config(self.params), clock=self._stream_clock)
                         self._rebuild = False
                         self._tones_dirty = True
                     if self._tones_dirty:
                         self._active_tones = self._tones
                         self._tones_dirty = False
-                        self.detector.set_predicted(self._active_tones)
+                        self.core.set_predicted(self._active_tones)
                 if block is None:
                     break
                 try:
@@ -257,67 +248,38 @@ class DetectorNode(SquealNode):
                     self.last_error = f'{type(exc).__name__}: {exc}'
                     self.get_logger().error(f'detector: {self.last_error}')
 
-    def _process(self, block) -> None:
+    def _process(self, block: AudioBlock) -> None:
         now = self.now_s()
         fresh_speed = self.speed_in.fresh(now)
         speed = self.speed_in.value if fresh_speed and self.speed_in.value is not None else 0.0
         if speed != self._speed_used:
-            self.detector.set_speed(speed)
+            self.core.set_speed(speed)
             self._speed_used = speed
-        fs = self.detector.sample_rate_hz
+        fs = self.core.sample_rate_hz
         self._now_stream = (block.first_sample + block.samples.shape[0]) / fs
         self._now_arrival = block.arrival_s
         t0 = time.thread_time()
-        update = self.detector.push(block.samples, first_sample=block.first_sample)
+        step = self.core.push(block.samples, now, first_sample=block.first_sample,
+                              stream_now_s=self._stream_clock())
         dt = time.thread_time() - t0
         self.proc_s.append(dt)
         self.proc_total_s += dt
         self.blocks_processed += 1
-        self._note_report(now, update)
-        self._events += len(update.events)
-        if update.frames:
-            rows = detection_rows(update.open_tracks, update.frames[-1], self._stream_clock(), now)
-            self._pub_det.publish(encode_table(rows, DETECTION_COLUMNS))
-            if self._first_detection_s is None and rows.shape[0] > 0:
+        if step.rows is not None:
+            self._pub_det.publish(encode_table(step.rows, DETECTION_COLUMNS))
+            if self._first_detection_s is None and step.rows.shape[0] > 0:
                 self._first_detection_s = self.now_s()
-        for s in update.suppressed:
-            self.last_suppression = f'{s.cause}: {s.reason}'
-        self.state = update.state
-        if update.requests:
-            self.requests += len(update.requests)
-            reason = update.requests[-1].reason
-            self.last_request = reason
-            self._set_request(True, reason)
-            self._call_apply(reason)
-        elif self.request_flag and update.state in ('idle', 'squeal'):
-            self._set_request(False, 'squeal released')
+        self._publish_changes(step.changes)
 
-    def _note_report(self, now: float, update: DetectorUpdate) -> None:
-        report = update.report
-        if report is None:
-            return
-        for issue in report.issues:
-            if issue.kind == IssueKind.DC_OFFSET:
-                self.issues[issue.kind.value] += 1
-                continue
-            level = 'refused' if issue.kind in INVALIDATING and issue.kind != IssueKind.CLIPPING else 'flagged'
-            self._issue(now, issue.kind.value, f'{level}: {issue.message}')
-
-    def _issue(self, now: float, kind: str, message: str) -> None:
-        self.issues[kind] += 1
-        self.last_issue = f'{kind}: {message}'
-        self._last_issue_s = now
-
-    def _set_request(self, flag: bool, why: str) -> None:
-        with self._req_lock:
-            if flag == self.request_flag and flag is False:
-                return
-            self.request_flag = flag
-            self._pub_req.publish(Bool(data=flag))
-        if flag:
-            self.get_logger().info(f'friction modifier requested: {why}')
-        else:
-            self.get_logger().info(f'friction modifier request withdrawn: {why}')
+    def _publish_changes(self, changes: Sequence[RequestChange]) -> None:
+        for change in changes:
+            with self._req_lock:
+                self._pub_req.publish(Bool(data=change.requested))
+            if change.requested:
+                self.get_logger().info(f'friction modifier requested: {change.reason}')
+                self._call_apply(change.reason)
+            else:
+                self.get_logger().info(f'friction modifier request withdrawn: {change.reason}')
 
     def _call_apply(self, reason: str) -> None:
         if not self.params['use_apply_service'] or not self._apply_client.service_is_ready():
@@ -355,8 +317,9 @@ class DetectorNode(SquealNode):
         factor = rate / p['sample_rate_hz']
         if factor > 1.5:
             h.raise_to(WARN, f'audio arriving at {factor:.1f}x real time (burst)')
-        if now - self._last_issue_s <= _RECENT_S:
-            h.raise_to(WARN, f'audio input: {self.last_issue}')
+        core = self.core
+        if now - core.last_issue_s <= _RECENT_S:
+            h.raise_to(WARN, f'audio input: {core.last_issue}')
         if self.last_error:
             h.raise_to(ERROR, f'last error: {self.last_error}')
         proc = np.asarray(self.proc_s) if self.proc_s else np.zeros(1)
@@ -374,19 +337,19 @@ class DetectorNode(SquealNode):
             'first audio to first detection [s]': (
                 'n/a' if self._first_audio_s is None or self._first_detection_s is None
                 else f'{self._first_detection_s - self._first_audio_s:.3f}'),
-            'issues': ', '.join(f'{k}={v}' for k, v in sorted(self.issues.items())) or 'none',
-            'last issue': self.last_issue or 'none',
+            'issues': ', '.join(f'{k}={v}' for k, v in sorted(core.issues.items())) or 'none',
+            'last issue': core.last_issue or 'none',
             'blocks processed': str(self.blocks_processed),
             'processing per block mean [ms]': f'{proc.mean() * 1e3:.2f}',
             'processing per block max [ms]': f'{proc.max() * 1e3:.2f}',
             'processing CPU total [s]': f'{self.proc_total_s:.3f}',
             'predicted tones in use': str(len(self._active_tones)),
-            'decision state': self.state,
-            'request': str(self.request_flag).lower(),
-            'requests': str(self.requests),
-            'last request': self.last_request,
-            'last suppression': self.last_suppression,
-            'events closed': str(self._events),
+            'decision state': core.state,
+            'request': str(core.requested).lower(),
+            'requests': str(core.requests),
+            'last request': core.last_request,
+            'last suppression': core.last_suppression,
+            'events closed': str(core.events_closed),
             'last error': self.last_error or 'none',
         })
         return h

@@ -9,8 +9,8 @@ those of ``DiagnosticStatus``: OK 0, WARN 1, ERROR 2, STALE 3.
 from __future__ import annotations
 
 import socket
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Callable, Mapping
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node

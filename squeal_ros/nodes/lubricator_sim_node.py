@@ -13,22 +13,23 @@ Topics and services (names remappable):
   i.e. for ``apply_duration_s`` after an accepted request;
 - ``/diagnostics`` at 1 Hz.
 
-The state machine is :class:`squeal_ros.lubrication.Lubricator`.
+The state machine is :class:`squeal_ros.runtime.lubrication.Lubricator`.
 """
 from __future__ import annotations
 
-from typing import Any, Mapping, Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
-from squeal_ros.lubrication import Lubricator, LubricatorConfig
 from squeal_ros.nodes.base import SquealNode, callback_or_log
 from squeal_ros.nodes.diagnostics import OK, Health
-from squeal_ros.nodes.logic import InputMonitor
 from squeal_ros.nodes.params import Param
 from squeal_ros.nodes.qos import LATCHED
 from squeal_ros.nodes.runner import spin_node
+from squeal_ros.runtime.lubrication import Lubricator, LubricatorConfig
+from squeal_ros.runtime.monitor import InputMonitor
 
 __all__ = ['PARAMS', 'LubricatorSimNode', 'main']
 

@@ -22,18 +22,17 @@ with ``np.frombuffer``.
 from __future__ import annotations
 
 import array
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import NDArray
 from std_msgs.msg import Float32MultiArray, Float64MultiArray, MultiArrayDimension
 
-from squeal_ros.model.validation import ParameterError
+from squeal_ros.validation import ParameterError
+from squeal_ros.wire import ROW_LABEL, column_label
 
-__all__ = ['ROW_LABEL', 'decode_audio', 'decode_table', 'encode_table']
+__all__ = ['decode_audio', 'decode_table', 'encode_table']
 
-#: Label of the row dimension of the tables.
-ROW_LABEL = 'tone'
 
 
 def encode_table(rows: NDArray[np.float64], columns: Sequence[str]) -> Float64MultiArray:
@@ -47,7 +46,7 @@ def encode_table(rows: NDArray[np.float64], columns: Sequence[str]) -> Float64Mu
     n = a.shape[0]
     msg = Float64MultiArray()
     msg.layout.dim = [MultiArrayDimension(label=ROW_LABEL, size=n, stride=n * m),
-                      MultiArrayDimension(label=','.join(columns), size=m, stride=m)]
+                      MultiArrayDimension(label=column_label(tuple(columns)), size=m, stride=m)]
     msg.layout.data_offset = 0
     msg.data = array.array('d', a.tobytes())
     return msg

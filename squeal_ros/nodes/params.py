@@ -6,7 +6,7 @@ declares them with a ``ParameterDescriptor`` (description with the unit, a
 the values that came from the command line or a ``--params-file``;
 :func:`on_set_callback` builds the ``add_on_set_parameters_callback``
 callback that refuses a bad new value with the reason (field, value,
-allowed range) of :class:`~squeal_ros.model.validation.ParameterError`.
+allowed range) of :class:`~squeal_ros.validation.ParameterError`.
 
 Floating-point parameters are declared with ``dynamic_typing`` so that a
 YAML ``10`` (an integer) is accepted for a ``double``; the validation
@@ -15,14 +15,15 @@ converts it and checks the range itself.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
-from typing import Any, Callable, Iterable, Mapping
+from typing import Any
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from squeal_ros.model.validation import ParameterError, check_choice, check_int, check_real
+from squeal_ros.validation import ParameterError, check_choice, check_int, check_real
 
 __all__ = ['Param', 'check_value', 'declare', 'on_set_callback']
 

@@ -9,15 +9,15 @@ Topics (names remappable):
   True switches the model to the friction-modifier law.
 - publishes ``/squeal/predicted_tones`` std_msgs/Float64MultiArray,
   reliable, transient-local, depth 1, columns
-  ``frequency_hz,spl_db,spl_dba,lw_db,slip_velocity_mps,loop_gain,harmonic_of_hz``
+  ``frequency_hz,spl_db,spl_dba,lw_db,slip_velocity_m_s,loop_gain,harmonic_of_hz``
   (Hz, dB re 20 uPa, dB(A) re 20 uPa, dB re 1 pW, m/s, -, Hz or NaN for a
   fundamental); zero rows when nothing squeals or the inputs are stale.
 - ``/diagnostics`` at 1 Hz.
 
 Work is coalesced: the subscriptions only store the newest value; a timer
 at ``update_rate_hz`` evaluates the model for the newest operating point,
-and only when it moved beyond ``speed_tolerance_mps`` /
-``radius_tolerance`` (:class:`~squeal_ros.nodes.logic.PredictorCore`), so
+and only when it moved beyond ``speed_tolerance_m_s`` /
+``radius_tolerance`` (:class:`~squeal_ros.runtime.PredictorCore`), so
 100 Hz input never queues model runs. The result is published at once on a
 change and every ``1 / publish_rate_hz`` otherwise.
 
@@ -29,21 +29,24 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Any, Mapping, Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 from std_msgs.msg import Bool, Float64, Float64MultiArray
 
-from squeal_ros.curvature import check_radius, check_speed
-from squeal_ros.model.prediction import PREDICTED_COLUMNS, Prediction, SquealPredictor
+from squeal_ros.model.prediction import Prediction, SquealPredictor
 from squeal_ros.model.scenario import load_scenario
 from squeal_ros.nodes.base import SquealNode, callback_or_log
 from squeal_ros.nodes.diagnostics import ERROR, OK, STALE, WARN, Health
-from squeal_ros.nodes.logic import InputMonitor, PredictorCore
 from squeal_ros.nodes.messages import encode_table
 from squeal_ros.nodes.params import Param
 from squeal_ros.nodes.qos import LATCHED, SENSOR
 from squeal_ros.nodes.runner import spin_node
+from squeal_ros.runtime.monitor import InputMonitor
+from squeal_ros.runtime.predictor_core import PredictorCore
+from squeal_ros.validation import check_radius, check_speed
+from squeal_ros.wire import PREDICTED_COLUMNS
 
 __all__ = ['PARAMS', 'PredictorNode', 'main']
 
@@ -55,7 +58,7 @@ PARAMS = (
           choices=('topic', 'parameter')),
     Param('curve_radius_m', 150.0, 'curve radius of a fixed wayside site (radius_source = parameter), inf: tangent',
           'm', 0.0, None, lo_open=True, allow_inf=True),
-    Param('speed_tolerance_mps', 0.25, 'speed change that triggers a new prediction', 'm/s', 0.0, 10.0,
+    Param('speed_tolerance_m_s', 0.25, 'speed change that triggers a new prediction', 'm/s', 0.0, 10.0,
           lo_open=True),
     Param('radius_tolerance', 0.02, 'relative change of curvature 1/R that triggers a new prediction', '',
           0.0, 1.0, lo_open=True),
@@ -102,13 +105,13 @@ class PredictorNode(SquealNode):
         checked = getattr(self, '_checked', None)
         self.scenario = checked[1] if checked is not None and checked[0] == p['scenario'] else load_scenario(
             p['scenario'])
-        self.predictor = SquealPredictor(self.scenario, receiver=p['mounting'], cache_size=p['cache_size'])
-        self.core = PredictorCore(self._predict, p['speed_tolerance_mps'], p['radius_tolerance'], p['cache_size'])
+        self.predictor = SquealPredictor(self.scenario, receiver=p['mounting'])
+        self.core = PredictorCore(self._predict, p['speed_tolerance_m_s'], p['radius_tolerance'], p['cache_size'])
         self.prediction: Prediction | None = None
 
     def _predict(self, speed: float, radius: float, fm: bool) -> np.ndarray:
         t0 = time.thread_time()
-        pred = self.predictor.predict_for(speed, radius, fm)
+        pred = self.predictor.compute(speed, radius, fm)  # PredictorCore caches
         self.compute_s.append(time.thread_time() - t0)
         del self.compute_s[:-200]
         self.prediction = pred
@@ -122,7 +125,7 @@ class PredictorNode(SquealNode):
     def apply_params(self, values: Mapping[str, Any], old: Mapping[str, Any]) -> None:
         for monitor in (self.speed_in, self.radius_in):
             monitor.timeout_s = values['input_timeout_s']
-        model = ('scenario', 'mounting', 'speed_tolerance_mps', 'radius_tolerance', 'cache_size')
+        model = ('scenario', 'mounting', 'speed_tolerance_m_s', 'radius_tolerance', 'cache_size')
         if any(values[k] != old[k] for k in model):
             self._build(values)
         if values['update_rate_hz'] != old['update_rate_hz']:

@@ -10,14 +10,14 @@ the parameter, the value and the allowed range.
 from __future__ import annotations
 
 import sys
-from typing import Callable, Sequence
+from collections.abc import Callable, Sequence
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
 from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
 from rclpy.node import Node
 
-from squeal_ros.model.validation import ParameterError
+from squeal_ros.validation import ParameterError
 
 __all__ = ['run_nodes', 'spin_node']
 

@@ -18,7 +18,7 @@ from rosbags.typesys import Stores, get_typestore
 
 from squeal_ros.bags import BagError, BagReader, TopicQos, make_qos, play_window, read_bag, topic_qos
 from squeal_ros.bags.reader import register_definition
-from squeal_ros.model.validation import ParameterError
+from squeal_ros.validation import ParameterError
 
 TS = get_typestore(Stores.ROS2_JAZZY)
 T0 = 1_700_000_000_000_000_000  # ns since epoch

@@ -163,7 +163,7 @@ def replay_on_time(p: Probe, args: list, domain: int, bag_ns: list[int], rate: f
     for _ in range(attempts):
         p.heard.clear()
         p.sent_at.clear()
-        rc, err = finish(start('squeal_ros.replay_cli', args, domain))
+        rc, err = finish(start('squeal_ros.cli.replay', args, domain))
         assert rc == 0, err
         assert p.wait(lambda: len(p.heard['/x']) >= len(bag_ns), 5.0)
         assert [index_of(m) for _, m in p.heard['/x']] == [STAMP_INDEX[t] for t in bag_ns]
@@ -238,7 +238,7 @@ def test_unknown_types_replayed_raw(tmp_path, probe):
         assert not bag.topics['/goals'].known and not bag.topics['/widget'].known
     p = probe(153)
     p.listen('/goals', Goals)
-    proc = start('squeal_ros.replay_cli', [tmp_path / 'bag', *FULL_DELIVERY], 153)
+    proc = start('squeal_ros.cli.replay', [tmp_path / 'bag', *FULL_DELIVERY], 153)
     rc, err = finish(proc)
     assert rc == 0, err
     assert p.wait(lambda: len(p.heard['/goals']) == 3, 5.0)
@@ -255,7 +255,7 @@ def test_transient_local_reaches_late_joiner(tmp_path, probe):
             w.write_message('/tick', T0 + i * 10**8, M.float64(float(i)))
     p = probe(154)
     p.listen('/tick', Float64)
-    proc = start('squeal_ros.replay_cli', [tmp_path / 'bag', '--delay', 1.0], 154)
+    proc = start('squeal_ros.cli.replay', [tmp_path / 'bag', '--delay', 1.0], 154)
     try:
         assert p.wait(lambda: len(p.heard['/tick']) >= 3)
         p.listen('/latched', Bool, LATCHED)
@@ -281,7 +281,7 @@ def test_record_replay_record_round_trip(tmp_path, probe):
     # Published as CDR bytes: rclpy's serialiser leaves CDR padding bytes
     # undefined, so only bytes sent as such can be compared byte for byte.
     pubs['/latched'].publish(serialize_message(Bool(data=True)))  # before the recorder exists
-    rec_a = start('squeal_ros.record_cli', ['-o', tmp_path / 'a', *pubs, '--storage', 'sqlite3'], 155)
+    rec_a = start('squeal_ros.cli.record', ['-o', tmp_path / 'a', *pubs, '--storage', 'sqlite3'], 155)
     assert src.wait(lambda: all(p.get_subscription_count() for p in pubs.values()))
     time.sleep(0.3)
     sent = defaultdict(list)
@@ -325,8 +325,8 @@ def test_record_replay_record_round_trip(tmp_path, probe):
     assert [m.message.header.frame_id for m in msgs_a if m.topic == '/goals'] == ['goal0', 'goal10', 'goal20']
     assert topics_a['/goals'].type_hash == 'RIHS01_02305a51633b5c04d8979b878a7577cafd422f8a07465c878b17a920af3759e9'
 
-    rec_b = start('squeal_ros.record_cli', ['-o', tmp_path / 'b', *pubs], 156)
-    play = start('squeal_ros.replay_cli', [tmp_path / 'a', *FULL_DELIVERY], 156)
+    rec_b = start('squeal_ros.cli.record', ['-o', tmp_path / 'b', *pubs], 156)
+    play = start('squeal_ros.cli.replay', [tmp_path / 'a', *FULL_DELIVERY], 156)
     rc, err = finish(play)
     assert rc == 0, err
     time.sleep(0.5)
@@ -345,21 +345,21 @@ def test_record_replay_record_round_trip(tmp_path, probe):
 
 def test_record_duration_and_missing_topic(tmp_path):
     t = time.monotonic()
-    rc, err = finish(start('squeal_ros.record_cli', ['-o', tmp_path / 'c', '/nobody', '--duration', 1.0], 157))
+    rc, err = finish(start('squeal_ros.cli.record', ['-o', tmp_path / 'c', '/nobody', '--duration', 1.0], 157))
     assert rc == 0 and time.monotonic() - t < 15.0
     assert '/nobody never appeared' in err
     assert read_bag(tmp_path / 'c') == ({}, [], [])
-    rc, err = finish(start('squeal_ros.record_cli', ['-o', tmp_path / 'c', '/x'], 157))
+    rc, err = finish(start('squeal_ros.cli.record', ['-o', tmp_path / 'c', '/x'], 157))
     assert rc == 2 and 'output' in err  # never overwrites a bag
 
 
 def test_replay_bad_input(tmp_path):
     value_bag(tmp_path / 'bag', STAMPS[:5])
-    rc, err = finish(start('squeal_ros.replay_cli', [tmp_path / 'bag', '--topics', '/x', '/nope'], 158))
+    rc, err = finish(start('squeal_ros.cli.replay', [tmp_path / 'bag', '--topics', '/x', '/nope'], 158))
     assert rc == 2 and '/nope' in err and 'topics of' in err and '/x' in err
-    rc, err = finish(start('squeal_ros.replay_cli', [tmp_path / 'none'], 158))
+    rc, err = finish(start('squeal_ros.cli.replay', [tmp_path / 'none'], 158))
     assert rc == 2 and 'no such file' in err
-    rc, err = finish(start('squeal_ros.replay_cli', [tmp_path / 'bag', '--rate', 0], 158))
+    rc, err = finish(start('squeal_ros.cli.replay', [tmp_path / 'bag', '--rate', 0], 158))
     assert rc == 2 and 'rate' in err
 
 
@@ -373,7 +373,7 @@ def test_replay_truncated_bag_plays_what_was_read(tmp_path, probe):
     assert 50 < n_readable < 200
     p = probe(159)
     p.listen('/x', Float64)
-    rc, err = finish(start('squeal_ros.replay_cli', [tmp_path / 'bag', '--rate', 4, *FULL_DELIVERY], 159))
+    rc, err = finish(start('squeal_ros.cli.replay', [tmp_path / 'bag', '--rate', 4, *FULL_DELIVERY], 159))
     assert rc == 1 and str(mcap) in err and 'truncated' in err
     assert p.wait(lambda: len(p.heard['/x']) == n_readable, 5.0)
     assert [index_of(m) for _, m in p.heard['/x']] == list(range(n_readable))
@@ -383,7 +383,7 @@ def test_replay_truncated_bag_plays_what_was_read(tmp_path, probe):
 def test_killed_recorder_keeps_checkpointed_messages(tmp_path, probe, storage):
     src = probe(161 if storage == 'mcap' else 162)
     pub = src.node.create_publisher(Float64, '/v', 100)
-    rec = start('squeal_ros.record_cli', ['-o', tmp_path / 'k', '/v', '--storage', storage, '--checkpoint', 0.2],
+    rec = start('squeal_ros.cli.record', ['-o', tmp_path / 'k', '/v', '--storage', storage, '--checkpoint', 0.2],
                 161 if storage == 'mcap' else 162)
     assert src.wait(lambda: pub.get_subscription_count() > 0)
     time.sleep(0.3)
@@ -404,7 +404,7 @@ def test_replay_loop_repeats_until_interrupted(tmp_path, probe):
     value_bag(tmp_path / 'bag', [T0, T0 + 50_000_000, T0 + 100_000_000])
     p = probe(163)
     p.listen('/x', Float64)
-    proc = start('squeal_ros.replay_cli', [tmp_path / 'bag', '--loop', '--delay', 0, '--wait-for-subscribers'],
+    proc = start('squeal_ros.cli.replay', [tmp_path / 'bag', '--loop', '--delay', 0, '--wait-for-subscribers'],
                  163)
     try:
         assert p.wait(lambda: len(p.heard['/x']) >= 10)

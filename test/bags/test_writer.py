@@ -12,7 +12,7 @@ from ruamel.yaml import YAML
 from squeal_ros.bags import BagReader, BagWriter, TopicQos, make_qos, read_bag, topic_qos
 from squeal_ros.bags import messages as M
 from squeal_ros.bags.salvage import salvage_mcap
-from squeal_ros.model.validation import ParameterError
+from squeal_ros.validation import ParameterError
 
 T0 = 1_765_000_000_123_456_789
 

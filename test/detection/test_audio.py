@@ -13,7 +13,7 @@ from squeal_ros.detection.audio import (
     sensitivity_from_calibrator,
 )
 from squeal_ros.detection.spectrum import SpectrumConfig, StreamingSpectrum
-from squeal_ros.model.validation import ParameterError
+from squeal_ros.validation import ParameterError
 
 FS = 48000.0
 P94 = P_REF_PA * 10.0 ** (94.0 / 20.0)  # 1.0024 Pa rms

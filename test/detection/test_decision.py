@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from squeal_ros.detection.decision import DecisionConfig, FrictionModifierDecision
-from squeal_ros.model.validation import ParameterError
+from squeal_ros.validation import ParameterError
 
 HOP = 0.05
 

@@ -4,7 +4,7 @@ import json
 import numpy as np
 import pytest
 
-from squeal_ros.detect_cli import main
+from squeal_ros.cli.detect import main
 from squeal_ros.detection import synthetic as syn
 from squeal_ros.detection.wavio import write_wav
 
@@ -96,6 +96,6 @@ def test_bad_files_and_arguments_exit_2(capsys, recording, tmp_path):
     assert main([str(wav), '--predicted', str(bad)]) == 2
     assert 'frequency_hz' in capsys.readouterr().err
     assert main([str(wav), '--speed', '-3']) == 2
-    assert 'speed_mps' in capsys.readouterr().err
+    assert 'speed_m_s' in capsys.readouterr().err
     assert main([str(wav), '--mounting', 'roof']) == 2
     assert 'invalid choice' in capsys.readouterr().err

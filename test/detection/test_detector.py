@@ -8,7 +8,7 @@ from squeal_ros.detection.audio import IssueKind
 from squeal_ros.detection.decision import DecisionConfig
 from squeal_ros.detection.detector import Detector, DetectorConfig
 from squeal_ros.detection.matching import MatchingConfig, PredictedTone
-from squeal_ros.model.validation import ParameterError
+from squeal_ros.validation import ParameterError
 
 FS = 48000.0
 HOP = 0.05
@@ -258,7 +258,7 @@ def test_dropout_is_reported_and_time_follows_the_sample_index():
 def test_config_and_argument_errors():
     with pytest.raises(ParameterError, match='hop_s'):
         DetectorConfig(hop_s=0.1)
-    with pytest.raises(ParameterError, match='speed_mps'):
+    with pytest.raises(ParameterError, match='speed_m_s'):
         Detector().set_speed(-1.0)
     with pytest.raises(ParameterError, match='tones'):
         Detector().set_predicted([1856.0])

@@ -6,7 +6,7 @@ from squeal_ros.detection import synthetic as syn
 from squeal_ros.detection.flanging import FlangingConfig, FlangingSegmenter, flanging_features
 from squeal_ros.detection.spectrum import SpectrumConfig, StreamingSpectrum
 from squeal_ros.detection.tonal import TonalAnalyzer, TonalConfig
-from squeal_ros.model.validation import ParameterError
+from squeal_ros.validation import ParameterError
 
 FS = 48000.0
 

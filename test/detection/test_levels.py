@@ -16,7 +16,7 @@ from squeal_ros.detection.levels import (
     laeq,
     lafmax,
 )
-from squeal_ros.model.validation import ParameterError
+from squeal_ros.validation import ParameterError
 
 FS = 48000.0
 

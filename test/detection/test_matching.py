@@ -7,8 +7,13 @@ import pytest
 from squeal_ros.acoustics import SPEED_OF_SOUND_M_S
 from squeal_ros.detection import synthetic as syn
 from squeal_ros.detection.matching import (
-    MatchingConfig, PredictedTone, doppler_band_hz, load_predicted_tones, match_frequency)
-from squeal_ros.model.validation import ParameterError
+    MatchingConfig,
+    PredictedTone,
+    doppler_band_hz,
+    load_predicted_tones,
+    match_frequency,
+)
+from squeal_ros.validation import ParameterError
 
 C = SPEED_OF_SOUND_M_S
 
@@ -55,9 +60,9 @@ def test_harmonics_generated_and_explicit():
 
 
 def test_load_predicted_tones_from_squeal_predict_json(tmp_path):
-    data = {'operating_point': {'speed_mps': 8.3}, 'tones': [
+    data = {'operating_point': {'speed_m_s': 8.3}, 'tones': [
         {'frequency_hz': 1856.0, 'mode': '0L4', 'loop_gain': 1.3, 'growth_rate_per_s': 4.0,
-         'slip_velocity_mps': 0.05, 'contact_force_n': 51000.0, 'lw_db': 118.0, 'spl_db': 96.0,
+         'slip_velocity_m_s': 0.05, 'contact_force_n': 51000.0, 'lw_db': 118.0, 'spl_db': 96.0,
          'spl_dba': 96.2, 'harmonic_of': None},
         {'frequency_hz': 3712.0, 'mode': '0L4', 'lw_db': 100.0, 'spl_db': 78.0, 'harmonic_of': 1856.0}]}
     path = tmp_path / 'tones.json'

@@ -11,7 +11,7 @@ from squeal_ros.detection.spectrum import (
     interpolate_peak,
     window_enbw_bins,
 )
-from squeal_ros.model.validation import ParameterError
+from squeal_ros.validation import ParameterError
 
 FS = 48000.0
 #: 94 dB re 20 uPa as rms pressure, Pa (the calibrator level).

@@ -5,7 +5,7 @@ from scipy.signal import hilbert
 
 from squeal_ros.acoustics import P_REF_PA, SPEED_OF_SOUND_M_S
 from squeal_ros.detection import synthetic as syn
-from squeal_ros.model.validation import ParameterError
+from squeal_ros.validation import ParameterError
 
 FS = 48000.0
 
@@ -168,7 +168,7 @@ def test_scale_to_snr_sets_the_critical_band_ratio():
 def test_bad_arguments_name_the_field():
     with pytest.raises(ParameterError, match='duration_s'):
         syn.tone(-1.0, FS, 1000.0, 80.0)
-    with pytest.raises(ParameterError, match='speed_mps'):
+    with pytest.raises(ParameterError, match='speed_m_s'):
         syn.passby_emission_time(0.0, 400.0, 5.0, 0.0)
     with pytest.raises(ParameterError, match='end_s'):
         syn.tone(1.0, FS, 1000.0, 80.0, start_s=0.5, end_s=0.2)

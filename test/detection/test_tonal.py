@@ -6,9 +6,16 @@ from squeal_ros.acoustics import P_REF_PA
 from squeal_ros.detection import synthetic as syn
 from squeal_ros.detection.spectrum import SpectrumConfig, StreamingSpectrum
 from squeal_ros.detection.tonal import (
-    TonalAnalyzer, TonalConfig, critical_band_edges_hz, critical_bandwidth_hz, third_octave_criterion_db,
-    third_octave_excess_db, tnr_criterion_db, tone_to_noise_ratio)
-from squeal_ros.model.validation import ParameterError
+    TonalAnalyzer,
+    TonalConfig,
+    critical_band_edges_hz,
+    critical_bandwidth_hz,
+    third_octave_criterion_db,
+    third_octave_excess_db,
+    tnr_criterion_db,
+    tone_to_noise_ratio,
+)
+from squeal_ros.validation import ParameterError
 
 FS = 48000.0
 

@@ -7,7 +7,7 @@ from squeal_ros.detection import synthetic as syn
 from squeal_ros.detection.spectrum import SpectrumConfig, StreamingSpectrum
 from squeal_ros.detection.tonal import TonalAnalyzer, TonalConfig
 from squeal_ros.detection.tracking import EventBuilder, ToneTracker, Track, TrackingConfig, edge_power_fraction
-from squeal_ros.model.validation import ParameterError
+from squeal_ros.validation import ParameterError
 
 HOP = 0.05
 

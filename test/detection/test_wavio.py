@@ -9,7 +9,7 @@ from scipy.io import wavfile
 
 from squeal_ros.detection.audio import AudioConditioner, AudioConfig
 from squeal_ros.detection.wavio import WavError, read_wav, write_wav
-from squeal_ros.model.validation import ParameterError
+from squeal_ros.validation import ParameterError
 
 FS = 48000
 

@@ -20,7 +20,7 @@ from squeal_ros.model.contact import (
     rotation_vl_to_nt,
     tangential_contact_stiffness,
 )
-from squeal_ros.model.validation import ParameterError
+from squeal_ros.validation import ParameterError
 
 E_STAR = effective_modulus_pa(STEEL)
 
@@ -275,7 +275,7 @@ def test_kalker_between_nodes() -> None:
 def test_kalker_asymptotes_match_table_ends() -> None:
     # The slender-ellipse limits (independent analytic results) agree with the
     # table ends: this checks both the transcription and the formulas.
-    for nu, row in zip((0.0, 0.25, 0.5), range(3)):
+    for nu, _row in zip((0.0, 0.25, 0.5), range(3)):
         narrow = kalker_asymptotes(0.1, nu)
         table = kalker_coefficients(0.1, nu)
         assert float(narrow.c11) == pytest.approx(table.c11, rel=0.03)

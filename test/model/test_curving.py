@@ -8,10 +8,16 @@ import numpy as np
 import pytest
 
 from squeal_ros.model.curving import (
-    G_M_S2, Track, Vehicle, balance_speed_m_s, curving_operating_point, load_vehicle, track_from_dict,
+    G_M_S2,
+    Track,
+    Vehicle,
+    balance_speed_m_s,
+    curving_operating_point,
+    load_vehicle,
+    track_from_dict,
     vehicle_from_dict,
 )
-from squeal_ros.model.validation import ParameterError
+from squeal_ros.validation import ParameterError
 
 METRO = load_vehicle('metro_bogie')
 

@@ -22,7 +22,7 @@ from squeal_ros.model.friction import (
     fingberg_weakening,
     friction_from_dict,
 )
-from squeal_ros.model.validation import ParameterError
+from squeal_ros.validation import ParameterError
 
 N_REF = 50e3
 C_REF = 7.4e6  # G a b C22 of a 0.46 m wheel on a 0.3 m crown, order of magnitude
@@ -67,7 +67,7 @@ def _near_kink(law_entry, s: np.ndarray, n: np.ndarray, v: np.ndarray, rel: floa
     # O(h) there, keep away by the same margin.
     creep = getattr(law, 'creep_stiffness_n', None)
     if creep is not None:
-        level = getattr(law, 'mu_static', None) or getattr(law, 'level')
+        level = getattr(law, 'mu_static', None) or law.level
         s_sat = 3.0 * level * n / (creep * (n / law.reference_load_n) ** law.load_exponent)
         mask |= np.abs(np.abs(s) - s_sat) < rel * s_sat
     return mask

@@ -12,16 +12,20 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from squeal_ros.model.friction import ConstantFriction, Fingberg, FrictionModifier, ReviewCreepCurve, \
-    ShenHedrickElkins
-from squeal_ros.model.limit_cycle import (HARMONIC_ORDERS, cycle_at_amplitude, power_balance, solve_all,
-                                          solve_limit_cycle)
+from squeal_ros.model.friction import ConstantFriction, Fingberg, FrictionModifier, ReviewCreepCurve, ShenHedrickElkins
+from squeal_ros.model.limit_cycle import (
+    HARMONIC_ORDERS,
+    cycle_at_amplitude,
+    power_balance,
+    solve_all,
+    solve_limit_cycle,
+)
 from squeal_ros.model.mobility import ContactSystem
 from squeal_ros.model.rail import Rail, load_rail
 from squeal_ros.model.scenario import load_scenario
 from squeal_ros.model.stability import OperatingPoint, find_crossings, loop_gain
-from squeal_ros.model.validation import ParameterError
 from squeal_ros.model.wheel import ModalWheel, WheelMode, load_wheel
+from squeal_ros.validation import ParameterError
 
 RIGID = Rail(None, None, beam='rigid')
 METRO = 'config/scenarios/metro_wheel.yaml'

@@ -5,10 +5,11 @@ import numpy as np
 import pytest
 
 from squeal_ros.acoustics import AIR_DENSITY_KG_M3, SPEED_OF_SOUND_M_S, a_weighting_db
-from squeal_ros.model.prediction import PREDICTED_COLUMNS, SquealPredictor, predict, radiator_of, what_if
+from squeal_ros.model.prediction import SquealPredictor, predict, radiator_of, what_if
 from squeal_ros.model.radiation import radiation_efficiency
 from squeal_ros.model.scenario import load_scenario
-from squeal_ros.model.validation import ParameterError
+from squeal_ros.validation import ParameterError
+from squeal_ros.wire import PREDICTED_COLUMNS
 
 
 @pytest.fixture(scope='module')
@@ -25,11 +26,11 @@ def test_metro_chiello_case_orders_of_magnitude(metro):
     assert len(axial0) >= 5
     for t in axial0:
         assert t.limit_cycle == 'stable cycle'
-        assert 0.01 <= t.slip_velocity_mps <= 0.1
+        assert 0.01 <= t.slip_velocity_m_s <= 0.1
         assert 100.0 <= t.lw_db <= 125.0
     # the cycle cannot slide faster than it creeps: A stays below alpha V (review sec. 2.3)
     op = pred.operating_point
-    assert all(t.slip_velocity_mps < op.creepage * op.speed_m_s for t in pred.fundamentals)
+    assert all(t.slip_velocity_m_s < op.creepage * op.speed_m_s for t in pred.fundamentals)
 
 
 def test_levels_recomputed_independently(metro):

@@ -10,11 +10,22 @@ from scipy.special import gamma, jv
 
 from squeal_ros.acoustics import AIR_DENSITY_KG_M3, SPEED_OF_SOUND_M_S
 from squeal_ros.model.radiation import (
-    WheelRadiator, load_receiver, low_frequency_coefficient, low_frequency_exponent, mode_sound,
-    radiation_efficiency, receiver_from_dict, sound_power_level_db, sound_power_w,
-    space_averaged_mean_square_velocity, spl_at_receiver, spl_at_receiver_dba, total_level_db, transition_ka,
+    WheelRadiator,
+    load_receiver,
+    low_frequency_coefficient,
+    low_frequency_exponent,
+    mode_sound,
+    radiation_efficiency,
+    receiver_from_dict,
+    sound_power_level_db,
+    sound_power_w,
+    space_averaged_mean_square_velocity,
+    spl_at_receiver,
+    spl_at_receiver_dba,
+    total_level_db,
+    transition_ka,
 )
-from squeal_ros.model.validation import ParameterError
+from squeal_ros.validation import ParameterError
 
 A = 0.43  # metro wheel radius, m (Chiello 2022 sec. 3.1)
 C0 = SPEED_OF_SOUND_M_S

@@ -11,7 +11,7 @@ from scipy.integrate import quad
 
 from squeal_ros.model import presets, rail
 from squeal_ros.model.rail import Rail, RailSection, RailSupport, load_rail, point_mobility, point_receptance
-from squeal_ros.model.validation import ParameterError
+from squeal_ros.validation import ParameterError
 
 TWO_PI = 2.0 * np.pi
 BEAMS = ('timoshenko', 'euler_bernoulli')

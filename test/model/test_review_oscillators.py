@@ -169,7 +169,7 @@ def test_two_disk_creepage_oscillation_shrinks_with_speed(two_disk):
     # the cycle needs less excursion into the rising part of the creep curve when the
     # structural damping c V / N is larger relative to the falling slope).
     ranges = {}
-    for rpm, (op, cycle, td) in two_disk.items():
+    for rpm, (_op, cycle, td) in two_disk.items():
         ranges[rpm] = (td.creepage.max() - td.creepage.min(), cycle.creepage_max - cycle.creepage_min)
         # The cycle reaches into the rising part below the peak at C^-1 = 0.005.
         assert cycle.creepage_min < 0.005 and td.creepage.min() < 0.005

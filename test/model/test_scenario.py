@@ -7,7 +7,7 @@ import yaml
 
 from squeal_ros.model import presets
 from squeal_ros.model.scenario import load_scenario, scenario_from_dict
-from squeal_ros.model.validation import ParameterError
+from squeal_ros.validation import ParameterError
 
 BASE = yaml.safe_load(open(presets.find('scenarios', 'metro_wheel'), encoding='utf-8'))
 

@@ -13,10 +13,9 @@ import pytest
 from squeal_ros.model.friction import ConstantFriction, ReviewCreepCurve, ShenHedrickElkins
 from squeal_ros.model.mobility import ContactSystem
 from squeal_ros.model.rail import Rail, load_rail
-from squeal_ros.model.stability import (OperatingPoint, find_crossings, linearise, loop_gain,
-                                        stability_map)
-from squeal_ros.model.validation import ParameterError
+from squeal_ros.model.stability import OperatingPoint, find_crossings, linearise, loop_gain, stability_map
 from squeal_ros.model.wheel import ModalWheel, WheelMode, load_wheel
+from squeal_ros.validation import ParameterError
 
 RIGID = Rail(None, None, beam='rigid')
 

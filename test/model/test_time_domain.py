@@ -12,15 +12,15 @@ import math
 import numpy as np
 import pytest
 
+from squeal_ros.model import time_domain
 from squeal_ros.model.friction import PolachCurve, ReviewCreepCurve, ShenHedrickElkins
 from squeal_ros.model.limit_cycle import solve_limit_cycle
 from squeal_ros.model.mobility import ContactSystem
 from squeal_ros.model.rail import Rail, load_rail
 from squeal_ros.model.stability import OperatingPoint, find_crossings, linearise
-from squeal_ros.model.validation import ParameterError
-from squeal_ros.model.wheel import ModalWheel, WheelMode
-from squeal_ros.model import time_domain
 from squeal_ros.model.time_domain import RailModes, simulate
+from squeal_ros.model.wheel import ModalWheel, WheelMode
+from squeal_ros.validation import ParameterError
 
 RIGID = Rail(None, None, beam='rigid')
 TWO_DISK_200_RPM = 2 * math.pi * 200 / 60 * 0.2125   # lower-disk surface speed, m/s (two-disk paper 4.2)

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from squeal_ros.model import presets
-from squeal_ros.model.validation import ParameterError
 from squeal_ros.model.wheel import ModalWheel, WheelMode, annular_plate_frequency, load_wheel, wheel_from_dict
+from squeal_ros.validation import ParameterError
 
 ALL_WHEELS = presets.available('wheels')
 

@@ -100,7 +100,6 @@ def ros(domain_id):
 
 def spin_until(node, predicate, timeout_s: float = 20.0, step_s: float = 0.05) -> bool:
     """Spin ``node`` until ``predicate()`` is true or the deadline passes; return the predicate."""
-    import rclpy
     from rclpy.executors import SingleThreadedExecutor
     ex = getattr(node, '_test_executor', None)
     if ex is None:
@@ -139,6 +138,7 @@ class Probe:
     def diagnostics(self):
         """Keep the latest DiagnosticStatus per node name."""
         from diagnostic_msgs.msg import DiagnosticArray
+
         from squeal_ros.nodes.qos import EVENTS
 
         def keep(msg):
@@ -170,6 +170,7 @@ def probe(ros):
 
 def audio_msg(samples):
     import array
+
     import numpy as np
     from std_msgs.msg import Float32MultiArray
     m = Float32MultiArray()

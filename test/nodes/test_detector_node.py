@@ -8,10 +8,9 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Bool, Float32MultiArray, Float64MultiArray, MultiArrayDimension
 
 from squeal_ros.detection import synthetic as sy
-from squeal_ros.model.prediction import PREDICTED_COLUMNS
-from squeal_ros.nodes.logic import DETECTION_COLUMNS
 from squeal_ros.nodes.messages import decode_table, encode_table
 from squeal_ros.nodes.qos import EVENTS, LATCHED
+from squeal_ros.wire import DETECTION_COLUMNS, PREDICTED_COLUMNS
 
 START_S = 90.0
 F0 = 1170.4          # predicted fundamental of the metro wheel at 30 km/h in a 150 m curve, Hz

@@ -7,10 +7,9 @@ import numpy as np
 from std_msgs.msg import Bool, Float32MultiArray, Float64, Float64MultiArray
 
 from squeal_ros.detection import synthetic as sy
-from squeal_ros.model.prediction import PREDICTED_COLUMNS
-from squeal_ros.nodes.logic import DETECTION_COLUMNS
 from squeal_ros.nodes.messages import decode_table
 from squeal_ros.nodes.qos import EVENTS, LATCHED
+from squeal_ros.wire import DETECTION_COLUMNS, PREDICTED_COLUMNS
 
 START_S = 90.0
 FS = 48000.0

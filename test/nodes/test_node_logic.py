@@ -5,7 +5,11 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from squeal_ros.nodes.logic import DETECTION_COLUMNS, AudioIntake, InputMonitor, PredictorCore, detection_rows
+from squeal_ros.runtime.detector_core import detection_rows
+from squeal_ros.runtime.intake import AudioIntake
+from squeal_ros.runtime.monitor import InputMonitor
+from squeal_ros.runtime.predictor_core import PredictorCore
+from squeal_ros.wire import DETECTION_COLUMNS
 
 
 def test_input_monitor_age_rate_and_rejects():
@@ -36,7 +40,7 @@ class Counting:
 
 def test_100hz_noisy_input_runs_the_model_once():
     f = Counting()
-    core = PredictorCore(f, speed_tolerance_mps=0.25, radius_tolerance=0.02)
+    core = PredictorCore(f, speed_tolerance_m_s=0.25, radius_tolerance=0.02)
     rng = np.random.default_rng(0)
     for v, r in zip(8.333 + rng.uniform(-0.1, 0.1, 100), 150.0 * (1 + rng.uniform(-0.009, 0.009, 100))):
         rows, _ = core.update(v, r, False)
@@ -47,7 +51,7 @@ def test_100hz_noisy_input_runs_the_model_once():
 
 def test_changes_beyond_tolerance_and_cache():
     f = Counting()
-    core = PredictorCore(f, speed_tolerance_mps=0.25, radius_tolerance=0.02)
+    core = PredictorCore(f, speed_tolerance_m_s=0.25, radius_tolerance=0.02)
     core.update(8.0, 150.0, False)
     assert core.update(8.3, 150.0, False)[1] is True      # 0.3 m/s > 0.25
     assert core.update(8.3, 154.0, False)[1] is True      # curvature change 2.6 % > 2 %
@@ -152,7 +156,7 @@ def test_detection_rows_from_tracks():
 def test_logic_modules_do_not_import_rclpy():
     import subprocess
     import sys
-    code = ('import sys, squeal_ros.nodes, squeal_ros.nodes.logic, squeal_ros.curvature, squeal_ros.lubrication; '
+    code = ('import sys, squeal_ros.nodes, squeal_ros.runtime, squeal_ros.runtime.curvature, squeal_ros.runtime.lubrication; '
             'print("rclpy" in sys.modules)')
     out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == 'False'

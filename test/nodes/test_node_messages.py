@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from std_msgs.msg import Float32MultiArray, MultiArrayDimension
 
-from squeal_ros.model.prediction import PREDICTED_COLUMNS
-from squeal_ros.model.validation import ParameterError
 from squeal_ros.nodes.messages import decode_audio, decode_table, encode_table
+from squeal_ros.validation import ParameterError
+from squeal_ros.wire import PREDICTED_COLUMNS
 
 
 def test_table_layout_and_round_trip():

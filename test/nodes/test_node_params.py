@@ -6,10 +6,10 @@ import pytest
 import yaml
 from rclpy.parameter import Parameter
 
-from squeal_ros.model.validation import ParameterError
 from squeal_ros.nodes import curvature_estimator_node, detector_node, lubricator_sim_node, predictor_node
 from squeal_ros.nodes.base import HARDWARE_ID
 from squeal_ros.nodes.params import Param, check_value, on_set_callback
+from squeal_ros.validation import ParameterError
 
 CONFIG = Path(__file__).resolve().parents[2] / 'config' / 'nodes'
 SPECS = {'predictor': predictor_node.PARAMS, 'detector': detector_node.PARAMS,

@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 from std_msgs.msg import Bool, Float64, Float64MultiArray
 
-from squeal_ros.model.prediction import PREDICTED_COLUMNS, SquealPredictor
+from squeal_ros.model.prediction import SquealPredictor
 from squeal_ros.model.scenario import load_scenario
 from squeal_ros.nodes.messages import decode_table
 from squeal_ros.nodes.qos import LATCHED
+from squeal_ros.wire import PREDICTED_COLUMNS
 
 START_S = 90.0  # imports take long on a loaded 2-core machine
 
@@ -50,7 +51,7 @@ def test_predictor_chain_faults_and_staleness(nodes, ros, probe, spin, metro):
     good = lambda: (speed.publish(Float64(data=8.333)), radius.publish(Float64(data=150.0)))
     assert pump(spin, node, lambda: tones and rows_of(tones[-1]).shape[0] > 0, good, 30.0)
     rows = rows_of(tones[-1])
-    expected = SquealPredictor(metro, receiver='wayside').predict_for(8.333, 150.0).rows(PREDICTED_COLUMNS)
+    expected = SquealPredictor(metro, receiver='wayside').compute(8.333, 150.0).rows(PREDICTED_COLUMNS)
     np.testing.assert_allclose(rows, expected, equal_nan=True)
     # Physics of the columns: L_p = L_W - 10 lg(2 pi r^2) at the 7.5 m wayside position (MODEL_NOTES).
     cols = {c: i for i, c in enumerate(PREDICTED_COLUMNS)}
@@ -101,7 +102,7 @@ def test_predictor_chain_faults_and_staleness(nodes, ros, probe, spin, metro):
     # Friction modifier on the rail: the model switches to the friction-modifier law.
     fm = probe.publisher(Bool, '/friction_modifier/state', LATCHED)
     fm.publish(Bool(data=True))
-    fm_expected = SquealPredictor(metro, receiver='wayside').predict_for(8.333, 150.0, True).rows(PREDICTED_COLUMNS)
+    fm_expected = SquealPredictor(metro, receiver='wayside').compute(8.333, 150.0, True).rows(PREDICTED_COLUMNS)
     assert fm_expected.shape != expected.shape or not np.allclose(fm_expected, expected, equal_nan=True)
     assert pump(spin, node, lambda: probe.values('/predictor').get('friction modifier on') == 'true'
                 and rows_of(tones[-1]).shape == fm_expected.shape, good, 10.0)
@@ -121,7 +122,7 @@ def test_predictor_params_file_remap_and_parameter_service(nodes, ros, probe, sp
     assert spin(node, lambda: '/predictor' in probe.status, START_S), nodes.log(nodes.procs[0][0])
     pub = lambda: speed.publish(Float64(data=10.0))
     assert pump(spin, node, lambda: tones and rows_of(tones[-1]).shape[0] > 0, pub, 30.0)
-    onboard = SquealPredictor(metro, receiver='onboard').predict_for(10.0, 200.0).rows(PREDICTED_COLUMNS)
+    onboard = SquealPredictor(metro, receiver='onboard').compute(10.0, 200.0).rows(PREDICTED_COLUMNS)
     np.testing.assert_allclose(rows_of(tones[-1]), onboard, equal_nan=True)
     v = probe.values('/predictor')
     assert v['receiver distance [m]'] == '0.3' and v['radius source'] == 'parameter'
@@ -136,7 +137,7 @@ def test_predictor_params_file_remap_and_parameter_service(nodes, ros, probe, sp
         assert not res.successful and 'curve_radius_m' in res.reason and reason in res.reason
     fut = client.set_parameters([Parameter('mounting', Parameter.Type.STRING, 'wayside')])
     assert spin(node, fut.done, 20.0) and fut.result().results[0].successful
-    wayside = SquealPredictor(metro, receiver='wayside').predict_for(10.0, 200.0).rows(PREDICTED_COLUMNS)
+    wayside = SquealPredictor(metro, receiver='wayside').compute(10.0, 200.0).rows(PREDICTED_COLUMNS)
     assert pump(spin, node, lambda: np.allclose(rows_of(tones[-1]), wayside, equal_nan=True), pub, 20.0)
     # Same tones, 20 lg(7.5 / 0.3) = 28.0 dB lower at the wayside microphone (hemispherical spreading).
     i = PREDICTED_COLUMNS.index('spl_db')

@@ -20,12 +20,12 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
-from .analysis import AnalysisConfig, analyze_bag, analyze_wav
-from .model.validation import ParameterError
-from .report import compare_with_truth, plot_report, truth_table, write_events, write_result_bag
+from squeal_ros.cli.report import compare_with_truth, plot_report, truth_table, write_events, write_result_bag
+from squeal_ros.runtime.analysis import AnalysisConfig, analyze_bag, analyze_wav
+from squeal_ros.validation import ParameterError
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -20,18 +20,18 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 
-from .analysis import AnalysisConfig, analyze_bag
-from .model.prediction import PREDICTED_COLUMNS
-from .nodes.logic import DETECTION_COLUMNS
-from .nodes.messages import decode_table
-from .report import compare_with_truth, plot_report, truth_table, verdict, write_events, write_result_bag
+from squeal_ros.cli.report import compare_with_truth, plot_report, truth_table, verdict, write_events, write_result_bag
+from squeal_ros.model import presets
+from squeal_ros.nodes.messages import decode_table
+from squeal_ros.runtime.analysis import AnalysisConfig, analyze_bag
+from squeal_ros.wire import DETECTION_COLUMNS, PREDICTED_COLUMNS
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 LIVE_TOPICS = ('/squeal/predicted_tones', '/squeal/detections', '/friction_modifier/request', '/train/speed',
                '/diagnostics')
 PLAYED_TOPICS = ('/mic/audio', '/train/speed', '/track/curve_radius', '/friction_modifier/state')
@@ -56,7 +56,7 @@ def _stop(proc: subprocess.Popen, timeout: float = 10.0) -> int:
 
 def live_summary(live_bag: Path, truth: dict, rate: float) -> tuple[list[dict], int]:
     """Per ground-truth event, what the live nodes published (bag time from the replayed speed)."""
-    from .bags.reader import BagReader
+    from squeal_ros.bags.reader import BagReader
 
     speed, tones, detections, requests = [], [], [], []
     with BagReader(live_bag) as r:
@@ -126,8 +126,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     t_start = time.monotonic()
     print(f'squeal-demo: nodes on ROS_DOMAIN_ID={args.domain_id} (DDS on this machine only)')
     nodes = _start(['squeal_ros.nodes.run_all', '--no-lubricator', '--ros-args', '--params-file',
-                    str(REPO / 'config' / 'nodes' / 'demo_wayside.yaml')], env, out / 'nodes.log')
-    recorder = _start(['squeal_ros.record_cli', '-o', str(live), *LIVE_TOPICS], env, out / 'record.log')
+                    str(presets.config_dir() / 'nodes' / 'demo_wayside.yaml')], env, out / 'nodes.log')
+    recorder = _start(['squeal_ros.cli.record', '-o', str(live), *LIVE_TOPICS], env, out / 'record.log')
     code = 0
     try:
         time.sleep(3.0)  # imports and DDS discovery of the nodes and the recorder
@@ -135,7 +135,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f'squeal-demo: the nodes did not start; see {out / "nodes.log"}', file=sys.stderr)
             return 1
         print(f'squeal-demo: replaying {args.bag.name} at {args.rate:g}x ...')
-        replay = subprocess.run([sys.executable, '-m', 'squeal_ros.replay_cli', str(args.bag), '--rate',
+        replay = subprocess.run([sys.executable, '-m', 'squeal_ros.cli.replay', str(args.bag), '--rate',
                                  str(args.rate), '--topics', *PLAYED_TOPICS, '--delay', '2',
                                  '--wait-for-subscribers'], env=env, cwd=str(REPO), capture_output=True,
                                 text=True, timeout=600)
@@ -146,7 +146,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         _stop(recorder)
         _stop(nodes)
-    from .bags.reader import BagReader
+    from squeal_ros.bags.reader import BagReader
     with BagReader(args.bag) as r:
         import json
         truth = json.loads(r.custom_data.get('squeal_ros.ground_truth', '{}'))

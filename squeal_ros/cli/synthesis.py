@@ -18,18 +18,19 @@ pass-by envelope of a finite train, and background noise. No ROS imports.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 import yaml
 from numpy.typing import NDArray
 
-from .detection import synthetic
-from .model.prediction import Prediction, SquealPredictor
-from .model.scenario import load_scenario
-from .model.validation import ParameterError, check_choice, check_int, check_keys, check_real, join
+from squeal_ros.detection import synthetic
+from squeal_ros.model.prediction import Prediction, SquealPredictor
+from squeal_ros.model.scenario import load_scenario
+from squeal_ros.validation import ParameterError, check_choice, check_int, check_keys, check_real, join
 
 EVENT_KINDS = ('train', 'flanging', 'bell')
 #: Rolling noise at 7.5 m of a train at 10 m/s, dB re 20 uPa (unweighted): metro vehicles at
@@ -137,7 +138,7 @@ def load_site(source: str | Path | Mapping[str, Any]) -> Mapping[str, Any]:
     else:
         path = Path(source)
         if not path.is_file():
-            from .model import presets
+            from squeal_ros.model import presets
             path = presets.find('synth', str(source), 'site')
         with open(path, encoding='utf-8') as fh:
             data = yaml.safe_load(fh)

@@ -1,16 +1,21 @@
-"""Parameter checks shared by every parameter set of the model.
+"""Checks and physical limits shared by the model, the detection library, the runtime and the nodes.
 
 Every bad value raises :class:`ParameterError`, whose message names the field,
 the value and the allowed range, so that a user editing a YAML file sees at
-once what to fix. No ROS imports here.
+once what to fix. Every physical limit that more than one part of the
+package checks is defined here once. Imports nothing of the package, and no ROS.
 """
 from __future__ import annotations
 
 import math
-from typing import Any, Iterable, Mapping
+from collections.abc import Iterable, Mapping
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+
+#: Highest plausible train speed, m/s (540 km/h, above every train in service); above it the input is a fault.
+MAX_SPEED_M_S = 150.0
 
 
 class ParameterError(ValueError):
@@ -141,7 +146,7 @@ def check_real_array(
     allow_inf: bool = False,
     unit: str = '',
 ) -> NDArray[np.float64]:
-    """Array version of :func:`~squeal_ros.model.validation.check_real`.
+    """Array version of :func:`~squeal_ros.validation.check_real`.
 
     Returns ``value`` as a float array (any shape, 0-d for a scalar). The first
     offending element is reported with its index, e.g. ``speed_m_s[3]``.
@@ -180,3 +185,13 @@ def build_rooted(cls: type, kwargs: Mapping[str, Any], root: str, fld: str) -> A
         if fld == root or not exc.field.startswith(root):
             raise
         raise ParameterError(fld + exc.field[len(root):], exc.value, exc.allowed) from None
+
+
+def check_speed(value: Any, field: str = 'speed_m_s') -> float:
+    """Train speed in m/s, finite and in [0, :data:`MAX_SPEED_M_S`]; :class:`ParameterError` otherwise."""
+    return check_real(field, value, 0.0, MAX_SPEED_M_S, unit='m/s')
+
+
+def check_radius(value: Any, field: str = 'radius_m') -> float:
+    """Curve radius in m, > 0, ``inf`` for tangent track; :class:`ParameterError` otherwise."""
+    return check_real(field, value, 0.0, None, lo_open=True, allow_inf=True, unit='m')

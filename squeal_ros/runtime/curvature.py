@@ -17,7 +17,7 @@ Filter and thresholds (all in :class:`CurvatureConfig`):
   threshold below.
   The filter starts from tangent track (kappa_f = 0) and converges in a
   few time constants.
-- Below ``min_speed_mps`` (default 2 m/s) the ratio omega / V is ill
+- Below ``min_speed_m_s`` (default 2 m/s) the ratio omega / V is ill
   conditioned (a small gyro bias becomes a large curvature): the filter state
   is held, the last radius is kept.
 - Tangent track: ``|kappa_f| < 1 / max_radius_m`` (default 3000 m, well
@@ -36,22 +36,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from squeal_ros.model.validation import ParameterError, check_real
+from squeal_ros.validation import ParameterError, check_real, check_speed
 
-__all__ = ['MAX_SPEED_MPS', 'CurvatureConfig', 'CurvatureEstimator', 'check_radius', 'check_speed']
-
-#: Highest plausible train speed, m/s (540 km/h); above it the input is a fault.
-MAX_SPEED_MPS = 150.0
-
-
-def check_speed(value: float, field: str = 'speed_m_s') -> float:
-    """Train speed in m/s, finite and in [0, 150]; :class:`ParameterError` otherwise."""
-    return check_real(field, value, 0.0, MAX_SPEED_MPS, unit='m/s')
-
-
-def check_radius(value: float, field: str = 'radius_m') -> float:
-    """Curve radius in m, > 0, ``inf`` for tangent track; :class:`ParameterError` otherwise."""
-    return check_real(field, value, 0.0, None, lo_open=True, allow_inf=True, unit='m')
+__all__ = ['CurvatureConfig', 'CurvatureEstimator']
 
 
 @dataclass(frozen=True)
@@ -60,21 +47,21 @@ class CurvatureConfig:
 
     Attributes:
         time_constant_s: low-pass time constant on curvature, s.
-        min_speed_mps: below this speed the estimate is held, m/s.
+        min_speed_m_s: below this speed the estimate is held, m/s.
         max_radius_m: radii above this are tangent track (inf), m.
         hysteresis: return to tangent below ``hysteresis / max_radius_m`` (0 < h <= 1).
         max_yaw_rate_rad_s: larger |yaw rate| is rejected as a fault, rad/s.
     """
 
     time_constant_s: float = 1.0
-    min_speed_mps: float = 2.0
+    min_speed_m_s: float = 2.0
     max_radius_m: float = 3000.0
     hysteresis: float = 0.8
     max_yaw_rate_rad_s: float = 1.0
 
     def __post_init__(self) -> None:
         check_real('curvature.time_constant_s', self.time_constant_s, 0.0, 60.0, lo_open=True, unit='s')
-        check_real('curvature.min_speed_mps', self.min_speed_mps, 0.1, 50.0, unit='m/s')
+        check_real('curvature.min_speed_m_s', self.min_speed_m_s, 0.1, 50.0, unit='m/s')
         check_real('curvature.max_radius_m', self.max_radius_m, 10.0, 1.0e6, unit='m')
         check_real('curvature.hysteresis', self.hysteresis, 0.0, 1.0, lo_open=True)
         check_real('curvature.max_yaw_rate_rad_s', self.max_yaw_rate_rad_s, 0.0, 10.0, lo_open=True, unit='rad/s')
@@ -111,13 +98,13 @@ class CurvatureEstimator:
             return None
         return abs(1.0 / self._kappa) if self._in_curve else math.inf
 
-    def update(self, time_s: float, yaw_rate_rad_s: float, speed_mps: float) -> float | None:
+    def update(self, time_s: float, yaw_rate_rad_s: float, speed_m_s: float) -> float | None:
         """Feed one yaw-rate sample with the current speed; return the radius estimate, m.
 
         Args:
             time_s: sample time, s (non-decreasing; an older sample is ignored).
             yaw_rate_rad_s: yaw rate about the vertical (z up), rad/s.
-            speed_mps: train speed, m/s.
+            speed_m_s: train speed, m/s.
 
         Raises:
             ParameterError: NaN/infinite/absurd yaw rate or speed (the state is unchanged).
@@ -126,10 +113,10 @@ class CurvatureEstimator:
         t = check_real('time_s', time_s, unit='s')
         w = check_real('yaw_rate_rad_s', yaw_rate_rad_s, -cfg.max_yaw_rate_rad_s, cfg.max_yaw_rate_rad_s,
                        unit='rad/s')
-        v = check_speed(speed_mps)
+        v = check_speed(speed_m_s)
         if self._t is not None and t <= self._t:
             return self.radius_m
-        if v < cfg.min_speed_mps:
+        if v < cfg.min_speed_m_s:
             # omega / V is ill conditioned at standstill: hold the estimate, keep the time base.
             self._t = t
             return self.radius_m

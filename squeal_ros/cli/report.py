@@ -7,17 +7,23 @@ from __future__ import annotations
 import csv
 import json
 import math
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
-from .analysis import (DETECTIONS_TOPIC, REQUEST_TOPIC, TONES_TOPIC, AnalysisResult, event_json)
-from .model.prediction import PREDICTED_COLUMNS
-from .nodes.logic import DETECTION_COLUMNS
-
-EVENT_CSV_COLUMNS = ('start_s', 'end_s', 'kind', 'frequency_hz', 'level_db', 'prominence_db', 'harmonics_hz',
-                     'matched_frequency_hz', 'frequency_error_hz', 'level_difference_db')
+from squeal_ros.runtime.analysis import AnalysisResult, event_json
+from squeal_ros.wire import (
+    DETECTION_COLUMNS,
+    DETECTIONS_TOPIC,
+    EVENT_KEYS,
+    PREDICTED_COLUMNS,
+    REQUEST_TOPIC,
+    ROW_LABEL,
+    TONES_TOPIC,
+    column_label,
+)
 
 
 def write_events(result: AnalysisResult, outdir: Path) -> tuple[Path, Path]:
@@ -31,11 +37,11 @@ def write_events(result: AnalysisResult, outdir: Path) -> tuple[Path, Path]:
     cs = outdir / 'events.csv'
     with open(cs, 'w', newline='', encoding='utf-8') as fh:
         w = csv.writer(fh)
-        w.writerow(EVENT_CSV_COLUMNS)
+        w.writerow(EVENT_KEYS)
         for e in result.events:
             d = event_json(e)
             w.writerow([_cell(d[c]) if c != 'harmonics_hz' else ' '.join(f'{h:.1f}' for h in d[c])
-                        for c in EVENT_CSV_COLUMNS])
+                        for c in EVENT_KEYS])
     return js, cs
 
 
@@ -49,9 +55,9 @@ def _cell(x: Any) -> str:
 
 def write_result_bag(result: AnalysisResult, path: Path, storage: str = 'mcap') -> Path:
     """The analysis as a bag on the nodes' topics (opens in Foxglove or any rosbag2 tool)."""
-    from .bags import messages
-    from .bags.qos import make_qos
-    from .bags.writer import BagWriter
+    from squeal_ros.bags import messages
+    from squeal_ros.bags.qos import make_qos
+    from squeal_ros.bags.writer import BagWriter
 
     start = result.start_ns
     with BagWriter(path, storage=storage, overwrite=True,
@@ -62,13 +68,13 @@ def write_result_bag(result: AnalysisResult, path: Path, storage: str = 'mcap') 
         items = []
         for t, rows in result.predictions:
             items.append((t, 0, TONES_TOPIC, messages.float64_multi_array(
-                np.asarray(rows).reshape(-1, len(PREDICTED_COLUMNS)), ('tone', ','.join(PREDICTED_COLUMNS)))))
+                np.asarray(rows).reshape(-1, len(PREDICTED_COLUMNS)), (ROW_LABEL, column_label(PREDICTED_COLUMNS)))))
         for t, rows in result.detections:
             items.append((t, 1, DETECTIONS_TOPIC, messages.float64_multi_array(
-                np.asarray(rows).reshape(-1, len(DETECTION_COLUMNS)), ('tone', ','.join(DETECTION_COLUMNS)))))
+                np.asarray(rows).reshape(-1, len(DETECTION_COLUMNS)), (ROW_LABEL, column_label(DETECTION_COLUMNS)))))
         items.append((0.0, 2, REQUEST_TOPIC, messages.boolean(False)))
-        for r in result.requests:
-            items.append((r.time_s, 2, REQUEST_TOPIC, messages.boolean(True)))
+        for c in result.request_changes:   # the latch as the detector node publishes it: requests and releases
+            items.append((c.time_s, 2, REQUEST_TOPIC, messages.boolean(c.requested)))
         items.sort(key=lambda x: (x[0], x[1]))
         for t, _, topic, msg in items:
             bag.write_message(topic, start + int(round(max(t, 0.0) * 1e9)), msg)

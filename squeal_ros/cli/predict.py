@@ -18,16 +18,16 @@ import csv
 import json
 import math
 import sys
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 
-from .model.limit_cycle import power_balance
-from .model.prediction import Prediction, SquealPredictor, friction_modifier_law, predict, what_if
-from .model.scenario import Scenario, load_scenario
-from .model.stability import linearise, loop_gain_from_mobility
-from .model.validation import ParameterError
+from squeal_ros.model.limit_cycle import power_balance
+from squeal_ros.model.prediction import Prediction, SquealPredictor, friction_modifier_law, predict, what_if
+from squeal_ros.model.scenario import Scenario, load_scenario
+from squeal_ros.model.stability import linearise, loop_gain_from_mobility
+from squeal_ros.validation import ParameterError
 
 MOBILITY_COLUMNS = ('wheel', 'rail', 'contact', 'total')
 COMPONENTS = (('nn', 0, 0), ('tt', 1, 1), ('nt', 0, 1))
@@ -88,7 +88,7 @@ def format_table(pred: Prediction) -> str:
     for t in pred.tones:
         mode = t.mode if t.order == 1 else f'{t.mode}x{t.order}'
         lines.append(f'{t.frequency_hz:9.1f} {mode:>9} {_fmt(t.loop_gain, "7.2f"):>7} '
-                     f'{_fmt(t.growth_rate_per_s, "8.1f"):>8} {_fmt(t.slip_velocity_mps, "8.4f"):>8} '
+                     f'{_fmt(t.growth_rate_per_s, "8.1f"):>8} {_fmt(t.slip_velocity_m_s, "8.4f"):>8} '
                      f'{_fmt(t.contact_force_n, "8.1f"):>8} {_fmt(t.lw_db, "6.1f"):>6} {_fmt(t.spl_db, "6.1f"):>6} '
                      f'{_fmt(t.spl_dba, "6.1f"):>6}  ' + ('' if t.harmonic_of is None else f'{t.harmonic_of:.1f} Hz')
                      + ('' if t.limit_cycle in ('stable cycle', 'harmonic of a stable cycle') else f' [{t.limit_cycle}]'))

@@ -20,7 +20,7 @@ from __future__ import annotations
 from collections import deque
 from dataclasses import dataclass
 
-from squeal_ros.model.validation import ParameterError, check_int, check_real
+from squeal_ros.validation import ParameterError, check_int, check_real
 
 __all__ = ['Application', 'Lubricator', 'LubricatorConfig']
 

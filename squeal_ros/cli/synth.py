@@ -23,15 +23,14 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
-
-from .bags import messages
-from .bags.qos import make_qos
-from .bags.writer import BagWriter
-from .model.validation import ParameterError
-from .synthesis import Recording, synthesise
+from squeal_ros.bags import messages
+from squeal_ros.bags.qos import make_qos
+from squeal_ros.bags.writer import BagWriter
+from squeal_ros.cli.synthesis import Recording, synthesise
+from squeal_ros.validation import ParameterError
 
 #: 2026-01-01T00:00:00Z, the default start time of synthetic bags (deterministic files).
 DEFAULT_START_NS = 1_767_225_600_000_000_000

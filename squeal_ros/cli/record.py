@@ -28,11 +28,11 @@ import signal
 import sys
 import threading
 import time
-from typing import Sequence
+from collections.abc import Sequence
 
-from .bags.qos import TopicQos, topic_qos
-from .bags.writer import BagWriter
-from .model.validation import ParameterError, check_real
+from squeal_ros.bags.qos import TopicQos, topic_qos
+from squeal_ros.bags.writer import BagWriter
+from squeal_ros.validation import ParameterError, check_real
 
 #: Subscription history depth: deep enough for bursts of audio frames
 #: between two executor turns.
@@ -74,7 +74,7 @@ class Recorder:
 
     def discover(self) -> None:
         """Subscribe to the wanted topics that have appeared since the last call."""
-        from .bags.convert import from_rclpy_qos, installed_definition, message_class, to_rclpy_qos
+        from squeal_ros.bags.convert import from_rclpy_qos, installed_definition, message_class, to_rclpy_qos
 
         graph = dict(self.node.get_topic_names_and_types())
         for topic in self.wanted:

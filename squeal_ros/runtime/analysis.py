@@ -4,9 +4,9 @@
 ``/mic/audio``, ``/train/speed``, ``/track/curve_radius`` or ``/imu``,
 ``/friction_modifier/state``), :func:`analyze_wav` a WAV file with a fixed
 speed and radius. Both run, in bag-time order, the same library objects the
-nodes wrap: :class:`~squeal_ros.nodes.logic.PredictorCore` around
+nodes wrap: :class:`~squeal_ros.runtime.PredictorCore` around
 :class:`~squeal_ros.model.prediction.SquealPredictor` (coalesced, cached
-predictions), :class:`~squeal_ros.curvature.CurvatureEstimator` for onboard
+predictions), :class:`~squeal_ros.runtime.curvature.CurvatureEstimator` for onboard
 recordings, and :class:`~squeal_ros.detection.detector.Detector`. The result
 keeps what a report needs: events, requests, the predicted and detected
 tables over time, a time-pooled spectrogram and the speed and radius traces.
@@ -23,22 +23,16 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .detection.detector import Detector, DetectorConfig
-from .detection.matching import tones_from_rows
-from .detection.wavio import read_wav
-from .model.prediction import PREDICTED_COLUMNS, SquealPredictor
-from .model.scenario import load_scenario
-from .model.validation import ParameterError, check_choice, check_real
-from .nodes.logic import PredictorCore, detection_rows
+from squeal_ros.detection.detector import DetectorConfig
+from squeal_ros.detection.matching import tones_from_rows
+from squeal_ros.detection.wavio import read_wav
+from squeal_ros.model.prediction import SquealPredictor
+from squeal_ros.model.scenario import load_scenario
+from squeal_ros.runtime.detector_core import CoreStep, DetectorCore
+from squeal_ros.runtime.predictor_core import PredictorCore
+from squeal_ros.validation import MAX_SPEED_M_S, ParameterError, check_choice, check_real, check_speed
+from squeal_ros.wire import AUDIO_TOPIC, FM_STATE_TOPIC, IMU_TOPIC, PREDICTED_COLUMNS, RADIUS_TOPIC, SPEED_TOPIC
 
-AUDIO_TOPIC = '/mic/audio'
-SPEED_TOPIC = '/train/speed'
-RADIUS_TOPIC = '/track/curve_radius'
-IMU_TOPIC = '/imu'
-FM_STATE_TOPIC = '/friction_modifier/state'
-TONES_TOPIC = '/squeal/predicted_tones'
-DETECTIONS_TOPIC = '/squeal/detections'
-REQUEST_TOPIC = '/friction_modifier/request'
 #: Spectrogram of the report: frames pooled (max) over this time, s, on log-spaced frequency bins.
 SPECTROGRAM_POOL_S = 0.25
 SPECTROGRAM_BINS = 240
@@ -68,7 +62,7 @@ class AnalysisConfig:
     def __post_init__(self) -> None:
         check_choice('mounting', self.mounting, ('wayside', 'onboard'))
         if self.speed_m_s is not None:
-            check_real('speed_m_s', self.speed_m_s, 0.0, 150.0, unit='m/s')
+            check_speed(self.speed_m_s)
         if self.radius_m is not None:
             check_real('radius_m', self.radius_m, 0.0, lo_open=True, allow_inf=True, unit='m')
 
@@ -83,6 +77,7 @@ class AnalysisResult:
     level_reference: str
     events: list = field(default_factory=list)
     requests: list = field(default_factory=list)
+    request_changes: list = field(default_factory=list)  # RequestChange on stream time: the latch
     suppressed: list = field(default_factory=list)
     predictions: list = field(default_factory=list)   # (t_s, rows in PREDICTED_COLUMNS)
     detections: list = field(default_factory=list)    # (t_s, rows in DETECTION_COLUMNS)
@@ -106,8 +101,10 @@ class AnalysisResult:
             'duration_s': self.duration_s,
             'events': [event_json(e) for e in self.events],
             'requests': [r.to_dict() for r in self.requests],
-            'suppressed_requests': [_jsonable(s.to_dict()) for s in self.suppressed],
-            'input_problems': [{'time_s': t, 'kind': k, 'message': m} for t, k, m in self.block_issues][:1000],
+            'request_changes': [{'time_s': c.time_s, 'requested': c.requested, 'reason': c.reason}
+                                for c in self.request_changes],
+            'suppressed': [_jsonable(s.to_dict()) for s in self.suppressed],
+            'input_issues': [{'start_s': t, 'kind': k, 'message': m} for t, k, m in self.block_issues][:1000],
             'bag_problems': list(self.problems),
         }
 
@@ -125,13 +122,8 @@ def _jsonable(x: Any) -> Any:
 
 
 def event_json(e: Any) -> dict[str, Any]:
-    """An event in the ``squeal-detect`` JSON form."""
-    return _jsonable({
-        'start_s': e.start_s, 'end_s': e.end_s, 'kind': e.kind, 'frequency_hz': e.frequency_hz,
-        'level_db': e.level_db, 'prominence_db': e.prominence_db, 'harmonics_hz': list(e.harmonics_hz),
-        'matched_frequency_hz': e.matched_frequency_hz, 'matched_label': e.matched_label,
-        'frequency_error_hz': e.frequency_error_hz, 'level_difference_db': e.level_difference_db,
-    })
+    """An event in the JSON form of squeal-detect (the keys of :data:`~squeal_ros.wire.EVENT_KEYS`)."""
+    return dict(e.to_dict())
 
 
 class ReportSpectrogram:
@@ -189,11 +181,11 @@ class _Pipeline:
         scenario = load_scenario(cfg.scenario)
         receiver = 'wayside' if cfg.mounting == 'wayside' else 'onboard'
         predictor = SquealPredictor(scenario, receiver=receiver)
-        self.core = PredictorCore(lambda v, r, fm: predictor.predict_for(v, r, fm).rows())
+        self.core = PredictorCore(lambda v, r, fm: predictor.compute(v, r, fm).rows())
         base = cfg.detector or DetectorConfig()
-        self.detector = Detector(replace(base, sample_rate_hz=sample_rate_hz,
-                                         sensitivity_pa_per_unit=cfg.sensitivity_pa_per_unit,
-                                         matching=replace(base.matching, mounting=cfg.mounting)))
+        self.detector = DetectorCore(replace(base, sample_rate_hz=sample_rate_hz,
+                                             sensitivity_pa_per_unit=cfg.sensitivity_pa_per_unit,
+                                             matching=replace(base.matching, mounting=cfg.mounting)))
         self.cfg = cfg
         self.speed = cfg.speed_m_s if cfg.speed_m_s is not None else 0.0
         self.radius = cfg.radius_m if cfg.radius_m is not None else math.inf
@@ -216,11 +208,11 @@ class _Pipeline:
     def operating_point(self, t_s: float, speed: float | None = None, radius: float | None = None,
                         fm: bool | None = None) -> None:
         if speed is not None and self.cfg.speed_m_s is None:
-            if math.isfinite(speed) and 0.0 <= speed <= 150.0:
+            if math.isfinite(speed) and 0.0 <= speed <= MAX_SPEED_M_S:
                 self.speed = speed
                 self.result.speed.append((t_s, speed))
             else:
-                self.result.problems.append(f'{t_s:.2f} s: speed {speed!r} m/s rejected (allowed [0, 150])')
+                self.result.problems.append(f'{t_s:.2f} s: speed {speed!r} m/s rejected (allowed [0, {MAX_SPEED_M_S:g}])')
         if radius is not None and self.cfg.radius_m is None:
             if radius > 0 and not math.isnan(radius):
                 self.radius = radius
@@ -233,26 +225,26 @@ class _Pipeline:
         self._predict(t_s)
 
     def audio(self, t_s: float, samples: NDArray) -> None:
-        u = self.detector.push(samples)
+        step = self.detector.push(samples, t_s)
+        u = step.update
         res = self.result
         if u.report is not None and u.report.issues:
             res.block_issues += [(t_s, i.kind.value, i.message) for i in u.report.issues]
-        res.events += u.events
-        res.requests += u.requests
-        res.suppressed += u.suppressed
-        if u.frames:
-            last = u.frames[-1]
-            rows = detection_rows(u.open_tracks, last, last.time_s, last.time_s)
-            if rows.size or (res.detections and res.detections[-1][1].size):
-                res.detections.append((last.time_s, rows))
+        self._collect(step)
+        if step.rows is not None and (step.rows.size or (res.detections and res.detections[-1][1].size)):
+            res.detections.append((u.frames[-1].time_s, step.rows))
         self.report_spectrogram.push(samples * self.cfg.sensitivity_pa_per_unit)
 
-    def finish(self, duration_s: float) -> AnalysisResult:
-        u = self.detector.finish()
+    def _collect(self, step: CoreStep) -> None:
         res = self.result
-        res.events += u.events
-        res.requests += u.requests
-        res.suppressed += u.suppressed
+        res.events += step.events
+        res.requests += step.requests
+        res.suppressed += step.suppressed
+        res.request_changes += step.changes
+
+    def finish(self, duration_s: float) -> AnalysisResult:
+        self._collect(self.detector.finish(duration_s))
+        res = self.result
         res.events.sort(key=lambda e: e.start_s)
         res.duration_s = duration_s
         sg = self.report_spectrogram
@@ -282,7 +274,7 @@ def _bag_sample_rate(reader, cfg: AnalysisConfig) -> float:
 
 def analyze_bag(path: str | Path, cfg: AnalysisConfig | None = None) -> AnalysisResult:
     """Run the predictor and detector over a bag; see the module docstring."""
-    from .bags.reader import BagReader
+    from squeal_ros.bags.reader import BagReader
 
     cfg = cfg or AnalysisConfig()
     with BagReader(path) as reader:
@@ -308,7 +300,7 @@ def analyze_bag(path: str | Path, cfg: AnalysisConfig | None = None) -> Analysis
                 pipe.result.truth = json.loads(truth)
             except ValueError:
                 pipe.result.problems.append('ground truth is not valid JSON')
-        from .curvature import CurvatureEstimator
+        from squeal_ros.runtime.curvature import CurvatureEstimator
         curv = CurvatureEstimator()
         wanted = [t for t in (AUDIO_TOPIC, SPEED_TOPIC, RADIUS_TOPIC, IMU_TOPIC, FM_STATE_TOPIC) if t in topics]
         t0 = reader.start_ns

@@ -18,20 +18,21 @@ import argparse
 import json
 import math
 import sys
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
-from .acoustics import P_REF_PA
-from .detection.decision import DecisionConfig
-from .detection.detector import Detector, DetectorConfig, FrameResult
-from .detection.flanging import FlangingConfig
-from .detection.matching import MOUNTINGS, MatchingConfig, PredictedTone, load_predicted_tones
-from .detection.tonal import TonalConfig
-from .detection.tracking import Event
-from .detection.wavio import read_wav
-from .model.validation import ParameterError, check_real
+from squeal_ros.acoustics import P_REF_PA
+from squeal_ros.detection.decision import DecisionConfig
+from squeal_ros.detection.detector import Detector, DetectorConfig, FrameResult
+from squeal_ros.detection.flanging import FlangingConfig
+from squeal_ros.detection.matching import MOUNTINGS, MatchingConfig, PredictedTone, load_predicted_tones
+from squeal_ros.detection.tonal import TonalConfig
+from squeal_ros.detection.tracking import Event
+from squeal_ros.detection.wavio import read_wav
+from squeal_ros.validation import ParameterError, check_real
 
 #: Level references written to the JSON.
 CALIBRATED = 'dB re 20 uPa'
@@ -173,7 +174,7 @@ def plot(result: dict[str, Any], path: Path) -> None:
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
 
-    from .detection.spectrum import StreamingSpectrum
+    from squeal_ros.detection.spectrum import StreamingSpectrum
 
     cfg: DetectorConfig = result['_config']
     sp = StreamingSpectrum(cfg.spectrum_config(result['sample_rate_hz']))

@@ -36,13 +36,13 @@ import signal
 import sys
 import threading
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
-from .bags.reader import BagError, BagReader
-from .bags.timing import NS_PER_S, PlaybackClock, Window, play_window
-from .bags.qos import topic_qos
-from .model.validation import ParameterError, check_real
+from squeal_ros.bags.qos import topic_qos
+from squeal_ros.bags.reader import BagError, BagReader
+from squeal_ros.bags.timing import NS_PER_S, PlaybackClock, Window, play_window
+from squeal_ros.validation import ParameterError, check_real
 
 #: Default /clock publication rate, Hz (``ros2 bag play --clock`` default).
 CLOCK_HZ = 40.0
@@ -103,7 +103,7 @@ class Player:
                  clock_hz: float | None, log=sys.stderr) -> None:
         from rclpy.qos import QoSProfile
 
-        from .bags.convert import message_class, to_rclpy_qos
+        from squeal_ros.bags.convert import message_class, to_rclpy_qos
 
         self.bag = bag
         self.rate = rate

@@ -1,0 +1,1 @@
+"""The command-line tools of squeal_ros (console-script names in setup.py)."""

@@ -1,0 +1,65 @@
+"""The wire formats of squeal_ros: topic names, table layouts and the event record.
+
+One home for every name and column that crosses a process boundary (a topic,
+a bag, a JSON or CSV file), so that the nodes, the offline analysis, the
+result bag and the command-line tools cannot drift apart. Imports nothing
+of the package: the model, the detection library, the runtime cores and the
+nodes all read it.
+
+Tables (``/squeal/predicted_tones``, ``/squeal/detections``) are
+``std_msgs/Float64MultiArray`` with a 2-D row-major layout: ``dim[0]``
+labelled :data:`ROW_LABEL` (size n rows), ``dim[1]`` labelled with the
+comma-joined column names (size m), ``data_offset`` 0, NaN where a value
+does not apply. Zero rows when nothing is predicted or detected.
+"""
+from __future__ import annotations
+
+__all__ = [
+    'AUDIO_TOPIC', 'DETECTIONS_TOPIC', 'DETECTION_COLUMNS', 'EVENT_KEYS', 'FM_APPLY_SERVICE', 'FM_STATE_TOPIC',
+    'IMU_TOPIC', 'PREDICTED_COLUMNS', 'RADIUS_TOPIC', 'REQUEST_TOPIC', 'ROW_LABEL', 'SPEED_TOPIC', 'TONES_TOPIC',
+    'column_label',
+]
+
+# --- topics and services ---------------------------------------------------------------------
+#: Microphone audio, std_msgs/Float32MultiArray, one mono block per message.
+AUDIO_TOPIC = '/mic/audio'
+#: Train speed, std_msgs/Float64, m/s.
+SPEED_TOPIC = '/train/speed'
+#: Curve radius, std_msgs/Float64, m (+inf: tangent track).
+RADIUS_TOPIC = '/track/curve_radius'
+#: Onboard yaw rate for the curvature estimator, sensor_msgs/Imu.
+IMU_TOPIC = '/imu'
+#: Friction modifier on the rail, std_msgs/Bool.
+FM_STATE_TOPIC = '/friction_modifier/state'
+#: Predicted squeal tones, std_msgs/Float64MultiArray table (:data:`PREDICTED_COLUMNS`).
+TONES_TOPIC = '/squeal/predicted_tones'
+#: Detected tones, std_msgs/Float64MultiArray table (:data:`DETECTION_COLUMNS`).
+DETECTIONS_TOPIC = '/squeal/detections'
+#: Friction-modifier request, std_msgs/Bool: True while requested, False on release or withdrawal.
+REQUEST_TOPIC = '/friction_modifier/request'
+#: Service a lubrication controller offers, std_srvs/Trigger.
+FM_APPLY_SERVICE = '/friction_modifier/apply'
+
+# --- tables ------------------------------------------------------------------------------------
+#: Label of the row dimension of the tables.
+ROW_LABEL = 'tone'
+#: Columns of /squeal/predicted_tones: Hz, dB re 20 uPa, dB(A) re 20 uPa, dB re 1 pW, m/s, -, Hz
+#: (NaN for a fundamental).
+PREDICTED_COLUMNS = ('frequency_hz', 'spl_db', 'spl_dba', 'lw_db', 'slip_velocity_m_s', 'loop_gain',
+                     'harmonic_of_hz')
+#: Columns of /squeal/detections: Hz, dB re 20 uPa (dBFS uncalibrated), dB, Hz or NaN, s on the node clock.
+DETECTION_COLUMNS = ('frequency_hz', 'level_db', 'prominence_db', 'matched_frequency_hz', 'start_time_s')
+
+
+def column_label(columns: tuple[str, ...]) -> str:
+    """The ``dim[1]`` label of a table with these columns."""
+    return ','.join(columns)
+
+
+# --- events ------------------------------------------------------------------------------------
+#: Keys of one event in the JSON of squeal-detect and squeal-analyze and in the CSV, in this order:
+#: s, s, 'squeal' or 'flanging', Hz, dB, dB, [Hz], Hz or null, label or null, harmonic number or null,
+#: Hz or null, dB or null, s, Hz, Hz, frames.
+EVENT_KEYS = ('start_s', 'end_s', 'kind', 'frequency_hz', 'level_db', 'prominence_db', 'harmonics_hz',
+              'matched_frequency_hz', 'matched_label', 'matched_harmonic', 'frequency_error_hz',
+              'level_difference_db', 'duration_s', 'frequency_min_hz', 'frequency_max_hz', 'n_frames')
