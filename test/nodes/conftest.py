@@ -23,7 +23,8 @@ os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 REPO = Path(__file__).resolve().parents[2]
 _COUNTER = itertools.count()
 # 200-229: clear of the 150+ of the bag tests; Fast DDS allows domain ids up to 232.
-_BASE = 200 + (os.getpid() % 3) * 10
+# SQUEAL_TEST_DOMAIN_BASE lets two suites run side by side on one machine without sharing a domain.
+_BASE = int(os.environ.get('SQUEAL_TEST_DOMAIN_BASE', 200 + (os.getpid() % 3) * 10))
 
 
 def _next_domain() -> int:
