@@ -1,4 +1,4 @@
-"""Benchmark of squeal-analyze (issue 6): one hour of 48 kHz audio on one core, target <= 30 s.
+"""Benchmark of squeal-analyze: one hour of 48 kHz audio on one core, target <= 30 s.
 
 Writes a one-hour 16-bit WAV (a 60 s synthetic scene of squeal pass-bys, rolling noise and a bell,
 repeated), runs the offline analysis (predictor, detector, report spectrogram) on it, and prints the

@@ -3,7 +3,7 @@ matching, decision) on 48 kHz mono, pinned to one core.
 
 Prints:
 - real-time factor (audio seconds per processing second) for 1 s and 100 ms blocks (goal >= 500x
-  for the throughput case, issue 4);
+  for the throughput case);
 - processing time per 100 ms block, median and p99 (goal <= 5 ms);
 - a detection-performance table: probability of detection of a 2 s tone in rolling noise against
   the SNR (tone power over the noise power in the critical band around the tone, ECMA-74 D.8) and

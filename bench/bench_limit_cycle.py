@@ -1,4 +1,4 @@
-"""Benchmark of the mono-harmonic limit cycles (issue 3, section 4).
+"""Benchmark of the mono-harmonic limit cycles .
 
 Prints:
 1. the full prediction per operating point for a 40-mode wheel on a Timoshenko
@@ -7,7 +7,7 @@ Prints:
    (target <= 50 ms), with the time of each part;
 2. the single-mode case of the review's Table 1 (156 kg mode at 1003 Hz on its
    creep curve, N = 42 kN, V = 10 m/s, creepage 0.005) at zeta = 0.6 zeta_lim
-   (MODEL_NOTES check 2): the mono-harmonic amplitude
+   (doc/model.md check 2): the mono-harmonic amplitude
    against the time-domain solver run from a small perturbation to its
    stationary cycle, both times and the ratio (targets: within 5 %, >= 1000x).
 
@@ -116,7 +116,7 @@ def main() -> int:
     print(f'   {len(res.unstable)} unstable crossings, {n_ok} cycles, A = {amps.min():.3f}..{amps.max():.3f} m/s, '
           f'L_W of the fundamentals {lw[::5].min():.0f}..{lw[::5].max():.0f} dB re 1 pW')
 
-    # 2. Single mode: mono-harmonic against the time domain (MODEL_NOTES check 2).
+    # 2. Single mode: mono-harmonic against the time domain (doc/model.md check 2).
     law1 = ReviewCreepCurve()
     op1 = OperatingPoint(10.0, 0.005, 42e3)
     m, f0 = 156.0, 1003.0

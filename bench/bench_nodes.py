@@ -1,4 +1,4 @@
-"""Benchmarks of the ROS 2 nodes over real DDS between processes (issue 5, section 5).
+"""Benchmarks of the ROS 2 nodes over real DDS between processes .
 
 1. End-to-end latency from the publication of an audio block to the
    friction-modifier request it causes, 100 ms blocks at 48 kHz: a tone

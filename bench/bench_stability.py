@@ -1,4 +1,4 @@
-"""Benchmark of the Nyquist stability analysis (issue 2, section 4).
+"""Benchmark of the Nyquist stability analysis .
 
 Prints:
 1. time per operating point for a 40-mode wheel on a Timoshenko rail (target <= 20 ms);

@@ -1,6 +1,6 @@
 """The sample bags in bags/: regenerated identically, and their ground truth recovered offline.
 
-Issue 6: every squeal train found, no request for the friction-modified train, the bell and the
+Every squeal train found, no request for the friction-modified train, the bell and the
 flanging never matched; the bags together at most 15 MB.
 """
 import json

@@ -1,6 +1,6 @@
 # Embedded rail (rail glued in a slab groove by a continuous elastomer filling): a
 # softer and much more damped continuous support than discrete pads, for the
-# mitigation what-if of issue 3 (the control-measures paper reports 2-3 dB less curve
+# mitigation what-if of the predictor (the control-measures paper reports 2-3 dB less curve
 # squeal on embedded track). Illustrative values, not a product data sheet:
 # - elastomer ("pad") per metre: 100 MN/m^2 vertical, i.e. 60 MN/m per 0.6 m, about a
 #   sixth of the medium pad; 80 MN/m^2 lateral because the filling also bears on the

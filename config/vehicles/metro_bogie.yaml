@@ -3,7 +3,7 @@
 #
 # axle_load_n: 2 x 51 kN, the wheel normal load N = 51 kN of Chiello 2022 sec. 3.1.
 # wheel_radius_m: the 86 cm monobloc wheel of Chiello 2022 sec. 3.1.
-# bogie_wheelbase_m: 2.3 m, a typical metro bogie (issue 3); not in the paper.
+# bogie_wheelbase_m: 2.3 m, a typical metro bogie; not in the paper.
 # curving_factor: 1.0, the mid-chord position of a rigid bogie (lower bound;
 #   alpha = (wheelbase/2) / R, see squeal_ros/model/curving.py). It gives
 #   11.5 mrad at R = 100 m and Chiello's 11 mrad at R = 105 m; the paper does

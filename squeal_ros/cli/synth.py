@@ -25,6 +25,7 @@ import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from squeal_ros.bags import messages
 from squeal_ros.bags.qos import make_qos
@@ -55,7 +56,7 @@ def write_recording(rec: Recording, path: Path, storage: str = 'mcap', start_ns:
                           qos=[make_qos(transient_local=True, depth=1)])
         else:
             bag.add_topic('/imu', 'sensor_msgs/msg/Imu')
-        items: list[tuple[int, int, str, object]] = []  # (time, order, topic, message) merged in time order
+        items: list[tuple[int, int, str, Any]] = []  # (time, order, topic, message) merged in time order
         for k in range(rec.audio_pa.size // block):
             # Stamp at the end of the block: a microphone driver publishes a block once it is complete.
             t_ns = start_ns + int(round((k + 1) * block / rec.sample_rate_hz * 1e9))

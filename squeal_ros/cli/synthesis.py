@@ -24,10 +24,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 from numpy.typing import NDArray
 
 from squeal_ros.detection import synthetic
+from squeal_ros.model import presets
 from squeal_ros.model.prediction import Prediction, SquealPredictor
 from squeal_ros.model.scenario import load_scenario
 from squeal_ros.validation import ParameterError, check_choice, check_int, check_keys, check_real, join
@@ -138,10 +138,8 @@ def load_site(source: str | Path | Mapping[str, Any]) -> Mapping[str, Any]:
     else:
         path = Path(source)
         if not path.is_file():
-            from squeal_ros.model import presets
             path = presets.find('synth', str(source), 'site')
-        with open(path, encoding='utf-8') as fh:
-            data = yaml.safe_load(fh)
+        data = presets.read_yaml(path, 'site')
     check_keys('site', data, _SITE_REQUIRED, _SITE_OPTIONAL)
     check_choice('site.mounting', data['mounting'], ('wayside', 'onboard'))
     check_real('site.duration_s', data['duration_s'], 1.0, 3600.0, unit='s')

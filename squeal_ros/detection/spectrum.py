@@ -32,6 +32,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -49,7 +50,7 @@ from squeal_ros.validation import ParameterError, check_choice, check_int, check
 #: Windows accepted by :class:`SpectrumConfig` (scipy.signal.get_window names).
 WINDOWS = ('hann', 'hamming', 'blackman', 'blackmanharris', 'flattop')
 
-#: Sample-rate range of the detector input, Hz (issue 4).
+#: Sample-rate range of the detector input, Hz (telephone-band recorders to 96 kHz sound level meters).
 SAMPLE_RATE_RANGE_HZ = (8000.0, 96000.0)
 
 # Frames transformed per rfft call: bounds the temporary memory for huge
@@ -279,7 +280,7 @@ class StreamingSpectrum:
         self.hop = config.hop_samples
         self.bin_spacing_hz = df = fs / n
         self.frame_duration_s = n / fs
-        self._dtype = np.float32 if config.precision == 'single' else np.float64
+        self._dtype: type[np.floating[Any]] = np.float32 if config.precision == 'single' else np.float64
         window = get_window(config.window, n, fftbins=True)
         sum_w2 = float(np.sum(window**2))
         self.window_enbw_bins = float(n * sum_w2 / np.sum(window) ** 2)
@@ -314,7 +315,7 @@ class StreamingSpectrum:
         self._bands = _BandSummer(np.append(lo[ok], hi[ok][-1]), df)
         with np.errstate(under='ignore'):
             a_lin = 10.0 ** (a_weighting_db(f_all) / 10.0)  # 0 at 0 Hz
-        self._a_w = a_lin.astype(self._dtype)
+        self._a_w: NDArray[Any] = a_lin.astype(self._dtype)
         self._chunk = max(1, _MAX_CHUNK_SAMPLES // n)
         self._base_size = 2 * n + self.hop
         self._buf = np.zeros(self._base_size, dtype=self._dtype)

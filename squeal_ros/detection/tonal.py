@@ -187,7 +187,7 @@ class TonalConfig:
     """Tonal detection rules (all levels dB re 20 uPa, or dBFS for uncalibrated input).
 
     Attributes:
-        f_min_hz, f_max_hz: search band of tone peaks, Hz (issue 4: 400 Hz-10 kHz).
+        f_min_hz, f_max_hz: search band of tone peaks, Hz (the squeal band, 400 Hz-10 kHz).
         use_tnr: apply the ECMA-418-1 tone-to-noise-ratio rule.
         tnr_margin_db: added to the ECMA-418-1 criterion (positive: stricter).
         use_third_octave: apply the ISO 1996-2 Annex K one-third-octave rule.

@@ -16,7 +16,7 @@ section 2.2; De Beer et al. 2003, section 3; Thompson 2009, ch. 5):
 - the rotation of vertical/lateral mobilities into the contact's
   normal/tangential frame (:func:`rotate_mobility`).
 
-Frame convention (MODEL_NOTES, "Conventions"). e_v is the vertical axis,
+Frame convention (doc/model.md, "Frames and signs"). e_v is the vertical axis,
 compressive positive (pointing from the wheel into the rail), e_l the lateral
 axis, positive in the direction in which the wheel slides over the rail. The
 contact angle g is the inclination of the contact plane: 0 on the tread, large

@@ -35,7 +35,7 @@ Formulas (all quasi-static, steady curving, SI units):
   R = 105 m (11.5 mrad at 100 m). Chiello does not give the radius, so this
   is a consistency check, not a fit.
 
-* Lateral creepage of the leading inner wheel: s0 = alpha (MODEL_NOTES
+* Lateral creepage of the leading inner wheel: s0 = alpha (doc/model.md
   convention; De Beer 2003 sec. 2 uses tan(alpha), which differs by
   alpha^3/3, 4e-7 at 11 mrad).
 
@@ -89,7 +89,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from squeal_ros.model.presets import load_source, merge_preset
+from squeal_ros.model.presets import load_source, resolve_preset
 from squeal_ros.validation import ParameterError, build_rooted, check_keys, check_real, check_real_array
 
 #: Standard gravity, m/s^2.
@@ -106,7 +106,7 @@ SOURCES = (
     'angle of attack: rigid-bogie kinematics, alpha = curving_factor * (wheelbase/2) / R '
     '(mid-chord position for curving_factor = 1; review Thompson et al. 2018 sec. 2.1 for the mechanism; '
     'Chiello et al. 2022 sec. 3.1: 11 mrad for a metro wheel)',
-    'lateral creepage: s0 = alpha (MODEL_NOTES; De Beer et al. 2003 sec. 2)',
+    'lateral creepage: s0 = alpha (doc/model.md; De Beer et al. 2003 sec. 2)',
     'wheelset shift: min(r0 l0 / (lambda R), flangeway clearance) (Redtenbacher pure-rolling formula)',
     'longitudinal creepage: xi = l0/R - lambda y / r0',
     'cant deficiency and uncompensated acceleration: EN 13803, I = s V^2/(g R) - D, a_q = g I / s',
@@ -211,7 +211,7 @@ class CurvingPoint:
         speed_m_s: vehicle speed V, m/s.
         angle_of_attack_rad: alpha of the leading axle, rad (> 0: the leading
             axle points towards the outer rail).
-        lateral_creepage: s0 = alpha, dimensionless (MODEL_NOTES sign).
+        lateral_creepage: s0 = alpha, dimensionless (doc/model.md sign).
         longitudinal_creepage: xi of the leading inner wheel, dimensionless,
             informative (module docstring).
         wheelset_shift_m: lateral shift y of the leading wheelset towards the
@@ -354,7 +354,7 @@ def vehicle_from_dict(data: Any, fld: str = 'vehicle') -> Vehicle:
     A mapping ``{preset: NAME}`` loads ``config/vehicles/NAME.yaml``; other
     keys given with it override the preset's values.
     """
-    data = merge_preset(data, 'vehicles', fld)
+    data = resolve_preset(data, 'vehicles', fld)
     check_keys(fld, data, _VEHICLE_REQUIRED, _VEHICLE_OPTIONAL)
     kwargs = {k: data[k] for k in _VEHICLE_REQUIRED}
     kwargs['source'] = str(data.get('source', ''))

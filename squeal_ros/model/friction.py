@@ -2,7 +2,7 @@
 
 Every law gives the ratio of lateral creep force to normal load (the
 "adhesion" or friction coefficient), signed like the creepage, and its two
-partial derivatives used by the Nyquist loop gain (MODEL_NOTES, "Linear
+partial derivatives used by the Nyquist loop gain (doc/model.md, "Linear
 stability"; De Beer et al. 2003 eqs 4-5; Chiello et al. 2022 eq. 2):
 
     mu_s = d mu / d s   (fixed load and speed),
@@ -57,7 +57,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import MISSING, dataclass, fields
-from typing import Any, ClassVar, NamedTuple
+from typing import TYPE_CHECKING, Any, ClassVar, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -101,7 +101,7 @@ _REF_LOAD = _Param(0.0, None, lo_open=True, unit='N', nullable=True)
 _EXPONENT = _Param(0.0, 1.0)
 
 
-def _check_params(cls: type, values: Mapping[str, Any], field: str) -> dict[str, Any]:
+def _check_params(cls: type[_Law], values: Mapping[str, Any], field: str) -> dict[str, Any]:
     """Check every parameter of ``cls`` against its ``_SPEC``; return the cleaned values."""
     out: dict[str, Any] = {}
     for name, spec in cls._SPEC.items():
@@ -205,6 +205,12 @@ class _Law:
 
     _SPEC: ClassVar[dict[str, _Param]] = {}
     name: ClassVar[str] = ''
+    if TYPE_CHECKING:   # every law is a dataclass with (at least) these fields
+        __dataclass_fields__: ClassVar[dict[str, Any]]
+        mu_static: float
+        creep_stiffness_n: float | None
+        reference_load_n: float | None
+        load_exponent: float
 
     def __post_init__(self) -> None:
         _check_params(type(self), {f.name: getattr(self, f.name) for f in fields(self)}, 'friction')
@@ -243,7 +249,7 @@ class ConstantFriction(_Law):
 
     dmu_ds = dmu_dn = 0 everywhere (the jump is not a slope). With this law
     only the normal/tangential coupling term of the loop gain remains
-    (MODEL_NOTES check 7; the mode-coupling cases of the Thompson review,
+    (doc/model.md check 7; the mode-coupling cases of the Thompson review,
     section 2.4).
 
     Attributes:
@@ -292,7 +298,7 @@ class ShenHedrickElkins(_Law):
         s' = s G a b C22 / (mu0 F0),
 
     written here odd in s (the paper's leading minus sign only orients the
-    force against the wheel's sliding; here mu has the sign of s, MODEL_NOTES),
+    force against the wheel's sliding; here mu has the sign of s, doc/model.md),
     with creep_stiffness_n = G a b C22 at reference_load_n scaled as
     (N / N_ref)^load_exponent. The velocity factor ``weakening``:
 
@@ -620,7 +626,7 @@ def fingberg_static_friction(
 FrictionLaw = ConstantFriction | ShenHedrickElkins | Fingberg | StaticDynamic | PolachCurve | FrictionModifier
 
 #: YAML ``law`` names and their classes.
-FRICTION_LAWS: dict[str, type] = {
+FRICTION_LAWS: dict[str, type[_Law]] = {
     cls.name: cls
     for cls in (ShenHedrickElkins, Fingberg, StaticDynamic, PolachCurve, ConstantFriction,
                 FrictionModifier, ReviewCreepCurve)
@@ -649,5 +655,6 @@ def friction_from_dict(data: Any, field: str = 'friction') -> FrictionLaw:
         # an exponential falling part is meaningless without its two parameters
         check_keys(field, data, ['law', 'weakening', 'lambda_ratio', 'kappa_s_per_m'], list(cls._SPEC))
     values = {key: data.get(key, defaults[key]) for key in cls._SPEC}
-    return cls(**_check_params(cls, values, field))
+    law: Any = cls(**_check_params(cls, values, field))   # one of the FrictionLaw members by construction
+    return law
 

@@ -1,6 +1,6 @@
 """Mono-harmonic limit cycles of the squealing contact and their harmonics.
 
-Chiello et al. 2022 (sections 2.4-2.6) and MODEL_NOTES ("Mono-harmonic limit
+Chiello et al. 2022 (sections 2.4-2.6) and doc/model.md ("Mono-harmonic limit
 cycle"). At an unstable pulsation omega of the Nyquist analysis the sliding
 velocity is assumed to be one harmonic,
 
@@ -28,7 +28,7 @@ the power flowing into them is -<f . dv>; the friction force's share of it
 is W_inj. Linearising F about (alpha, N) gives
 W_inj - W_dis = (A^2 / 2) Re((H - 1) / Y_eq), H the Nyquist loop gain
 (:mod:`.stability`), so at a crossing (Im H = 0) and small A the sign of
-W_inj - W_dis is the sign of Re H - 1 (MODEL_NOTES check 4; Chiello
+W_inj - W_dis is the sign of Re H - 1 (doc/model.md check 4; Chiello
 section 2.4: passivity gives Re(1 / Y_eq) > 0).
 
 The cycle amplitude is a stable root of W_inj(A) = W_dis(A) (Chiello
@@ -43,7 +43,7 @@ of one period. The period integral is the trapezoid rule on ``n_time``
 equally spaced samples (an FFT): spectrally accurate for smooth laws (64
 samples give A to 1e-6 on the metro case), second order across the kinks of
 contact loss, sliding reversal or a piecewise law (raise ``n_time`` there).
-Against the time-domain reference (:mod:`.time_domain`, MODEL_NOTES check 2)
+Against the time-domain reference (:mod:`.time_domain`, doc/model.md check 2)
 A agrees within 0.1-3.5 % for zeta <= 0.6 zeta_lim on the review's creep
 curve, a SHE law and the two-disk rig's Polach curve.
 
@@ -482,7 +482,7 @@ def _describe(system: ContactSystem, friction, op: OperatingPoint, loop: _Loop, 
     f_t = -amp / loop.y_eq
     f_n = loop.normal_per_slip * amp
     q_dot, v_w = _forced_response(system, omega, f_t, f_n)
-    harm_iter = iter(_harmonics(system, omega[found], spectrum[found], [modes[i] for i in np.nonzero(found)[0]]))
+    harm_iter = iter(_harmonics(system, omega[found], spectrum[found], [modes[int(i)] for i in np.nonzero(found)[0]]))
     fn = np.maximum(cyc.normal_raw, 0.0)
     w_dis = 0.5 * amp**2 * loop.conductance
     w_inj = -0.5 * amp * spectrum[:, 1].real

@@ -1,6 +1,6 @@
 """Relative mobility of wheel, rail and contact springs at the contact.
 
-MODEL_NOTES, "Conventions": in the contact's (normal, tangential) frame
+doc/model.md, "Frames and signs": in the contact's (normal, tangential) frame
 
     Y = Y_W + Y_R + Y_C,   Y_C = i omega diag(1/k_H, 1/k_M),
 
@@ -72,7 +72,7 @@ def closed_contact(ynn: NDArray, ynt: NDArray, ytt: NDArray) -> tuple[NDArray, N
     """(Y_eq, Y_nt / Y_nn) of the contact kept closed (dv_n = 0), from the total mobilities.
 
     Y_eq = Y_tt - Y_tn Y_nt / Y_nn (Y_tn = Y_nt) is the tangential mobility seen by the
-    friction force: dv_t = -Y_eq f_t (MODEL_NOTES; Chiello 2022 eq. 3).
+    friction force: dv_t = -Y_eq f_t (doc/model.md; Chiello 2022 eq. 3).
     """
     r = normal_coupling(ynt, ynn)
     return ytt - ynt * r, r
@@ -195,9 +195,9 @@ class ContactSystem:
         w = np.asarray(omega)
         yv, yl = rail_mobility_vl_diagonal(self.rail, w)
         c, s = math.cos(self.contact_angle_rad), math.sin(self.contact_angle_rad)
-        ynn = c * c * yv + s * s * yl
+        ynn: NDArray[np.complex128] = np.asarray(c * c * yv + s * s * yl, dtype=np.complex128)
         ynt = c * s * (yl - yv)
-        ytt = s * s * yv + c * c * yl
+        ytt: NDArray[np.complex128] = np.asarray(s * s * yv + c * c * yl, dtype=np.complex128)
         if math.isfinite(self.normal_stiffness_n_m):
             ynn = ynn + 1j * w / self.normal_stiffness_n_m
         if math.isfinite(self.tangential_stiffness_n_m):

@@ -229,7 +229,7 @@ def predict(
     cycles = limit_cycle.solve_all(system, law, op, result) if unstable else ()
     radiator = radiator_of(scenario)
     # Every response (fundamentals and harmonics) radiated in one vectorised pass.
-    entries = []  # (crossing, cycle, harmonic or None)
+    entries: list[tuple[Any, Any, Any]] = []  # (crossing, cycle, harmonic or None)
     for c, cyc in zip(unstable, cycles):
         if cyc.exists:
             entries.append((c, cyc, None))

@@ -1,10 +1,20 @@
-"""Location of the parameter presets shipped in ``config/``.
+"""The parameter presets shipped in ``config/``: where they are, and the one loader of every preset kind.
 
 Presets (``config/rails/uic60_medium.yaml``, ``config/wheels/...``) live in
 the source tree next to the package and are installed by ``setup.py`` to
 ``<prefix>/share/squeal_ros/config``. This module finds that directory
 without importing any ROS package, so that the model library works from a
 source checkout, an editable or plain pip install, and a colcon workspace.
+
+Every YAML file of the package (scenarios, wheels, rails, vehicles,
+receivers, synthetic sites) is read by :func:`read_yaml` and every
+``preset: NAME`` reference is resolved by :func:`resolve_preset`: presets may
+build on other presets (chains up to :data:`MAX_PRESET_DEPTH`), overrides
+merge key by key into nested mappings (lists are replaced whole), and every
+error is a :class:`~squeal_ros.validation.ParameterError` naming the file or
+field, the value and what is allowed. Numbers in exponent form without a
+dot or exponent sign (``2.1e11``, ``1e5``) are floats, as YAML 1.2 and every
+engineer reads them (PyYAML's YAML 1.1 rules would make them strings).
 
 Example::
 
@@ -14,6 +24,7 @@ Example::
 from __future__ import annotations
 
 import os
+import re
 import sys
 from collections.abc import Callable, Mapping
 from pathlib import Path
@@ -25,6 +36,42 @@ from squeal_ros.validation import ParameterError, join
 
 PACKAGE = 'squeal_ros'
 PRESET_SUFFIX = '.yaml'
+#: Longest chain of presets building on presets.
+MAX_PRESET_DEPTH = 8
+
+
+class _Loader(yaml.SafeLoader):
+    """SafeLoader that also reads ``2.1e11`` and ``1e5`` as floats (YAML 1.2 core schema)."""
+
+
+_Loader.add_implicit_resolver(
+    'tag:yaml.org,2002:float',
+    re.compile(r'^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$'),
+    list('-+0123456789.'))
+
+
+def read_yaml(path: str | os.PathLike[str], field: str) -> Any:
+    """The parsed content of a YAML file; :class:`ParameterError` naming ``field`` and the file otherwise."""
+    try:
+        with open(path, encoding='utf-8') as fh:
+            return yaml.load(fh, Loader=_Loader)  # noqa: S506 (a SafeLoader subclass)
+    except UnicodeDecodeError:
+        raise ParameterError(field, str(path), 'a YAML text file (this one is binary or not UTF-8)') from None
+    except OSError as exc:
+        raise ParameterError(field, str(path), 'a readable YAML file', exc.strerror or str(exc)) from None
+    except yaml.YAMLError as exc:
+        raise ParameterError(field, str(path), 'a valid YAML file', str(exc).replace('\n', ' ')) from None
+
+
+def deep_merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
+    """``base`` overridden by ``over``; nested mappings merge key by key, anything else is replaced."""
+    out = dict(base)
+    for key, value in over.items():
+        if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
+            out[key] = deep_merge(out[key], value)
+        else:
+            out[key] = value
+    return out
 
 
 def _candidates() -> list[Path]:
@@ -89,20 +136,30 @@ def find(kind: str, name: str, field: str = 'preset') -> Path:
     return path
 
 
-def merge_preset(data: Any, kind: str, fld: str) -> Any:
+def resolve_preset(data: Any, kind: str, fld: str, name_key: str | None = None, _depth: int = 0) -> Any:
     """Resolve ``{preset: NAME, ...overrides}`` against ``config/<kind>/NAME.yaml``.
 
-    Other mappings are returned unchanged. Used by the wheel, vehicle and
-    receiver loaders (the rail loader also allows chains of presets).
+    The preset may itself name a preset (a chain); the overrides merge into it
+    with :func:`deep_merge`. Other values are returned unchanged.
+
+    Args:
+        data: the mapping (or any value) as written by the user.
+        kind: sub-directory of ``config``.
+        fld: dotted field path of ``data`` for the error messages.
+        name_key: key that defaults to the preset's name (e.g. a rail's ``name``), or None.
     """
     if not (isinstance(data, Mapping) and 'preset' in data):
         return data
+    if _depth >= MAX_PRESET_DEPTH:
+        raise ParameterError(join(fld, 'preset'), data['preset'], f'a chain of at most {MAX_PRESET_DEPTH} presets')
     name = data['preset']
-    with open(find(kind, name, join(fld, 'preset')), encoding='utf-8') as fh:
-        merged = dict(yaml.safe_load(fh))
-    merged.update({k: v for k, v in data.items() if k != 'preset'})
-    merged.pop('preset', None)
-    return merged
+    base = read_yaml(find(kind, name, join(fld, 'preset')), join(fld, 'preset'))
+    if not isinstance(base, Mapping):
+        raise ParameterError(join(fld, 'preset'), name, f'a preset file holding a mapping (config/{kind}/{name}.yaml)')
+    base = resolve_preset(base, kind, fld, name_key, _depth + 1)
+    if name_key is not None:
+        base = {name_key: name, **base}
+    return deep_merge(base, {k: v for k, v in data.items() if k != 'preset'})
 
 
 def load_source(source: str | Path | Mapping[str, Any], from_dict: Callable[[Any], Any]) -> Any:
@@ -116,5 +173,4 @@ def load_source(source: str | Path | Mapping[str, Any], from_dict: Callable[[Any
     path = Path(source)
     if not path.exists() and path.suffix == '':
         return from_dict({'preset': str(source)})
-    with open(path, encoding='utf-8') as fh:
-        return from_dict(yaml.safe_load(fh))
+    return from_dict(read_yaml(path, str(source)))

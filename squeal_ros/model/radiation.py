@@ -1,6 +1,6 @@
 """Sound radiation of a squealing wheel mode and the level at a receiver.
 
-Sound power of a wheel mode (MODEL_NOTES "Radiation"; Chiello et al. 2022
+Sound power of a wheel mode (doc/model.md "Radiation"; Chiello et al. 2022
 sec. 2.6, after Thompson, Railway Noise and Vibration, 2009, ch. 5)::
 
     W = rho0 c0 S sigma(f) <v^2>
@@ -53,7 +53,7 @@ builds an analytic model with the same structure and states it:
       sigma = x / (1 + x),   x = C (ka)^p = (ka / ka_c)^p,   ka_c = C^(-1/p),
 
   exact at low ka, 1 - 1/x at high ka (ka_c = 2.40, 3.64, 4.62, 5.51, 6.36
-  for axial n = 0..4: the steep fall below ka ~ n + 2 that MODEL_NOTES and
+  for axial n = 0..4: the steep fall below ka ~ n + 2 that doc/model.md and
   Thompson 2009 describe). It omits the overshoot above 1 near ka_c, the
   wheel's hub and tyre geometry and the mode's radial shape; expect a few dB
   of error near ka_c, less above. Because p grows with n, x/(1+x) ranks
@@ -88,7 +88,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.special import expit, gammaln
 
 from squeal_ros.acoustics import AIR_DENSITY_KG_M3, SPEED_OF_SOUND_M_S, a_weighting_db, power_level_db
-from squeal_ros.model.presets import load_source, merge_preset
+from squeal_ros.model.presets import load_source, resolve_preset
 from squeal_ros.validation import ParameterError, build_rooted, check_choice, check_keys, check_real, check_real_array
 
 #: Mode families with a radiation model. 'circumferential' uses the radial
@@ -289,7 +289,7 @@ def sound_power_w(
     rho0: float = AIR_DENSITY_KG_M3,
     c0: float = SPEED_OF_SOUND_M_S,
 ) -> NDArray[np.float64]:
-    """W = rho0 c0 S sigma <v^2>, W (MODEL_NOTES; Thompson 2009 ch. 5)."""
+    """W = rho0 c0 S sigma <v^2>, W (doc/model.md; Thompson 2009 ch. 5)."""
     v2 = check_real_array('mean_square_velocity_m2_s2', mean_square_velocity_m2_s2, 0.0, unit='m^2/s^2')
     s = check_real_array('area_m2', area_m2, 0.0, unit='m^2')
     sg = check_real_array('sigma', sigma, 0.0, 2.0)
@@ -358,7 +358,7 @@ def spl_at_receiver(lw_db: ArrayLike, distance_m: ArrayLike, ground: str = 'refl
     """Sound pressure level at distance r, dB re 20 uPa, unweighted.
 
     L_p = L_W - 10 lg(2 pi r^2) over reflecting ground (hemispherical
-    spreading of an incoherent point source, MODEL_NOTES), or
+    spreading of an incoherent point source, doc/model.md), or
     L_W - 10 lg(4 pi r^2) in free field; r in m, L_W in dB re 1 pW. Uses the
     usual identification of the intensity level with L_p (rho0 c0 = 400
     rayl; 0.1 dB at 20 degC). No air absorption (below 0.1 dB at 7.5 m and
@@ -441,7 +441,7 @@ _RECEIVER_OPTIONAL = ('height_m', 'ground', 'source', 'description', 'preset')
 
 def receiver_from_dict(data: Any, fld: str = 'receiver') -> Receiver:
     """Build a :class:`Receiver` from a mapping; ``{preset: NAME}`` loads config/receivers/NAME.yaml."""
-    data = merge_preset(data, 'receivers', fld)
+    data = resolve_preset(data, 'receivers', fld)
     check_keys(fld, data, _RECEIVER_REQUIRED, _RECEIVER_OPTIONAL)
     kwargs = dict(name=data['name'], distance_m=data['distance_m'], height_m=data.get('height_m'),
                   ground=data.get('ground', 'reflecting'), source=str(data.get('source', '')))

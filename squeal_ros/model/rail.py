@@ -7,7 +7,7 @@ classical "Rodel"-type track of Chiello et al. 2022 (section 3.1) and the
 continuously supported beam of Thompson, *Railway Noise and Vibration*
 (2009), ch. 3 (Grassie et al. 1982; Knothe & Grassie 1993). No ROS imports.
 
-Conventions (``MODEL_NOTES.md``): time dependence ``exp(i omega t)``;
+Conventions (``doc/model.md``): time dependence ``exp(i omega t)``;
 hysteretic damping ``k (1 + i eta)``; receptance ``alpha = w / F`` in m/N,
 mobility ``Y = i omega alpha`` in m/(N s); a passive point mobility has
 ``Re Y >= 0``.
@@ -60,7 +60,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 from numpy.typing import ArrayLike, NDArray
 
 from squeal_ros.model import presets
@@ -249,7 +248,13 @@ class Rail:
         if self.beam == 'rigid':
             check_choice('direction', direction, DIRECTIONS)
             return np.zeros(_omega_array(omega).shape, dtype=complex)
-        return point_mobility(omega, self.section, self.support, direction, self.beam)
+        section, support = self._elastic()
+        return point_mobility(omega, section, support, direction, self.beam)
+
+    def _elastic(self) -> tuple[RailSection, RailSupport]:
+        # __post_init__ guarantees both for every beam but 'rigid'
+        assert self.section is not None and self.support is not None
+        return self.section, self.support
 
     def mobility_vl(self, omega: ArrayLike) -> NDArray[np.complex128]:
         """Point mobility matrix in the (vertical, lateral) frame, m/(N s).
@@ -266,8 +271,9 @@ class Rail:
         w = _omega_array(omega)
         out = np.zeros(w.shape + (2, 2), dtype=complex)
         if self.beam != 'rigid':
-            out[..., 0, 0] = point_mobility(w, self.section, self.support, 'vertical', self.beam)
-            out[..., 1, 1] = point_mobility(w, self.section, self.support, 'lateral', self.beam)
+            section, support = self._elastic()
+            out[..., 0, 0] = point_mobility(w, section, support, 'vertical', self.beam)
+            out[..., 1, 1] = point_mobility(w, section, support, 'lateral', self.beam)
         return out
 
 
@@ -371,43 +377,6 @@ def point_mobility(
 _RAIL_KEYS = ('name', 'beam', 'section', 'support')
 _SECTION_KEYS = tuple(f.name for f in fields(RailSection))
 _SUPPORT_KEYS = tuple(f.name for f in fields(RailSupport))
-#: Maximum depth of ``preset:`` chains (a preset may build on another one).
-MAX_PRESET_DEPTH = 8
-
-
-def _read_yaml(path: Path, field: str) -> Any:
-    try:
-        with open(path, encoding='utf-8') as stream:
-            return yaml.safe_load(stream)
-    except OSError as err:
-        raise ParameterError(field, str(path), 'a readable YAML file') from err
-    except yaml.YAMLError as err:
-        raise ParameterError(field, str(path), f'a valid YAML file ({err})'.replace('\n', ' ')) from err
-
-
-def _merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
-    """Preset ``base`` overridden by ``over``; nested mappings merge key by key."""
-    out = dict(base)
-    for key, value in over.items():
-        if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
-            out[key] = _merge(out[key], value)
-        else:
-            out[key] = value
-    return out
-
-
-def _resolve_presets(data: Any, field: str, depth: int = 0) -> Any:
-    """Replace a ``preset: NAME`` key by the preset's content merged with the other keys."""
-    if not isinstance(data, Mapping) or 'preset' not in data:
-        return data
-    if depth >= MAX_PRESET_DEPTH:
-        raise ParameterError(join(field, 'preset'), data['preset'], f'a chain of at most {MAX_PRESET_DEPTH} presets')
-    name = data['preset']
-    path = presets.find('rails', name, join(field, 'preset'))
-    base = _resolve_presets(_read_yaml(path, join(field, 'preset')), field, depth + 1)
-    check_keys(field, base, (), _RAIL_KEYS)
-    base = {'name': name, **base}
-    return _merge(base, {k: v for k, v in data.items() if k != 'preset'})
 
 
 def rail_from_mapping(data: Any, field: str = 'rail', default_name: str = 'rail') -> Rail:
@@ -417,7 +386,7 @@ def rail_from_mapping(data: Any, field: str = 'rail', default_name: str = 'rail'
         ParameterError: unknown or missing key, or bad value, with the dotted
             field path (e.g. ``rail.support.pad_loss_factor``).
     """
-    data = _resolve_presets(data, field)
+    data = presets.resolve_preset(data, 'rails', field, name_key='name')
     check_keys(field, data, ('beam',), ('name', 'section', 'support'))
     with _prefixed(field):
         beam = check_choice('beam', data['beam'], BEAMS)
@@ -451,8 +420,6 @@ def load_rail(source: str | os.PathLike[str] | Mapping[str, Any], field: str = '
     ``section`` and ``support`` overrides merge key by key, e.g.
     ``{preset: uic60_medium, support: {pad_loss_factor: 0.4}}``.
 
-    Note that PyYAML reads ``2.1e11`` as a string; write ``2.1e+11``.
-
     Args:
         source: path of a YAML file, or a mapping (e.g. the ``rail`` entry of a scenario).
         field: dotted path prefix used in error messages.
@@ -464,5 +431,5 @@ def load_rail(source: str | os.PathLike[str] | Mapping[str, Any], field: str = '
         return rail_from_mapping(source, field)
     if isinstance(source, (str, os.PathLike)):
         path = Path(source)
-        return rail_from_mapping(_read_yaml(path, field), field, default_name=path.stem)
+        return rail_from_mapping(presets.read_yaml(path, field), field, default_name=path.stem)
     raise ParameterError(field, source, 'a YAML file path or a mapping')

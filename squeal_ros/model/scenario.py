@@ -39,8 +39,6 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from squeal_ros.model import contact, presets
 from squeal_ros.model import friction as friction_laws
 from squeal_ros.model.mobility import ContactSystem
@@ -92,10 +90,16 @@ class ContactGeometry:
         hz = None
         if self.normal_stiffness == 'hertz' or self.tangential_stiffness == 'mindlin':
             hz = self.hertz(normal_load_n)
-        kn = {'hertz': hz.normal_stiffness_n_m if hz else 0.0, 'rigid': math.inf}.get(
-            self.normal_stiffness, self.normal_stiffness)
-        kt = {'rigid': math.inf}.get(self.tangential_stiffness, self.tangential_stiffness)
-        if kt == 'mindlin':
+        kn: Any = self.normal_stiffness
+        if kn == 'hertz':
+            kn = hz.normal_stiffness_n_m if hz else 0.0
+        elif kn == 'rigid':
+            kn = math.inf
+        kt: Any = self.tangential_stiffness
+        if kt == 'rigid':
+            kt = math.inf
+        elif kt == 'mindlin':
+            assert hz is not None
             kt = contact.tangential_contact_stiffness(hz, self.material, 'lateral')
         return float(kn), float(kt)
 
@@ -217,11 +221,7 @@ def _part(value: Any, fld: str, scenario_path: Path | None) -> Any:
         candidates.insert(0, scenario_path.parent / value)
     for candidate in candidates:
         if candidate.suffix in ('.yaml', '.yml') and candidate.is_file():
-            try:
-                with open(candidate, encoding='utf-8') as fh:
-                    return yaml.safe_load(fh)
-            except yaml.YAMLError as exc:
-                raise ParameterError(fld, value, 'valid YAML', str(exc).replace('\n', ' ')) from exc
+            return presets.read_yaml(candidate, fld)
     if value.endswith(('.yaml', '.yml')):
         raise ParameterError(fld, value, 'an existing YAML file (relative to the scenario file) or a preset name')
     return {'preset': value}
@@ -280,9 +280,6 @@ def load_scenario(source: str | Path | Mapping[str, Any]) -> Scenario:
             path = presets.find('scenarios', str(source), 'scenario')
         else:
             raise ParameterError('scenario', str(source), 'an existing YAML file or a preset name')
-    try:
-        with open(path, encoding='utf-8') as fh:
-            data = yaml.safe_load(fh)
-    except yaml.YAMLError as exc:
-        raise ParameterError('scenario', str(path), 'valid YAML', str(exc).replace('\n', ' ')) from exc
-    return scenario_from_dict(data, path)
+    if path.is_dir():
+        raise ParameterError('scenario', str(source), 'a YAML file or a preset name (this is a folder)')
+    return scenario_from_dict(presets.read_yaml(path, 'scenario'), path)

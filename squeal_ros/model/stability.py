@@ -5,7 +5,7 @@ normal load N, speed V; Chiello 2022 eq. 2, De Beer et al. 2003 eq. 5):
 
     f_t = (N / V) mu_s dv_t + (mu + N mu_N) f_n,
 
-and closing the loop with the contact mobilities (MODEL_NOTES) gives
+and closing the loop with the contact mobilities (doc/model.md) gives
 f_t = H(omega) f_t with the closed-loop transfer function (Chiello eq. 5)
 
     H(omega) = -(N / V) mu_s Y_eq(omega) - (mu + N mu_N) Y_nt(omega) / Y_nn(omega).
@@ -92,7 +92,7 @@ def loop_gain_from_components(ynn: NDArray, ynt: NDArray, ytt: NDArray, lin: Lin
     loop gain is formed.
     """
     y_eq, r = closed_contact(ynn, ynt, ytt)
-    return lin.falling_gain(op) * y_eq + lin.coupling_gain(op) * r
+    return np.asarray(lin.falling_gain(op) * y_eq + lin.coupling_gain(op) * r, dtype=np.complex128)
 
 
 def loop_gain_from_mobility(y: NDArray[np.complex128], lin: LinearisedFriction,
@@ -151,8 +151,8 @@ class StabilityResult:
     friction: LinearisedFriction
     operating_point: OperatingPoint
     grid_size: int
-    contour_omega: NDArray = field(default=None, repr=False, compare=False)  # rad/s, the sampled contour
-    contour: NDArray = field(default=None, repr=False, compare=False)        # H on contour_omega
+    contour_omega: NDArray | None = field(default=None, repr=False, compare=False)  # rad/s, the sampled contour
+    contour: NDArray | None = field(default=None, repr=False, compare=False)        # H on contour_omega
 
     @property
     def unstable(self) -> tuple[Crossing, ...]:

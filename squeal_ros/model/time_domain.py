@@ -13,7 +13,7 @@ Two solvers live here:
    review's mass on a belt with static and dynamic friction (Thompson et al.
    2016, eqs 2.1-2.2), piecewise analytic between stick and slip events.
 
-Equations of :func:`simulate` (MODEL_NOTES conventions: f the contact force
+Equations of :func:`simulate` (doc/model.md conventions: f the contact force
 on the rail, the wheel receives -f; index 0 normal, 1 tangential). Wheel modal
 coordinates q_k (mass-normalised, shapes phi_k at the contact in (n, t)) and
 rail modal coordinates r_j (shapes psi_j), both measured from the static
@@ -34,7 +34,7 @@ at the contact (then f_n = N).
 
 Tangential contact. With k_M infinite (rigid), the friction force is the
 explicit F = mu(s, f_n) f_n of the structures' relative velocity; this is
-the model of MODEL_NOTES check 2 and of the review's eq. 2.3. A finite
+the model of doc/model.md check 2 and of the review's eq. 2.3. A finite
 Mindlin spring k_M in series with a *falling* friction characteristic is
 ill-posed in the time domain: a massless interface gives the first-order
 law F' = k_M (dv_t - w) with F = mu(alpha + w / V) N, whose linearisation has
@@ -492,7 +492,8 @@ def _analyse(model: _Model, friction, op: OperatingPoint, sol, t_end: float, per
         time_s=ts, slip_velocity_m_s=slip, creepage=s, normal_force_n=fn, friction_force_n=ft,
         fundamental_hz=1.0 / measured if oscillating else math.nan,
         slip_velocity_m_s_amplitude=float(abs(slip_h[1])) if oscillating else 0.0,
-        slip_harmonics=slip_h, friction_harmonics=force_h, normal_harmonics=normal_h, spectrum_hz=freqs, spectrum_m_s=spectrum,
+        slip_harmonics=slip_h, friction_harmonics=force_h, normal_harmonics=normal_h,
+        spectrum_hz=np.asarray(freqs, dtype=np.float64), spectrum_m_s=spectrum,
         converged=converged, periods=periods, history_time_s=hist_t, history_slip_peak_m_s=hist_peak,
         history_creepage_min=hist_smin, oscillating=oscillating)
 

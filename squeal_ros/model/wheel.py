@@ -5,7 +5,7 @@ evaluated at the nominal contact point: per mode the vertical and lateral
 modal amplitudes and the rotation of the tyre cross-section about the
 circumferential axis, which moves the normal amplitude when the contact
 patch sits at a lateral offset x from the nominal point (De Beer et al.
-2003, eqs 8-9; MODEL_NOTES, "Lateral contact offset"):
+2003, eqs 8-9; doc/model.md, "Lateral contact offset"):
 
     phi_v(x) = phi_v0 + x * phi_rot,    phi_l(x) = phi_l0.
 
@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from squeal_ros.model.presets import load_source, merge_preset
+from squeal_ros.model.presets import load_source, resolve_preset
 from squeal_ros.validation import ParameterError, check_choice, check_int, check_keys, check_real, join
 
 MODE_FAMILIES = ('axial', 'radial', 'circumferential', 'rigid')
@@ -263,7 +263,7 @@ def wheel_from_dict(data: Any, fld: str = 'wheel') -> ModalWheel:
     A mapping ``{preset: NAME}`` loads ``config/wheels/NAME.yaml``; other keys
     given with a preset override it (e.g. ``{preset: metro_monobloc, name: ...}``).
     """
-    data = merge_preset(data, 'wheels', fld)
+    data = resolve_preset(data, 'wheels', fld)
     check_keys(fld, data, _WHEEL_REQUIRED, _WHEEL_OPTIONAL)
     name = data['name']
     if not isinstance(name, str) or not name:

@@ -14,7 +14,7 @@ from collections.abc import Callable, Sequence
 
 import rclpy
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
+from rclpy.executors import Executor, ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
 from rclpy.node import Node
 
 from squeal_ros.validation import ParameterError
@@ -43,6 +43,7 @@ def run_nodes(factories: Sequence[Callable[[], Node]], args: Sequence[str] | Non
     try:
         for make in factories:
             nodes.append(make())
+        executor: Executor
         if threads is not None and threads >= 2:
             executor = MultiThreadedExecutor(num_threads=threads)
         else:

@@ -90,7 +90,8 @@ class Lubricator:
 
     def remaining_s(self, now_s: float) -> float:
         """Time left of the running application, s (0 when off)."""
-        return max(0.0, self._active_until - now_s) if self.active(now_s) else 0.0
+        until = self._active_until
+        return max(0.0, until - now_s) if self.active(now_s) and until is not None else 0.0
 
     def apply(self, now_s: float) -> Application:
         """Start an application at ``now_s`` unless busy, locked out or over the hourly limit."""

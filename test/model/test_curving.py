@@ -31,10 +31,10 @@ def test_metro_preset_carries_chiello_load_and_wheel():
 
 def test_metro_bogie_in_100_m_curve_has_about_10_mrad():
     p = curving_operating_point(100.0, 30 / 3.6, METRO)
-    # Mid-chord rigid bogie: alpha = (2.3 / 2) / 100 = 11.5 mrad (issue 3: 9-12 mrad).
+    # Mid-chord rigid bogie: alpha = (2.3 / 2) / 100 = 11.5 mrad (9-12 mrad expected for a 100 m curve).
     assert 9e-3 <= p.angle_of_attack_rad <= 12e-3
     assert p.angle_of_attack_rad == pytest.approx(1.15 / 100.0, rel=1e-12)
-    assert p.lateral_creepage == p.angle_of_attack_rad  # MODEL_NOTES: s0 = alpha
+    assert p.lateral_creepage == p.angle_of_attack_rad  # doc/model.md: s0 = alpha
     # Chiello's 11 mrad is reached at R = 1.15 / 0.011 = 104.5 m.
     r_chiello = 1.15 / 0.011
     assert curving_operating_point(r_chiello, 8.0, METRO).angle_of_attack_rad == pytest.approx(0.011, rel=1e-12)

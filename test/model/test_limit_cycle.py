@@ -1,6 +1,6 @@
 """Tests of squeal_ros.model.limit_cycle: power balance, stable roots, responses, harmonics.
 
-MODEL_NOTES check 4 (sign and size of W_inj - W_dis at small amplitude
+doc/model.md check 4 (sign and size of W_inj - W_dis at small amplitude
 against Re H - 1 at every crossing), closed forms of the injected power for
 Coulomb friction, the conventions of the responses against the mobilities
 (dv = -Y f), the Chiello metro case (amplitudes of order 0.01-0.1 m/s),
@@ -63,7 +63,7 @@ def check4_systems():
 
 @pytest.mark.parametrize('name,system,law,op', check4_systems(), ids=lambda v: v if isinstance(v, str) else '')
 def test_check4_small_amplitude_balance_is_nyquist(name, system, law, op):
-    # MODEL_NOTES check 4: at each crossing sign(W_inj - W_dis) = sign(Re H - 1); more
+    # doc/model.md check 4: at each crossing sign(W_inj - W_dis) = sign(Re H - 1); more
     # strongly, linearising the friction gives W_inj - W_dis = (A^2/2)(Re H - 1) Re(1/Y_eq).
     res = find_crossings(system, law, op, 100.0, 8000.0)
     crossings = [c for c in res.crossings if abs(c.loop_gain - 1.0) > 1e-3]

@@ -19,7 +19,7 @@ def metro():
 
 
 def test_metro_chiello_case_orders_of_magnitude(metro):
-    # Issue 3: 30 km/h, 11 mrad, Rodel-type rail (Chiello 2022 sec. 3): several unstable
+    # 30 km/h, 11 mrad, Rodel-type rail (Chiello 2022 sec. 3): several unstable
     # 0-nodal-circle axial modes, amplitudes 0.01-0.1 m/s, L_W 100-125 dB re 1 pW.
     _, pred = metro
     axial0 = [t for t in pred.fundamentals if t.mode.endswith(',0)')]

@@ -430,13 +430,15 @@ def test_unknown_missing_and_bad_keys(uic60):
     assert err.value.field == 'rail'
 
 
-def test_yaml_float_without_dot_is_reported(tmp_path):
-    """PyYAML reads 2.1e11 as a string: the error says which field and what it got."""
-    path = tmp_path / 'bad.yaml'
-    path.write_text('preset: uic60_medium\nsection:\n  youngs_modulus_pa: 2.1e11\n')
-    with pytest.raises(ParameterError) as err:
-        load_rail(path)
-    assert err.value.field == 'rail.section.youngs_modulus_pa' and err.value.value == '2.1e11'
+def test_yaml_float_without_dot_is_a_float(tmp_path):
+    """2.1e11 (no dot, no exponent sign) is a float, as an engineer writes it (YAML 1.2), not a string."""
+    path = tmp_path / 'steel.yaml'
+    path.write_text('preset: uic60_medium\nsection:\n  youngs_modulus_pa: 1.9e11\n')
+    rail = load_rail(path)
+    assert rail.section.youngs_modulus_pa == 1.9e11
+    # the override merged into the preset's section: every other section value is the preset's
+    base = load_rail({'preset': 'uic60_medium'})
+    assert rail.section.density_kg_m3 == base.section.density_kg_m3
     with pytest.raises(ParameterError) as err:
         load_rail(tmp_path / 'missing.yaml')
     assert err.value.field == 'rail'

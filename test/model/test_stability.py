@@ -1,6 +1,6 @@
 """Tests of squeal_ros.model.stability: the Nyquist criterion and its checks.
 
-MODEL_NOTES checks 1, 5 and 7, the review's two-mode wheel (Table 2, Fig. 6)
+doc/model.md checks 1, 5 and 7, the review's two-mode wheel (Table 2, Fig. 6)
 and De Beer's lateral-offset trend (Fig. 12), and the crossing search
 against an independent dense-grid search.
 """
@@ -44,7 +44,7 @@ CHECK1_CASES = [
 
 @pytest.mark.parametrize('law,op,m,f0', CHECK1_CASES)
 def test_check1_single_mode_flips_at_zeta_lim(law, op, m, f0):
-    # MODEL_NOTES check 1: rigid rail, rigid contact, no normal coupling.
+    # doc/model.md check 1: rigid rail, rigid contact, no normal coupling.
     zl = zeta_lim(law, op, m, f0)
     assert 1e-5 < zl < 0.5
     for factor, unstable in ((0.99, True), (1.01, False), (0.3, True), (2.5, False)):
@@ -69,7 +69,7 @@ def test_check1_robust_down_to_zeta_1e5():
 
 
 def test_check7_constant_friction_without_cross_mobility_never_unstable():
-    # MODEL_NOTES check 7: constant friction and Y_nt = 0 (no vertical participation,
+    # doc/model.md check 7: constant friction and Y_nt = 0 (no vertical participation,
     # tread contact, rail without v-l coupling): H is identically 0.
     wheel = load_wheel('metro_monobloc')
     lateral_only = replace(wheel, modes=tuple(replace(md, phi_vertical=0.0, phi_rotation=0.0)
@@ -94,7 +94,7 @@ def offset_system(x, zeta=1e-3, phi_rot=5.0):
 
 
 def test_check5_constant_friction_unstable_for_one_sign_of_offset_only():
-    # MODEL_NOTES check 5 (De Beer section 5): phi_n = x phi_rot; with constant friction
+    # doc/model.md check 5 (De Beer section 5): phi_n = x phi_rot; with constant friction
     # instability exists for one sign of x phi_rot phi_t only.
     law = ConstantFriction(0.4)
     xs = np.linspace(-0.03, 0.03, 25)

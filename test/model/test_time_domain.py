@@ -1,6 +1,6 @@
 """Tests of squeal_ros.model.time_domain against the mono-harmonic method and closed forms.
 
-MODEL_NOTES check 2 on three parameter sets (the review's creep curve, a
+doc/model.md check 2 on three parameter sets (the review's creep curve, a
 De Beer-weakened SHE law, the two-disk rig's Polach curve) at two damping
 levels; the normal/tangential coupling (amplitude and the phase of the normal
 force fundamental, for both signs of the coupling); a modal rail; creep
@@ -48,7 +48,7 @@ CHECK2_SETS = {
 @pytest.mark.parametrize('factor', [0.3, 0.6])
 @pytest.mark.parametrize('name', list(CHECK2_SETS))
 def test_check2_mono_harmonic_matches_time_domain(name, factor):
-    # MODEL_NOTES check 2: single mode, rigid rail, rigid contact, no normal coupling;
+    # doc/model.md check 2: single mode, rigid rail, rigid contact, no normal coupling;
     # m u'' + c u' + k u = -N (mu(alpha + u'/V) - mu(alpha)) integrated to its steady
     # cycle; the mono-harmonic A within 5 % for zeta <= 0.6 zeta_lim.
     law, op, m, f0 = CHECK2_SETS[name]

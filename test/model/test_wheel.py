@@ -17,7 +17,7 @@ def test_presets_exist():
 
 
 def test_annular_plate_frequencies_two_disk_rig_table2():
-    # MODEL_NOTES check 6: two-disk rig paper eq. 1 and Table 2.
+    # doc/model.md check 6: two-disk rig paper eq. 1 and Table 2.
     lam2 = [4.87, 4.0, 6.2, 12.6, 29.876]
     f = annular_plate_frequency(lam2, 0.2125, 0.015, 117.75, 200e9, 0.3)
     np.testing.assert_allclose(f, [394, 323, 500, 1017, 2412], rtol=3e-3)
@@ -48,7 +48,7 @@ def test_single_mode_point_mobility_closed_form():
 @pytest.mark.parametrize('name', ALL_WHEELS)
 @pytest.mark.parametrize('offset', [-0.02, 0.0, 0.015])
 def test_passivity_and_reciprocity(name, offset):
-    # MODEL_NOTES check 3: Re Y_ii >= 0 at every frequency; Y symmetric.
+    # doc/model.md check 3: Re Y_ii >= 0 at every frequency; Y symmetric.
     w = load_wheel(name)
     omega = 2 * math.pi * np.geomspace(1.0, 20000.0, 20000)
     y = w.mobility_vl(omega, offset)

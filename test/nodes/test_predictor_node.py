@@ -53,7 +53,7 @@ def test_predictor_chain_faults_and_staleness(nodes, ros, probe, spin, metro):
     rows = rows_of(tones[-1])
     expected = SquealPredictor(metro, receiver='wayside').compute(8.333, 150.0).rows(PREDICTED_COLUMNS)
     np.testing.assert_allclose(rows, expected, equal_nan=True)
-    # Physics of the columns: L_p = L_W - 10 lg(2 pi r^2) at the 7.5 m wayside position (MODEL_NOTES).
+    # Physics of the columns: L_p = L_W - 10 lg(2 pi r^2) at the 7.5 m wayside position (doc/model.md).
     cols = {c: i for i, c in enumerate(PREDICTED_COLUMNS)}
     np.testing.assert_allclose(rows[:, cols['spl_db']], rows[:, cols['lw_db']] - 10 * np.log10(2 * np.pi * 7.5**2),
                                atol=1e-6)
