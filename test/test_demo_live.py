@@ -50,3 +50,14 @@ def test_live_chain_matches_truth_and_offline(short_bag, tmp_path, capsys):
             assert any(abs(f - e.frequency_hz) <= 0.03 * e.frequency_hz for f in live_freqs), (e, live_freqs)
     assert len(offline.requests) == n_requests
     assert squeal[0]['start_s'] <= offline.requests[0].time_s <= squeal[0]['end_s']
+    # The same request/release sequence live (the detector node over DDS) and offline (squeal-analyze runs
+    # the same DetectorCore): a request during the squeal train, its release once the squeal has been absent
+    # for release_s (5 s), nothing for the friction-modified train. Times agree to the replay's alignment.
+    live_seq = demo.live_request_sequence(tmp_path / 'demo' / 'live_bag', 1.0)
+    offline_seq = [(c.time_s, c.requested) for c in offline.request_changes]
+    assert [v for _, v in offline_seq] == [True, False]
+    assert [v for _, v in live_seq] == [v for _, v in offline_seq], (live_seq, offline_seq)
+    for (t_live, _), (t_off, _) in zip(live_seq, offline_seq):
+        assert abs(t_live - t_off) <= 1.5, (live_seq, offline_seq)
+    release = offline.request_changes[1]
+    assert release.reason == 'squeal released' and release.time_s >= squeal[0]['end_s'] - 1.0

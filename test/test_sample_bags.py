@@ -14,6 +14,7 @@ from squeal_ros.cli import analyze as analyze_cli
 from squeal_ros.cli.report import compare_with_truth
 from squeal_ros.cli.synthesis import synthesise
 from squeal_ros.runtime.analysis import AnalysisConfig, analyze_bag
+from squeal_ros.wire import EVENT_KEYS
 
 BAGS = Path(__file__).resolve().parents[1] / 'bags'
 
@@ -116,7 +117,12 @@ def test_analyze_cli_outputs(tmp_path, capsys):
     with BagReader(out / 'result_bag') as bag:
         assert set(bag.topics) == {'/squeal/predicted_tones', '/squeal/detections', '/friction_modifier/request'}
         req = [m.message.data for m in bag.messages(['/friction_modifier/request'])]
+        # the latch as the live detector node publishes it: False at start, then each request with its release
         assert req[0] is False and True in req
+        assert req[1:] == [c.requested for c in analyze_bag(BAGS / 'onboard_run').request_changes]
+        assert req[-1] is False   # every request released (or withdrawn) by the end of the recording
         tones = next(bag.messages(['/squeal/predicted_tones'])).message
         assert tones.layout.dim[0].label == 'tone'
         assert tones.layout.dim[1].label.split(',')[0] == 'frequency_hz'
+    assert events['request_changes'] and [c['requested'] for c in events['request_changes']] == req[1:]
+    assert set(events['events'][0]) == set(EVENT_KEYS)

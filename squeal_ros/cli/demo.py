@@ -101,6 +101,29 @@ def live_summary(live_bag: Path, truth: dict, rate: float) -> tuple[list[dict], 
     return out, len(rising)
 
 
+def live_request_sequence(live_bag: Path, rate: float) -> list[tuple[float, bool]]:
+    """The changes of the live request latch, (bag time s, requested), as the detector node published them.
+
+    Bag time is aligned on the first replayed speed sample, as in :func:`live_summary`; the
+    node's start-up False (no request yet) is not a change and is left out.
+    """
+    from squeal_ros.bags.reader import BagReader
+
+    t0: float | None = None
+    changes: list[tuple[float, bool]] = []
+    state = False
+    with BagReader(live_bag) as r:
+        for m in r.messages():
+            t = m.timestamp_ns * 1e-9
+            if m.topic == '/train/speed' and t0 is None:
+                t0 = t
+            elif m.topic == '/friction_modifier/request' and bool(m.message.data) != state:
+                state = bool(m.message.data)
+                changes.append((t, state))
+    origin = t0 if t0 is not None else 0.0
+    return [((t - origin) * rate, v) for t, v in changes]
+
+
 def print_table(rows: list[dict], title: str) -> int:
     """Print the train-by-train table; return the number of rows that disagree with the truth."""
     print(title)
