@@ -9,7 +9,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export RMW_IMPLEMENTATION := rmw_fastrtps_cpp
 export MPLBACKEND := Agg
 
-.PHONY: venv test demo bench clean
+.PHONY: venv lint test demo bench clean
 
 venv: $(VENV)/.installed
 
@@ -19,7 +19,12 @@ $(VENV)/.installed: requirements.txt setup.py setup.cfg pyproject.toml
 	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation -e .
 	touch $@
 
-test: venv
+# Lint and type checks first: a lint or type error fails `make test` (and so CI).
+lint: venv
+	$(BIN)/ruff check squeal_ros test bench
+	$(BIN)/mypy
+
+test: lint
 	$(BIN)/python -m pytest -q test
 
 demo: venv
