@@ -1,4 +1,4 @@
-"""ROS 2 nodes of squeal_ros: thin adapters around the model and detection libraries.
+"""ROS 2 nodes of squeal_ros: thin adapters (parameters, topics, QoS, timers) around the runtime cores.
 
 Modules:
 
