@@ -8,8 +8,12 @@ stored in the bag). Messages of other types are kept as raw CDR bytes with
 their type name, so they can still be replayed or copied.
 
 Damaged bags (a recorder killed before it closed the file, a truncated copy,
-a corrupt database) are read as far as they can be: the intact messages are
-returned and :attr:`BagReader.problems` says, naming the file, what was lost.
+a corrupt database, an MCAP file whose stored CRCs do not match its bytes)
+are read as far as they can be: the intact messages are returned and
+:attr:`BagReader.problems` says, naming the file, what was lost. An MCAP file
+whose data or summary CRC fails is read chunk by chunk, and a chunk whose own
+CRC fails is skipped whole: its messages are reported lost, never returned
+with wrong bytes.
 ``strict=True`` raises :class:`BagError` instead. No ROS imports here.
 
 Example::
@@ -20,6 +24,7 @@ Example::
 """
 from __future__ import annotations
 
+import json
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -31,10 +36,15 @@ from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_
 from rosbags.typesys.store import Typestore
 from ruamel.yaml import YAML
 
-from squeal_ros.bags.salvage import Salvage, salvage_mcap, salvage_sqlite3
+from squeal_ros.bags.salvage import Salvage, check_mcap_crcs, salvage_mcap, salvage_sqlite3
 from squeal_ros.validation import ParameterError
 
 STORAGE_SUFFIXES = {'.mcap': 'mcap', '.db3': 'sqlite3'}
+#: Topic holding a bag's ``custom_data`` pairs as one JSON object
+#: (std_msgs/String), so that they survive conversions that drop
+#: ``metadata.yaml`` custom_data.
+META_TOPIC = '/squeal_ros/meta'
+META_TYPE = 'std_msgs/msg/String'
 
 
 class BagError(Exception):
@@ -178,6 +188,7 @@ class BagReader:
         self._salvaged: list[Salvage] = []
         self._connections: list[Connection] = []
         self._known: dict[str, bool] = {}
+        self._meta: dict[str, str] | None = None
 
     # -- opening -------------------------------------------------------------
     def open(self) -> BagReader:
@@ -191,14 +202,20 @@ class BagReader:
             targets = [self.path]
         self._targets = targets
         if len(targets) == 1:
-            try:
-                self._reader = Reader(targets[0])
-                self._reader.open()
-                self._connections = list(self._reader.connections)
-            except Exception as err:  # noqa: BLE001 - every rosbags failure goes to the salvage path
-                self._reader = None
-                self._problem(f'{targets[0]}: {err or type(err).__name__}')
+            damaged = self._crc_problems(targets[0])
+            if damaged:
+                for text in damaged:
+                    self._problem(text + '; reading it chunk by chunk')
                 self._salvage(self._files_of(targets[0]))
+            else:
+                try:
+                    self._reader = Reader(targets[0])
+                    self._reader.open()
+                    self._connections = list(self._reader.connections)
+                except Exception as err:  # noqa: BLE001 - every rosbags failure goes to the salvage path
+                    self._reader = None
+                    self._problem(f'{targets[0]}: {err or type(err).__name__}')
+                    self._salvage(self._files_of(targets[0]))
         else:
             self._salvage(targets)
         for conn in self._connections:
@@ -206,6 +223,27 @@ class BagReader:
                 self._known[conn.msgtype] = register_definition(
                     self.typestore, conn.msgtype, _format_name(conn.msgdef.format), conn.msgdef.data)
         return self
+
+    def _crc_problems(self, target: Path) -> list[str]:
+        """Whole-file CRC failures of the MCAP files of ``target``.
+
+        The rosbags reader checks only the CRC of each chunk it decodes and
+        trusts the summary that locates the chunks; checking the data and
+        summary CRCs first (one sequential read) sends a damaged file to the
+        record-by-record path, which checks every chunk.
+        """
+        try:
+            files = self._files_of(target)
+        except BagError:
+            return []
+        out = []
+        for file in files:
+            if file.suffix == '.mcap':
+                try:
+                    out += check_mcap_crcs(file)
+                except OSError:
+                    pass  # unreadable: the open that follows reports it
+        return out
 
     def _files_of(self, target: Path) -> list[Path]:
         if target.is_file():
@@ -296,8 +334,34 @@ class BagReader:
 
     @property
     def custom_data(self) -> dict[str, str]:
-        """``custom_data`` of metadata.yaml (rosbag2 v6+), empty when absent."""
-        return dict(self.metadata.get('custom_data') or {})
+        """``custom_data`` of metadata.yaml (rosbag2 v6+), completed from the meta topic.
+
+        Bags written with ``BagWriter(meta_topic=True)`` also hold the pairs
+        as one JSON object on ``/squeal_ros/meta`` (std_msgs/String), which
+        survives ``rosbags-convert`` and ``ros2 bag convert``; keys missing
+        from metadata.yaml are taken from there. Empty when neither exists.
+        """
+        out = {str(k): str(v) for k, v in (self.metadata.get('custom_data') or {}).items()}
+        if self._meta is None:
+            self._meta = self._read_meta()
+        for key, value in self._meta.items():
+            out.setdefault(key, value)
+        return out
+
+    def _read_meta(self) -> dict[str, str]:
+        info = self.topics.get(META_TOPIC)
+        if info is None or info.msgtype != META_TYPE:
+            return {}
+        for msg in self.messages([META_TOPIC]):
+            try:
+                data = json.loads(getattr(msg.message, 'data', ''))
+            except ValueError:
+                self._problem(f'{self.path}: {META_TOPIC} does not hold a JSON object; ignored')
+                return {}
+            if isinstance(data, dict):
+                return {str(k): str(v) for k, v in data.items()}
+            break
+        return {}
 
     def _bounds(self) -> tuple[int, int]:
         if self._reader is not None:

@@ -196,6 +196,62 @@ class _McapScan:
             self.problems.append(f'{self.path}: truncated at byte {end} inside a record header')
 
 
+_FOOTER_SIZE = 9 + 8 + 8 + 4
+_DATA_END_SIZE = 9 + 4
+
+
+def _file_crc(fh, start: int, stop: int) -> int:
+    fh.seek(start)
+    crc, left = 0, stop - start
+    while left > 0:
+        block = fh.read(min(1 << 20, left))
+        if not block:
+            break
+        crc = crc32(block, crc)
+        left -= len(block)
+    return crc
+
+
+def check_mcap_crcs(path: Path) -> list[str]:
+    """Problems found by the whole-file CRCs of a finished MCAP file.
+
+    Checks the Data End ``data_section_crc`` (bytes from the start of the
+    file to the Data End record) and the Footer ``summary_crc`` (summary
+    start through the Footer's ``summary_offset_start``), each only when it
+    is stored (non-zero; https://mcap.dev/spec). A file without a footer is
+    not judged here (the rosbags reader and :func:`salvage_mcap` report
+    truncation).
+
+    Raises:
+        OSError: the file cannot be read.
+    """
+    size = path.stat().st_size
+    footer_at = size - len(MCAP_MAGIC) - _FOOTER_SIZE
+    if footer_at < len(MCAP_MAGIC):
+        return []
+    problems = []
+    with path.open('rb') as fh:
+        fh.seek(footer_at)
+        footer = fh.read(_FOOTER_SIZE)
+        if footer[0] != 0x02 or fh.read(len(MCAP_MAGIC)) != MCAP_MAGIC:
+            return []
+        summary_start = _U64.unpack_from(footer, 9)[0]
+        (summary_crc,) = _U32.unpack_from(footer, _FOOTER_SIZE - 4)
+        if summary_start >= footer_at:
+            return [f'{path}: the footer points its summary past the end (byte {summary_start})']
+        data_end_at = (summary_start or footer_at) - _DATA_END_SIZE
+        if data_end_at >= len(MCAP_MAGIC):
+            fh.seek(data_end_at)
+            head = fh.read(_DATA_END_SIZE)
+            if head[0] == 0x0F:
+                (data_crc,) = _U32.unpack_from(head, 9)
+                if data_crc and _file_crc(fh, 0, data_end_at) != data_crc:
+                    problems.append(f'{path}: the data section (bytes 0-{data_end_at}) fails its CRC check')
+        if summary_start and summary_crc and _file_crc(fh, summary_start, footer_at + _FOOTER_SIZE - 4) != summary_crc:
+            problems.append(f'{path}: the summary section (from byte {summary_start}) fails its CRC check')
+    return problems
+
+
 def salvage_mcap(path: Path) -> Salvage:
     """Every complete message of a possibly truncated or damaged MCAP file.
 

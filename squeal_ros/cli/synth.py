@@ -46,7 +46,7 @@ def write_recording(rec: Recording, path: Path, storage: str = 'mcap', start_ns:
     custom = {TRUTH_KEY: truth, RATE_KEY: f'{rec.sample_rate_hz:g}', 'squeal_ros.mounting': rec.mounting}
     block = int(round(rec.block_s * rec.sample_rate_hz))
     fm_on = _fm_state(rec)
-    with BagWriter(path, storage=storage, custom_data=custom, overwrite=overwrite) as bag:
+    with BagWriter(path, storage=storage, custom_data=custom, overwrite=overwrite, meta_topic=True) as bag:
         bag.add_topic('/mic/audio', 'std_msgs/msg/Float32MultiArray', qos=[make_qos(reliable=False)])
         bag.add_topic('/train/speed', 'std_msgs/msg/Float64')
         if rec.mounting == 'wayside':
