@@ -13,18 +13,27 @@
   <maintainer email="squeal-ros@example.com">squeal_ros developers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- ROS packages imported by squeal_ros (nodes, squeal-replay, squeal-record) -->
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>lifecycle_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
-  <exec_depend>std_srvs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <!-- Python libraries (rosdep keys of ros/rosdistro rosdep/python.yaml) -->
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
-  <exec_depend>python3-rosbags</exec_depend>
+  <exec_depend>python3-soundfile</exec_depend>
+  <!-- salvage of damaged MCAP files decodes lz4 chunks itself -->
+  <exec_depend>python3-lz4</exec_depend>
+  <!-- rosbags is on PyPI only; pip installs its own dependencies with it,
+       among them backports.zstd (Python < 3.14), which salvage imports -->
+  <exec_depend>python3-rosbags-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

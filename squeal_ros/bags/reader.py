@@ -30,11 +30,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
 
+import yaml
 from rosbags.interfaces import Connection, MessageDefinitionFormat, Qos
 from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
-from ruamel.yaml import YAML
 
 from squeal_ros.bags.salvage import Salvage, check_mcap_crcs, salvage_mcap, salvage_sqlite3
 from squeal_ros.validation import ParameterError
@@ -155,7 +155,7 @@ def _storage_files(path: Path) -> list[Path]:
 
 def _metadata(path: Path) -> dict:
     try:
-        data = YAML(typ='safe').load((path / 'metadata.yaml').read_text())
+        data = yaml.safe_load((path / 'metadata.yaml').read_text())
         return data['rosbag2_bagfile_information']
     except Exception:  # noqa: BLE001 - damaged metadata: fall back to the storage files
         return {}
