@@ -36,7 +36,7 @@ from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
-from squeal_ros.bags.salvage import Salvage, check_mcap_crcs, salvage_mcap, salvage_sqlite3
+from squeal_ros.bags.salvage import MCAP_MAGIC, Salvage, check_mcap_crcs, salvage_mcap, salvage_sqlite3
 from squeal_ros.validation import ParameterError
 
 STORAGE_SUFFIXES = {'.mcap': 'mcap', '.db3': 'sqlite3'}
@@ -153,6 +153,18 @@ def _storage_files(path: Path) -> list[Path]:
     return files
 
 
+def _check_storage_file(path: Path) -> None:
+    """Refuse, before any parsing, a file that cannot be a bag's storage file."""
+    if path.suffix not in STORAGE_SUFFIXES:
+        raise BagError(path, 'not a bag: give a rosbag2 directory, its metadata.yaml, or a .mcap or .db3 file')
+    if path.stat().st_size == 0:
+        raise BagError(path, 'empty file')
+    if path.suffix == '.mcap':
+        with path.open('rb') as fh:
+            if fh.read(len(MCAP_MAGIC)) != MCAP_MAGIC:
+                raise BagError(path, 'not an MCAP file (it does not start with the MCAP magic bytes)')
+
+
 def _metadata(path: Path) -> dict:
     try:
         data = yaml.safe_load((path / 'metadata.yaml').read_text())
@@ -179,6 +191,10 @@ class BagReader:
         self.path = Path(path)
         if not self.path.exists():
             raise BagError(self.path, 'no such file or directory')
+        if self.path.is_file() and self.path.name == 'metadata.yaml':
+            self.path = self.path.parent  # the bag it describes
+        elif self.path.is_file():
+            _check_storage_file(self.path)
         self.typestore = typestore if typestore is not None else jazzy_typestore()
         self.strict = strict
         self.problems: list[str] = []

@@ -45,8 +45,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    from squeal_ros.bags.reader import BagError
+    from squeal_ros.cli.errors import check_text_file
+
     args = build_parser().parse_args(argv)
     try:
+        check_text_file('--scenario', args.scenario)
         if (args.speed is None) != (args.radius is None):
             raise ParameterError('--speed/--radius', (args.speed, args.radius), 'both or neither')
         cfg = AnalysisConfig(scenario=args.scenario, mounting=args.mounting or 'wayside',
@@ -59,7 +63,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             result = analyze_wav(inp, cfg, channel=args.channel)
         else:
             result = analyze_bag(inp, cfg)
-    except (ParameterError, OSError) as exc:
+    except (ParameterError, BagError, OSError) as exc:
         print(f'squeal-analyze: error: {exc}', file=sys.stderr)
         return 2
     out: Path = args.output

@@ -1,15 +1,20 @@
 """``squeal-demo``: the whole chain over DDS on the sample bag, next to its ground truth.
 
-1. starts the nodes (``squeal-run --no-lubricator``, parameters ``config/nodes/demo_wayside.yaml``:
-   the bag's 24 kHz microphone at a wayside site, curve radius from the bag);
+1. starts the nodes (``squeal-run --no-lubricator``, parameters ``config/nodes/demo_<mounting>.yaml``
+   for the bag's mounting: ``demo_wayside.yaml``, the 24 kHz microphone at a wayside site with the
+   curve radius from the bag, or ``demo_onboard.yaml``, the microphone at the wheel with the curve
+   radius estimated from ``/imu`` by the curvature estimator, started with ``--with-curvature``);
 2. starts ``squeal-record`` on the nodes' outputs;
-3. replays ``bags/wayside_curve`` through them with ``squeal-replay`` (the friction-modifier state
-   of the site comes from the recording, so the simulated lubricator is not started);
+3. replays the bag (default ``bags/wayside_curve``) through them with ``squeal-replay``: the node
+   inputs the bag has (the friction-modifier state of a site comes from the recording, so the
+   simulated lubricator is not started);
 4. stops everything cleanly and prints, train by train, the ground truth next to what the nodes
    predicted, detected and requested;
 5. runs the same bag offline (``squeal-analyze``) and writes the report picture.
 
 Every process gets ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and the demo's own ``ROS_DOMAIN_ID``.
+Exit codes: 0 every row agrees with the ground truth, 1 some do not (or a process failed), 2 the bag
+is missing, unreadable or lacks the microphone and speed topics.
 """
 from __future__ import annotations
 
@@ -29,12 +34,45 @@ from squeal_ros.cli.report import compare_with_truth, plot_report, truth_table, 
 from squeal_ros.model import presets
 from squeal_ros.nodes.messages import decode_table
 from squeal_ros.runtime.analysis import AnalysisConfig, analyze_bag
+from squeal_ros.validation import ParameterError
 from squeal_ros.wire import DETECTION_COLUMNS, PREDICTED_COLUMNS
 
 REPO = Path(__file__).resolve().parents[2]
 LIVE_TOPICS = ('/squeal/predicted_tones', '/squeal/detections', '/friction_modifier/request', '/train/speed',
                '/diagnostics')
-PLAYED_TOPICS = ('/mic/audio', '/train/speed', '/track/curve_radius', '/friction_modifier/state')
+#: Node inputs replayed when the bag has them; the first two are required.
+PLAYED_TOPICS = ('/mic/audio', '/train/speed', '/track/curve_radius', '/friction_modifier/state', '/imu')
+REQUIRED_TOPICS = PLAYED_TOPICS[:2]
+
+
+def inspect_bag(path: Path) -> tuple[list[str], dict, str]:
+    """Played topics, ground truth and mounting of a demo bag.
+
+    Raises:
+        ParameterError: the bag is missing or unreadable, or lacks the microphone or speed topic.
+    """
+    import json
+
+    from squeal_ros.bags.reader import BagError, BagReader
+
+    try:
+        with BagReader(path) as bag:
+            topics = set(bag.topics)
+            custom = bag.custom_data
+    except BagError as err:
+        raise ParameterError('--bag', str(path), 'a readable rosbag2 bag', err.problem) from None
+    missing = [t for t in REQUIRED_TOPICS if t not in topics]
+    if missing:
+        raise ParameterError('--bag', str(path), 'a bag with the topics ' + ', '.join(REQUIRED_TOPICS),
+                             'it has ' + ', '.join(sorted(topics)))
+    try:
+        truth = json.loads(custom.get('squeal_ros.ground_truth', '{}'))
+    except ValueError:
+        truth = {}
+    mounting = custom.get('squeal_ros.mounting') or ('onboard' if '/imu' in topics else 'wayside')
+    if mounting not in ('wayside', 'onboard'):
+        mounting = 'wayside'
+    return [t for t in PLAYED_TOPICS if t in topics], truth, mounting
 
 
 def _start(args: list[str], env: dict, log: Path) -> subprocess.Popen:
@@ -115,6 +153,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument('--rate', type=float, default=2.0, help='replay speed factor (default 2)')
     p.add_argument('--domain-id', type=int, default=int(os.environ.get('SQUEAL_DEMO_DOMAIN_ID', '77')))
     args = p.parse_args(argv)
+    try:
+        played, truth, mounting = inspect_bag(args.bag)
+    except ParameterError as err:
+        print(f'squeal-demo: error: {err}', file=sys.stderr)
+        return 2
     out: Path = args.output
     out.mkdir(parents=True, exist_ok=True)
     env = dict(os.environ, ROS_DOMAIN_ID=str(args.domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
@@ -125,8 +168,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         shutil.rmtree(live)
     t_start = time.monotonic()
     print(f'squeal-demo: nodes on ROS_DOMAIN_ID={args.domain_id} (DDS on this machine only)')
-    nodes = _start(['squeal_ros.nodes.run_all', '--no-lubricator', '--ros-args', '--params-file',
-                    str(presets.config_dir() / 'nodes' / 'demo_wayside.yaml')], env, out / 'nodes.log')
+    # Onboard: the curve radius is estimated from the yaw rate unless the bag also has it.
+    curvature = ['--with-curvature'] if '/imu' in played and '/track/curve_radius' not in played else []
+    nodes = _start(['squeal_ros.nodes.run_all', '--no-lubricator', *curvature, '--ros-args', '--params-file',
+                    str(presets.config_dir() / 'nodes' / f'demo_{mounting}.yaml')], env, out / 'nodes.log')
     recorder = _start(['squeal_ros.cli.record', '-o', str(live), *LIVE_TOPICS], env, out / 'record.log')
     code = 0
     try:
@@ -136,7 +181,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 1
         print(f'squeal-demo: replaying {args.bag.name} at {args.rate:g}x ...')
         replay = subprocess.run([sys.executable, '-m', 'squeal_ros.cli.replay', str(args.bag), '--rate',
-                                 str(args.rate), '--topics', *PLAYED_TOPICS, '--delay', '2',
+                                 str(args.rate), '--topics', *played, '--delay', '2',
                                  '--wait-for-subscribers'], env=env, cwd=str(REPO), capture_output=True,
                                 text=True, timeout=600)
         if replay.returncode != 0:
@@ -146,10 +191,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         _stop(recorder)
         _stop(nodes)
-    from squeal_ros.bags.reader import BagReader
-    with BagReader(args.bag) as r:
-        import json
-        truth = json.loads(r.custom_data.get('squeal_ros.ground_truth', '{}'))
     rows, n_req = live_summary(live, truth, args.rate)
     print()
     bad = print_table(rows, f'live over DDS ({args.rate:g}x replay): ground truth next to the nodes\' outputs; '

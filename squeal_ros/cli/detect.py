@@ -221,7 +221,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse has printed the usage error (code 2) or the help (0)
         return int(exc.code or 0)
+    from squeal_ros.cli.errors import check_plot_path
+
     try:
+        check_plot_path('--plot', args.plot)
         result = analyse(args)
         if args.plot is not None:
             plot(result, args.plot)

@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from squeal_ros.cli.errors import check_plot_path, check_text_file
 from squeal_ros.model.limit_cycle import power_balance
 from squeal_ros.model.prediction import Prediction, SquealPredictor, friction_modifier_law, predict, what_if
 from squeal_ros.model.scenario import Scenario, load_scenario
@@ -302,6 +303,8 @@ def format_what_if(base: Prediction, variants) -> str:
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
+        check_plot_path('--plot', args.plot)
+        check_text_file('scenario', args.scenario)
         scenario = load_scenario(args.scenario)
         if (args.speed is None) != (args.radius is None):
             raise ParameterError('--speed/--radius', (args.speed, args.radius), 'both or neither')
@@ -344,7 +347,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 plot_mobilities(args.plot, scenario, f, parts, h, pred)
         elif args.plot is not None:
             plot_prediction(args.plot, scenario, pred)
-    except (ParameterError, FileNotFoundError) as exc:
+    except (ParameterError, OSError) as exc:
         print(f'squeal-predict: error: {exc}', file=sys.stderr)
         return 2
     if args.json:

@@ -24,9 +24,7 @@ Exit codes: 0 recorded (topics that never appeared are warned about),
 from __future__ import annotations
 
 import argparse
-import signal
 import sys
-import threading
 import time
 from collections.abc import Sequence
 
@@ -130,13 +128,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
 
-    stop = threading.Event()
+    from squeal_ros.cli.replay import StopFlag
 
-    def handler(signum, frame):  # noqa: ARG001 - signal API
-        stop.set()
-
-    signal.signal(signal.SIGINT, handler)
-    signal.signal(signal.SIGTERM, handler)
+    # A flag, not a threading.Event: the handler must not take a lock the main thread may hold.
+    stop = StopFlag().install()
     recorder = None
     try:
         rclpy.init(args=None, signal_handler_options=SignalHandlerOptions.NO)
@@ -163,6 +158,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         writer.close()
         rclpy.try_shutdown()
+        stop.close()
     missing = [t for t in args.topics if recorder is None or t not in recorder.subscriptions]
     for topic in missing:
         if recorder is None or topic not in recorder.unusable:

@@ -32,9 +32,10 @@ is damaged (what could be read was played; the message names the file),
 from __future__ import annotations
 
 import argparse
+import os
+import select
 import signal
 import sys
-import threading
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -76,6 +77,71 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f'at the end, wait (at most {ACK_TIMEOUT_S:g} s) until reliable subscribers acknowledged '
                         'every message (Fast DDS acknowledges on its heartbeat, up to 3 s later)')
     return p
+
+
+class StopFlag:
+    """Stop request set by SIGINT/SIGTERM, waited on without locks.
+
+    A signal handler runs in the main thread between two bytecodes, possibly while that thread is
+    inside a lock-taking call: a handler that calls ``threading.Event.set`` while the main thread
+    waits on the same Event can deadlock on the Event's internal lock. Here the handler only
+    assigns an attribute, and the waits are ``select`` on a pipe that the interpreter's C-level
+    handler writes to (``signal.set_wakeup_fd``), so a signal ends a wait at once.
+    """
+
+    def __init__(self) -> None:
+        self._set = False
+        self._rfd = self._wfd = -1
+        self._old_fd: int | None = None
+
+    def install(self) -> StopFlag:
+        """Handle SIGINT and SIGTERM (main thread only)."""
+        self._rfd, self._wfd = os.pipe()
+        os.set_blocking(self._rfd, False)
+        os.set_blocking(self._wfd, False)
+        self._old_fd = signal.set_wakeup_fd(self._wfd, warn_on_full_buffer=False)
+        signal.signal(signal.SIGINT, self._handler)
+        signal.signal(signal.SIGTERM, self._handler)
+        return self
+
+    def _handler(self, signum: int, frame: object) -> None:  # noqa: ARG002 - signal API
+        self._set = True
+
+    def set(self) -> None:
+        """Request a stop from Python code (tests, callers)."""
+        self._set = True
+        if self._wfd >= 0:
+            try:
+                os.write(self._wfd, b'\0')
+            except BlockingIOError:
+                pass  # the pipe is full: a wake-up is already pending
+
+    def is_set(self) -> bool:
+        return self._set
+
+    def wait(self, timeout_s: float) -> bool:
+        """Sleep up to ``timeout_s`` (s) or until a stop is requested; True if it is."""
+        if self._set or timeout_s <= 0:
+            return self._set
+        if self._rfd < 0:
+            time.sleep(timeout_s)
+            return self._set
+        readable, _, _ = select.select([self._rfd], [], [], timeout_s)
+        if readable:
+            try:
+                while os.read(self._rfd, 512):
+                    pass
+            except BlockingIOError:
+                pass
+        return self._set
+
+    def close(self) -> None:
+        """Restore the previous wake-up descriptor and close the pipe."""
+        if self._rfd >= 0:
+            signal.set_wakeup_fd(self._old_fd if self._old_fd is not None else -1)
+            os.close(self._rfd)
+            os.close(self._wfd)
+            self._rfd = self._wfd = -1
 
 
 @dataclass
@@ -129,7 +195,7 @@ class Player:
             # TimeSource) subscribers.
             self.clock_pub = node.create_publisher(Clock, '/clock', QoSProfile(depth=10))
 
-    def wait_subscribers(self, stop: threading.Event, timeout_s: float) -> bool:
+    def wait_subscribers(self, stop: StopFlag, timeout_s: float) -> bool:
         """Wait until every publisher has a matched subscription; False on timeout or stop."""
         end = time.monotonic() + timeout_s
         while not all(pub.get_subscription_count() for pub in self.publishers.values()):
@@ -154,7 +220,7 @@ class Player:
         msg.clock.sec, msg.clock.nanosec = divmod(int(bag_ns), NS_PER_S)
         self.clock_pub.publish(msg)
 
-    def play_once(self, window: Window, stop: threading.Event, stats: PlayStats) -> bool:
+    def play_once(self, window: Window, stop: StopFlag, stats: PlayStats) -> bool:
         """Play ``window`` once; False if ``stop`` was set meanwhile."""
         clock = PlaybackClock(window.start_ns, time.monotonic_ns(), self.rate)
         next_tick = clock.wall_origin_ns
@@ -180,14 +246,6 @@ class Player:
             self._tick(min(clock.bag_ns(time.monotonic_ns()), window.stop_ns - 1))
             stats.clock_ticks += 1
         return True
-
-
-def _install_stop_handlers(stop: threading.Event) -> None:
-    def handler(signum, frame):  # noqa: ARG001 - signal API
-        stop.set()
-
-    signal.signal(signal.SIGINT, handler)
-    signal.signal(signal.SIGTERM, handler)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -222,8 +280,7 @@ def _play(args, bag: BagReader, topics, window: Window, rate: float, clock_hz, d
     import rclpy
     from rclpy.signals import SignalHandlerOptions
 
-    stop = threading.Event()
-    _install_stop_handlers(stop)
+    stop = StopFlag().install()
     rclpy.init(args=None, signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node('squeal_replay')
     stats = PlayStats()
@@ -240,6 +297,8 @@ def _play(args, bag: BagReader, topics, window: Window, rate: float, clock_hz, d
                 lonely = [t for t, pub in player.publishers.items() if not pub.get_subscription_count()]
                 print(f'squeal-replay: warning: no subscriber for {", ".join(lonely)}; playing anyway',
                       file=sys.stderr)
+            print(f'squeal-replay: playing {len(player.publishers)} topics of {bag.path}'
+                  + (' in a loop' if args.loop else ''), file=sys.stderr, flush=True)
             while player.play_once(window, stop, stats) and args.loop and stats.published:
                 pass  # (an empty window is played once even with --loop)
             if args.wait_for_all_acked and not stop.is_set() and not player.wait_acked(ACK_TIMEOUT_S):
@@ -248,6 +307,7 @@ def _play(args, bag: BagReader, topics, window: Window, rate: float, clock_hz, d
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
+        stop.close()
     total = sum(stats.published.values())
     late = sorted(stats.lateness_ns)
     median_ms = late[len(late) // 2] / 1e6 if late else 0.0

@@ -26,9 +26,12 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+import yaml
+
 from squeal_ros.bags import messages
 from squeal_ros.bags.qos import make_qos
 from squeal_ros.bags.writer import BagWriter
+from squeal_ros.cli.errors import check_text_file
 from squeal_ros.cli.synthesis import Recording, synthesise
 from squeal_ros.validation import ParameterError
 
@@ -106,10 +109,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument('--overwrite', action='store_true', help='replace an existing bag')
     args = p.parse_args(argv)
     try:
-        rec = synthesise(args.site)
+        check_text_file('site', args.site)
+        try:
+            rec = synthesise(args.site)
+        except yaml.YAMLError as exc:
+            raise ParameterError('site', args.site, 'a valid YAML file', ' '.join(str(exc).split())) from None
         out = args.output or Path('bags') / rec.name
         write_recording(rec, out, args.storage, args.start_time_ns, args.overwrite)
-    except (ParameterError, FileNotFoundError) as exc:
+    except (ParameterError, OSError) as exc:
         print(f'squeal-synth: error: {exc}', file=sys.stderr)
         return 2
     size = sum(f.stat().st_size for f in out.iterdir())
