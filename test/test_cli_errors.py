@@ -36,6 +36,9 @@ def _env(domain: int = DOMAIN_BASE) -> dict:
 def bad(tmp_path_factory) -> Path:
     d = tmp_path_factory.mktemp('bad')
     (d / 'empty_dir').mkdir()
+    (d / 'bad_dir').mkdir()
+    (d / 'bad_dir' / 'metadata.yaml').write_text('rosbag2_bagfile_information: [\n')
+    (d / 'bad_dir' / 'bad_dir.mcap').write_text('junk\n')
     (d / 'text.mcap').write_text('hello, not a bag\n')
     (d / 'empty.mcap').write_bytes(b'')
     (d / 'text.yaml').write_text('just: [a, text\n')
@@ -63,6 +66,7 @@ CASES = [
     ('analyze', ['{d}/binary.yaml', '-o', '{d}/out'], ['binary.yaml', 'not a bag']),
     ('analyze', ['{d}/tone.wav', '-o', '{d}/out', '--scenario', '{d}/binary.yaml'], ['--scenario', 'text']),
     ('analyze', ['{d}/missing', '-o', '{d}/out'], ['missing']),
+    ('analyze', ['{d}/bad_dir', '-o', '{d}/out'], ['bad_dir', 'nothing could be read', 'not an MCAP file']),
     ('demo', ['--bag', '{d}/missing', '-o', '{d}/demo'], ['--bag', 'missing', 'no such file']),
     ('demo', ['--bag', '{d}/empty_dir', '-o', '{d}/demo'], ['--bag', 'no metadata.yaml']),
     ('demo', ['--bag', '{d}/text.mcap', '-o', '{d}/demo'], ['--bag', 'not an MCAP file']),
@@ -104,11 +108,13 @@ def _loop_bag(path: Path) -> Path:
 
 
 def _read_line(proc: subprocess.Popen, timeout_s: float) -> str:
+    stream = proc.stderr
+    assert stream is not None
     end = time.monotonic() + timeout_s
     while time.monotonic() < end:
-        ready, _, _ = select.select([proc.stderr], [], [], 0.1)
+        ready, _, _ = select.select([stream], [], [], 0.1)
         if ready:
-            return proc.stderr.readline()
+            return stream.readline()
         if proc.poll() is not None:
             break
     return ''

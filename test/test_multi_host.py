@@ -28,6 +28,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any, cast
 
 import pytest
 
@@ -206,7 +207,7 @@ def test_squeal_on_b_applied_on_c(hosts, mode, tmp_path):
     logs = a.logs() + b.logs() + c.logs()
     assert 'no subscriber for' not in logs, logs
     with BagReader(tmp_path / 'on_c') as bag:
-        got = [(m.topic, bool(m.message.data), m.timestamp_ns) for m in bag.messages()]
+        got = [(m.topic, bool(cast(Any, m.message).data), m.timestamp_ns) for m in bag.messages()]
     requests = [t for topic, v, t in got if topic == '/friction_modifier/request' and v]
     applied = [t for topic, v, t in got if topic == '/friction_modifier/state' and v]
     assert requests, (got, logs)

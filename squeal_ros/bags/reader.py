@@ -57,6 +57,8 @@ class BagError(Exception):
 
     def __init__(self, path: Path | str, problem: str) -> None:
         self.path = Path(path)
+        # One line: library messages (YAML parser errors) span several.
+        problem = ' '.join(problem.split())
         self.problem = problem
         super().__init__(f'{path}: {problem}')
 
@@ -297,6 +299,7 @@ class BagReader:
             self._problem(f'{self.path}: read {read} messages from the damaged storage')
 
     def _problem(self, text: str) -> None:
+        text = ' '.join(text.split())
         self.problems.append(text)
         if self.strict:
             raise BagError(self.path, text)

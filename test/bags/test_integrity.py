@@ -12,6 +12,7 @@ import shutil
 import struct
 import zlib
 from pathlib import Path
+from typing import Any, cast
 
 import numpy as np
 import pytest
@@ -94,7 +95,7 @@ def test_flipped_bytes_in_a_chunk_are_reported_and_skipped(tmp_path):
     assert any(f'chunk at byte {second}' in p and 'CRC' in p for p in problems), problems
     assert any('read 20 of the 30 messages' in p for p in problems), problems
     # The other chunks come back exactly; nothing of the damaged one is returned.
-    values = [np.asarray(m.message.data) for m in got]
+    values = [np.asarray(cast(Any, m.message).data) for m in got]
     assert len(values) == 20
     for v, k in zip(values, [*range(10), *range(20, 30)]):
         np.testing.assert_array_equal(v, blocks[k])
@@ -134,7 +135,7 @@ def test_meta_topic_survives_rosbags_convert(tmp_path):
     with BagReader(tmp_path / 'bag') as bag:
         assert bag.custom_data == custom
         (meta,) = list(bag.messages([META_TOPIC]))
-        assert meta.timestamp_ns == T0 and json.loads(meta.message.data) == custom
+        assert meta.timestamp_ns == T0 and json.loads(cast(Any, meta.message).data) == custom
     convert([tmp_path / 'bag'], tmp_path / 'converted', dst_storage='sqlite3', dst_version=9, compress=None,
             compress_mode='file', default_typestore=None, typestore=None, exclude_topics=(),
             include_topics=(), exclude_msgtypes=(), include_msgtypes=())
