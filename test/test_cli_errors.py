@@ -147,4 +147,5 @@ def test_replay_loop_stops_on_every_sigterm(tmp_path):
                     proc.kill()
                     proc.wait()
     assert len(stopped_s) == 25
+    print(f'SIGTERM to exit over 25 looping replays: median {sorted(stopped_s)[12]:.3f} s, max {max(stopped_s):.3f} s')
     assert max(stopped_s) < 5.0, stopped_s
