@@ -25,6 +25,10 @@ published before a subscriber is matched are lost (unless transient-local).
 every played topic has a matched subscriber (use it when the consumers are
 already running, as in tests and the demo).
 
+When the publishers are ready it prints ``squeal-replay: playing N topics of BAG`` on stderr.
+SIGINT and SIGTERM stop it within one wait: the handler only sets a flag, and every wait is a
+``select`` on the wake-up pipe of ``signal.set_wakeup_fd``.
+
 Exit codes: 0 played (or interrupted by SIGINT/SIGTERM), 1 played but the bag
 is damaged (what could be read was played; the message names the file),
 2 bad arguments, missing topics or an unreadable bag.
