@@ -27,9 +27,12 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import yaml
+
 from squeal_ros.bags import messages
 from squeal_ros.bags.qos import make_qos
 from squeal_ros.bags.writer import BagWriter
+from squeal_ros.cli.errors import check_text_file
 from squeal_ros.cli.synthesis import Recording, synthesise
 from squeal_ros.validation import ParameterError
 
@@ -47,7 +50,7 @@ def write_recording(rec: Recording, path: Path, storage: str = 'mcap', start_ns:
     custom = {TRUTH_KEY: truth, RATE_KEY: f'{rec.sample_rate_hz:g}', 'squeal_ros.mounting': rec.mounting}
     block = int(round(rec.block_s * rec.sample_rate_hz))
     fm_on = _fm_state(rec)
-    with BagWriter(path, storage=storage, custom_data=custom, overwrite=overwrite) as bag:
+    with BagWriter(path, storage=storage, custom_data=custom, overwrite=overwrite, meta_topic=True) as bag:
         bag.add_topic('/mic/audio', 'std_msgs/msg/Float32MultiArray', qos=[make_qos(reliable=False)])
         bag.add_topic('/train/speed', 'std_msgs/msg/Float64')
         if rec.mounting == 'wayside':
@@ -107,10 +110,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument('--overwrite', action='store_true', help='replace an existing bag')
     args = p.parse_args(argv)
     try:
-        rec = synthesise(args.site)
+        check_text_file('site', args.site)
+        try:
+            rec = synthesise(args.site)
+        except yaml.YAMLError as exc:
+            raise ParameterError('site', args.site, 'a valid YAML file', ' '.join(str(exc).split())) from None
         out = args.output or Path('bags') / rec.name
         write_recording(rec, out, args.storage, args.start_time_ns, args.overwrite)
-    except (ParameterError, FileNotFoundError) as exc:
+    except (ParameterError, OSError) as exc:
         print(f'squeal-synth: error: {exc}', file=sys.stderr)
         return 2
     size = sum(f.stat().st_size for f in out.iterdir())
