@@ -58,8 +58,8 @@ def column_label(columns: tuple[str, ...]) -> str:
 
 # --- events ------------------------------------------------------------------------------------
 #: Keys of one event in the JSON of squeal-detect and squeal-analyze and in the CSV, in this order:
-#: s, s, 'squeal' or 'flanging', Hz, dB, dB, [Hz], Hz or null, label or null, harmonic number or null,
+#: s, s, 'squeal' or 'flanging', Hz, dB, dB, [Hz], [Hz], Hz or null, label or null, harmonic number or null,
 #: Hz or null, dB or null, s, Hz, Hz, frames.
 EVENT_KEYS = ('start_s', 'end_s', 'kind', 'frequency_hz', 'level_db', 'prominence_db', 'harmonics_hz',
-              'matched_frequency_hz', 'matched_label', 'matched_harmonic', 'frequency_error_hz',
+              'partner_tones_hz', 'matched_frequency_hz', 'matched_label', 'matched_harmonic', 'frequency_error_hz',
               'level_difference_db', 'duration_s', 'frequency_min_hz', 'frequency_max_hz', 'n_frames')

@@ -40,7 +40,7 @@ def write_events(result: AnalysisResult, outdir: Path) -> tuple[Path, Path]:
         w.writerow(EVENT_KEYS)
         for e in result.events:
             d = event_json(e)
-            w.writerow([_cell(d[c]) if c != 'harmonics_hz' else ' '.join(f'{h:.1f}' for h in d[c])
+            w.writerow([' '.join(f'{h:.1f}' for h in d[c]) if isinstance(d[c], list) else _cell(d[c])
                         for c in EVENT_KEYS])
     return js, cs
 

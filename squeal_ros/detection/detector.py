@@ -115,7 +115,7 @@ class FrameResult:
         tone_frequencies_hz, tone_levels_db, tone_prominences_db: the tonal
             peaks that passed the rules (Hz, dB re 20 uPa, dB).
         flanging: the frame is flanging.
-        flanging_ratio_db: broadband high/low band-power ratio, dB.
+        flanging_ratio_db: broadband-floor high/low band-power ratio, dB.
         squeal: a confirmed tone track is present.
         matched: such a track matches a predicted tone.
         clipped: the frame's window overlaps clipped input.
@@ -340,13 +340,18 @@ class Detector:
         power = np.vstack([f.power_pa2 for f in frames])
         bands = np.vstack([f.band_levels_db for f in frames])
         cands = self.tonal.analyse(power, bands)
-        fl = flanging_features(power, self.spectrum.frequencies_hz, cfg.flanging, cands.row, cands.frequency_hz,
-                               cands.power_pa2)
+        fl = flanging_features(power, self.spectrum.frequencies_hz, cfg.flanging)
         bounds = np.searchsorted(cands.row, np.arange(len(frames) + 1)).tolist()
         # Python lists: the per-frame loop below slices them many times.
         f_all, l_all = cands.frequency_hz.tolist(), cands.level_db.tolist()
         w_all, p_all = cands.power_pa2.tolist(), cands.prominence_db.tolist()
-        flags, ratios = fl.flag.tolist(), fl.ratio_db.tolist()
+        # The narrowband criterion that may start a tone (TrackingConfig.min_strong_frames); the
+        # band rule alone only continues one, unless it is the only rule.
+        with np.errstate(invalid='ignore'):
+            strong = (cands.tnr_db >= cands.tnr_criterion_db if cfg.tonal.use_tnr
+                      else cands.band_excess_db >= cands.band_criterion_db)
+        s_all = strong.tolist()
+        starts, holds, ratios = fl.start.tolist(), fl.hold.tolist(), fl.ratio_db.tolist()
         highs, centroids = fl.high_level_db.tolist(), fl.centroid_hz.tolist()
         activity_db = cfg.activity_level_db
         out = []
@@ -354,10 +359,9 @@ class Detector:
             t = self._time_base + frame.time_s
             a, b = bounds[j], bounds[j + 1]
             freqs, levels, proms = tuple(f_all[a:b]), tuple(l_all[a:b]), tuple(p_all[a:b])
-            for tr in self.tracker.update(frame.index, t, freqs, levels, w_all[a:b], proms):
+            for tr in self.tracker.update(frame.index, t, freqs, levels, w_all[a:b], proms, s_all[a:b]):
                 self.builder.add(tr)
-            flag = flags[j]
-            new = self.flanging.update(t, flag, ratios[j], highs[j], centroids[j])
+            new, flag = self.flanging.update(t, starts[j], ratios[j], highs[j], centroids[j], holds[j])
             new += self.builder.settle(t, self.tracker.open)
             if new:
                 events += [self._matched(e) for e in new]

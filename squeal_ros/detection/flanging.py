@@ -2,18 +2,34 @@
 
 Thompson et al. 2016 (curve squeal review, section 1) separate tonal curve
 squeal from the "more intermittent, higher frequency noise that is
-sometimes called flanging noise". Here a frame is flanging when the
-broadband power above ``split_hz`` (default 3 kHz, up to ``high_hz``)
-exceeds the broadband power between ``low_hz`` and ``split_hz`` by
-``min_ratio_db``, and the high band is loud enough. "Broadband" means with
-the power of the frame's tonal peaks removed, so that a squeal tone above
-3 kHz (or loud below) neither makes nor hides flanging: a tone is squeal,
-never flanging, and flanging is never called squeal. Flanging frames form
-events of at least ``min_duration_s``, bridging gaps up to ``max_gap_s``
-(the noise is amplitude-modulated).
+sometimes called flanging noise": a broadband, noise-like sound of the
+flange rubbing the gauge face, with its energy at a few kHz up to 10 kHz.
+The rule judges the *broadband floor* of each frame, not its total power:
+the mean bin power of 250 Hz sub-bands estimated from their median (a
+Hann periodogram bin of noise is exponentially distributed: mean = median
+/ ln 2), which ignores every narrow peak with its skirts and harmonics,
+detected or not. A squeal tone above 3 kHz therefore neither makes nor
+hides flanging. Per frame:
+
+- tonal fraction: the share of the high-band power [split, high] above the
+  floor; at most ``max_tonal_fraction`` (no narrow peaks holding as much
+  power as the noise: a squealing frame is squeal, not flanging);
+- ratio: floor power of the high band over that of the low band [low,
+  split), dB;
+- slope: the high band's floor across the band, dB per octave. Rolling
+  noise falls above a few kHz about as f^-4 (the contact filter; 1/f over
+  (1 + (f/f_c)^3) in :func:`squeal_ros.detection.synthetic.rolling_noise`),
+  -12 dB per octave; the flange's broadband noise is flat or falls slowly.
+
+A run starts on a frame with ratio >= ``min_ratio_db`` and slope >=
+``min_slope_db_per_octave`` and continues (the noise fluctuates: it is
+amplitude-modulated and intermittent) while frames keep the weaker
+``hold_*`` bounds, bridging gaps up to ``max_gap_s``; a run is an event when
+it lasts ``min_duration_s``.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -34,20 +50,33 @@ class FlangingConfig:
         enabled: report flanging at all.
         low_hz, split_hz, high_hz: the low band [low, split) and the high
             band [split, high], Hz.
-        min_ratio_db: high-band over low-band broadband power, dB.
-        min_level_db: minimum high-band level, dB re 20 uPa (or dBFS).
+        min_ratio_db: high-band over low-band broadband power that starts a
+            flanging run, dB.
+        min_slope_db_per_octave: broadband spectral slope of the high band
+            that starts a run, dB per octave.
+        hold_ratio_db, hold_slope_db_per_octave: the weaker bounds that keep
+            an open run going, dB and dB per octave.
+        max_tonal_fraction: largest share of the high-band power in narrow
+            peaks above the broadband floor, 0-1 (start and hold).
+        min_level_db: minimum broadband high-band level, dB re 20 uPa (or dBFS).
         min_duration_s: minimum event duration, s.
         max_gap_s: longest gap inside one event, s.
+        floor_width_hz: width of the sub-bands whose median gives the broadband floor, Hz.
     """
 
     enabled: bool = True
     low_hz: float = 400.0
     split_hz: float = 3000.0
     high_hz: float = 10000.0
-    min_ratio_db: float = 0.0
+    min_ratio_db: float = -6.0
+    min_slope_db_per_octave: float = -6.0
+    hold_ratio_db: float = -15.0
+    hold_slope_db_per_octave: float = -9.0
+    max_tonal_fraction: float = 0.5
     min_level_db: float = 30.0
     min_duration_s: float = 0.2
     max_gap_s: float = 0.3
+    floor_width_hz: float = 250.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.enabled, bool):
@@ -55,10 +84,17 @@ class FlangingConfig:
         lo = check_real('flanging.low_hz', self.low_hz, 0.0, 20000.0, unit='Hz')
         sp = check_real('flanging.split_hz', self.split_hz, lo, 20000.0, lo_open=True, unit='Hz')
         check_real('flanging.high_hz', self.high_hz, sp, 48000.0, lo_open=True, unit='Hz')
-        check_real('flanging.min_ratio_db', self.min_ratio_db, -40.0, 40.0, unit='dB')
+        r = check_real('flanging.min_ratio_db', self.min_ratio_db, -40.0, 40.0, unit='dB')
+        s = check_real('flanging.min_slope_db_per_octave', self.min_slope_db_per_octave, -40.0, 40.0,
+                       unit='dB per octave')
+        check_real('flanging.hold_ratio_db', self.hold_ratio_db, -40.0, r, unit='dB')
+        check_real('flanging.hold_slope_db_per_octave', self.hold_slope_db_per_octave, -40.0, s,
+                   unit='dB per octave')
+        check_real('flanging.max_tonal_fraction', self.max_tonal_fraction, 0.0, 1.0)
         check_real('flanging.min_level_db', self.min_level_db, -300.0, 200.0, unit='dB')
         check_real('flanging.min_duration_s', self.min_duration_s, 0.0, 60.0, unit='s')
         check_real('flanging.max_gap_s', self.max_gap_s, 0.0, 10.0, unit='s')
+        check_real('flanging.floor_width_hz', self.floor_width_hz, 20.0, 2000.0, unit='Hz')
 
 
 @dataclass(frozen=True)
@@ -68,57 +104,81 @@ class FlangingFeatures:
     Attributes:
         ratio_db: broadband high-band over low-band power, dB.
         high_level_db: broadband high-band level, dB re 20 uPa.
-        centroid_hz: power-weighted mean frequency of the high band, Hz.
-        flag: the frame is flanging.
+        slope_db_per_octave: broadband spectral slope across the high band, dB per octave.
+        tonal_fraction: share of the high-band power above the broadband floor (narrow peaks), 0-1.
+        centroid_hz: power-weighted mean frequency of the broadband high band, Hz.
+        start: the frame may start a flanging run.
+        hold: the frame may continue an open run.
     """
 
     ratio_db: NDArray[np.float64]
     high_level_db: NDArray[np.float64]
+    slope_db_per_octave: NDArray[np.float64]
+    tonal_fraction: NDArray[np.float64]
     centroid_hz: NDArray[np.float64]
-    flag: NDArray[np.bool_]
+    start: NDArray[np.bool_]
+    hold: NDArray[np.bool_]
 
 
-def flanging_features(power_pa2: ArrayLike, frequencies_hz: ArrayLike, config: FlangingConfig,
-                      tonal_rows: ArrayLike = (), tonal_frequencies_hz: ArrayLike = (),
-                      tonal_powers_pa2: ArrayLike = ()) -> FlangingFeatures:
+def _floor(p: NDArray[np.floating], f: NDArray[np.float64], lo: float, hi: float, width_bins: int
+           ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Broadband floor of the bins in [lo, hi): per sub-band mean bin power (frames, sub-bands), the
+    sub-band centres, Hz, and the bins' total power per frame.
+
+    A Hann periodogram bin of Gaussian noise is exponentially distributed, so the mean bin power of
+    a sub-band is its median over ln 2; the median ignores every narrow peak with its skirts (and
+    harmonics, and tones too weak to be detected) as long as they hold fewer than half the bins.
+    """
+    i0, i1 = (int(i) for i in np.searchsorted(f, [lo, hi]))
+    n_sub = (i1 - i0) // width_bins
+    if n_sub < 1:
+        z = np.zeros((p.shape[0], 0))
+        return z, np.zeros(0), np.zeros(p.shape[0])
+    seg = p[:, i0:i0 + n_sub * width_bins].reshape(p.shape[0], n_sub, width_bins)
+    mean = np.median(seg, axis=2).astype(np.float64) / math.log(2.0)
+    centres = f[i0:i0 + n_sub * width_bins].reshape(n_sub, width_bins).mean(axis=1)
+    return mean, centres, seg.sum(axis=(1, 2), dtype=np.float64)
+
+
+def flanging_features(power_pa2: ArrayLike, frequencies_hz: ArrayLike, config: FlangingConfig) -> FlangingFeatures:
     """Flanging features of a batch of spectra.
 
     Args:
         power_pa2: (n_frames, n_bins) bin powers, Pa^2.
-        frequencies_hz: bin frequencies, Hz.
+        frequencies_hz: bin frequencies, Hz (uniform, sorted).
         config: the rule.
-        tonal_rows, tonal_frequencies_hz, tonal_powers_pa2: the tonal peaks
-            of the batch (frame row, frequency in Hz, tone power in Pa^2),
-            removed from the band powers.
     """
     p = np.atleast_2d(np.asarray(power_pa2))
     if p.dtype not in (np.float32, np.float64):
         p = p.astype(np.float64)
     f = np.asarray(frequencies_hz, dtype=float)
-    # Bin frequencies are sorted: the bands are slices (views, no copies). Sums in float64
-    # whatever the spectrum's precision: the tonal powers are subtracted from them below.
-    i0, i1, i2 = np.searchsorted(f, [config.low_hz, config.split_hz, config.high_hz * (1 + 1e-12)])
-    p_low = p[:, i0:i1].sum(axis=1, dtype=np.float64)
-    p_high_bins = p[:, i1:i2]
-    p_high = p_high_bins.sum(axis=1, dtype=np.float64)
-    moment = np.einsum('ij,j->i', p_high_bins, f[i1:i2].astype(p.dtype)).astype(np.float64)
-    rows = np.asarray(tonal_rows, dtype=np.intp)
-    if rows.size:
-        tf = np.asarray(tonal_frequencies_hz, dtype=float)
-        tp = np.asarray(tonal_powers_pa2, dtype=float)
-        in_low = (tf >= config.low_hz) & (tf < config.split_hz)
-        in_high = (tf >= config.split_hz) & (tf <= config.high_hz)
-        p_low = p_low - np.bincount(rows[in_low], tp[in_low], minlength=p.shape[0])
-        p_high = p_high - np.bincount(rows[in_high], tp[in_high], minlength=p.shape[0])
-        moment = moment - np.bincount(rows[in_high], tp[in_high] * tf[in_high], minlength=p.shape[0])
+    n = p.shape[0]
+    width = max(8, int(round(config.floor_width_hz / (f[1] - f[0]))))
+    low, _, _ = _floor(p, f, config.low_hz, config.split_hz, width)
+    high, centres, high_total = _floor(p, f, config.split_hz, config.high_hz * (1 + 1e-12), width)
+    if low.shape[1] < 1 or high.shape[1] < 2:
+        # The sample rate leaves no high band (fs/2 below the split): no flanging can be seen.
+        nan = np.full(n, np.nan)
+        no = np.zeros(n, bool)
+        return FlangingFeatures(nan, np.full(n, -np.inf), nan, nan, nan, no, no)
     tiny = 1e-30
-    p_low = np.maximum(p_low, tiny)
-    p_high = np.maximum(p_high, tiny)
+    p_low = np.maximum(low.sum(axis=1) * width, tiny)
+    p_high = np.maximum(high.sum(axis=1) * width, tiny)
     ratio = 10.0 * np.log10(p_high / p_low)
     level = 10.0 * np.log10(p_high / P_REF_PA**2)
-    centroid = moment / p_high
-    flag = (ratio >= config.min_ratio_db) & (level >= config.min_level_db) & config.enabled
-    return FlangingFeatures(ratio, level, centroid, flag)
+    centroid = (high @ centres) / np.maximum(high.sum(axis=1), tiny)
+    # Slope: mean floor of the upper half of the sub-bands over that of the lower half, per octave
+    # between the halves' geometric centres.
+    h = high.shape[1] // 2
+    d_lo = np.maximum(high[:, :h].mean(axis=1), tiny)
+    d_hi = np.maximum(high[:, -h:].mean(axis=1), tiny)
+    octaves = math.log2(math.sqrt(centres[-1] * centres[-h]) / math.sqrt(centres[0] * centres[h - 1]))
+    slope = 10.0 * np.log10(d_hi / d_lo) / octaves
+    tonal = np.clip(1.0 - p_high / np.maximum(high_total, tiny), 0.0, 1.0)
+    base = (level >= config.min_level_db) & (tonal <= config.max_tonal_fraction) & config.enabled
+    start = base & (ratio >= config.min_ratio_db) & (slope >= config.min_slope_db_per_octave)
+    hold = base & (ratio >= config.hold_ratio_db) & (slope >= config.hold_slope_db_per_octave)
+    return FlangingFeatures(ratio, level, slope, tonal, centroid, start, hold)
 
 
 class FlangingSegmenter:
@@ -149,12 +209,20 @@ class FlangingSegmenter:
         """A flanging run is open."""
         return self._start is not None
 
-    def update(self, time_s: float, flag: bool, ratio_db: float, high_level_db: float,
-               centroid_hz: float) -> list[Event]:
-        """Feed one frame; return the flanging event that ended, if any."""
-        out = []
+    def update(self, time_s: float, start: bool, ratio_db: float, high_level_db: float,
+               centroid_hz: float, hold: bool | None = None) -> tuple[list[Event], bool]:
+        """Feed one frame; return the flanging event that ended, if any, and whether the frame is flanging.
+
+        Args:
+            time_s: frame time, s.
+            start: the frame may start a run (:attr:`FlangingFeatures.start`).
+            ratio_db, high_level_db, centroid_hz: the frame's features (dB, dB, Hz).
+            hold: the frame may continue an open run (:attr:`FlangingFeatures.hold`); default ``start``.
+        """
+        out: list[Event] = []
         if self._start is not None and time_s - self._last > self.config.max_gap_s + 1e-9:
             out = self.finish()
+        flag = bool(start or (hold and self._start is not None))
         if flag:
             if self._start is None:
                 self._start = time_s
@@ -165,7 +233,7 @@ class FlangingSegmenter:
             w = 10.0 ** (high_level_db / 10.0)
             self._moment += w * centroid_hz
             self._weight += w
-        return out
+        return out, flag
 
     def finish(self) -> list[Event]:
         """Close the open run; return it as an event if it lasted long enough."""

@@ -78,7 +78,19 @@ class TrackingConfig:
         min_overlap: fraction of the shorter track that must overlap in time
             for a harmonic relation.
         max_event_delay_s: an event waits at most this long after its end for
-            overlapping open tracks (possible harmonics), s.
+            overlapping open tracks (its harmonics and partners, or its own
+            continuation), s; a squeal episode longer than this while another
+            of its tones is still open is reported in parts.
+        episode_gap_s: tones separated by at most this silence belong to one
+            squeal episode, s (a squealing wheel's tone drops out for a few
+            frames as the contact conditions fluctuate, and its tones hand
+            over to one another).
+        min_strong_frames: detections passing the narrowband criterion (the
+            ECMA-418-1 tone-to-noise ratio; the band rule when that is
+            switched off) that an episode needs; weaker detections continue
+            a tone but cannot make one.
+        tone_merge_rel: tracks of one episode within this relative distance
+            of frequency are one tone (fragments of a tone cut by dropouts).
     """
 
     max_gap_frames: int = 2
@@ -89,7 +101,10 @@ class TrackingConfig:
     harmonic_tolerance_rel: float = 0.01
     max_harmonic: int = 6
     min_overlap: float = 0.5
-    max_event_delay_s: float = 2.0
+    max_event_delay_s: float = 60.0
+    episode_gap_s: float = 0.3
+    min_strong_frames: int = 2
+    tone_merge_rel: float = 0.02
 
     def __post_init__(self) -> None:
         check_int('tracking.max_gap_frames', self.max_gap_frames, 0, 20)
@@ -102,6 +117,9 @@ class TrackingConfig:
         check_int('tracking.max_harmonic', self.max_harmonic, 1, 50)
         check_real('tracking.min_overlap', self.min_overlap, 0.0, 1.0)
         check_real('tracking.max_event_delay_s', self.max_event_delay_s, 0.0, 600.0, unit='s')
+        check_real('tracking.episode_gap_s', self.episode_gap_s, 0.0, 10.0, unit='s')
+        check_int('tracking.min_strong_frames', self.min_strong_frames, 0, 1000)
+        check_real('tracking.tone_merge_rel', self.tone_merge_rel, 0.0, 0.2)
 
 
 @dataclass(frozen=True)
@@ -117,7 +135,10 @@ class Event:
             20 uPa (dBFS for uncalibrated input).
         prominence_db: maximum tone-to-noise ratio (or band excess), dB; for
             flanging the maximum high/low band-power ratio, dB.
-        harmonics_hz: median frequencies of the harmonic tracks, Hz.
+        harmonics_hz: median frequencies of the tones of the episode at
+            integer multiples k f (k >= 2) of the dominant tone, Hz.
+        partner_tones_hz: median frequencies of the episode's other
+            simultaneous tones (neither the dominant tone nor its harmonics), Hz.
         frequency_min_hz, frequency_max_hz: frequency range of the track, Hz.
         n_frames: frames with a detection.
         track_id: id of the fundamental's track (-1 for flanging).
@@ -136,6 +157,7 @@ class Event:
     level_db: float
     prominence_db: float
     harmonics_hz: tuple[float, ...] = ()
+    partner_tones_hz: tuple[float, ...] = ()
     frequency_min_hz: float = math.nan
     frequency_max_hz: float = math.nan
     n_frames: int = 0
@@ -159,6 +181,7 @@ class Event:
             'start_s': num(self.start_s), 'end_s': num(self.end_s), 'kind': self.kind,
             'frequency_hz': num(self.frequency_hz, 3), 'level_db': num(self.level_db, 2),
             'prominence_db': num(self.prominence_db, 2), 'harmonics_hz': [num(h, 3) for h in self.harmonics_hz],
+            'partner_tones_hz': [num(h, 3) for h in self.partner_tones_hz],
             'matched_frequency_hz': num(self.matched_frequency_hz, 3),
             'matched_label': self.matched_label, 'matched_harmonic': self.matched_harmonic,
             'frequency_error_hz': num(self.frequency_error_hz, 3),
@@ -176,6 +199,7 @@ class Track:
         id: track number, unique per tracker.
         frames, times_s, frequencies_hz, levels_db, powers_pa2, prominences_db:
             one entry per frame with a detection.
+        n_strong: detections that passed the narrowband criterion.
         missed: consecutive frames without a detection.
         match_cache: (frequency, match, epoch) of the last matching of the open
             track, kept by the detector to avoid matching every frame anew.
@@ -188,10 +212,13 @@ class Track:
     levels_db: list[float] = field(default_factory=list)
     powers_pa2: list[float] = field(default_factory=list)
     prominences_db: list[float] = field(default_factory=list)
+    n_strong: int = 0
     missed: int = 0
     match_cache: tuple | None = field(default=None, repr=False, compare=False)
 
-    def add(self, frame: int, time_s: float, f: float, level: float, power: float, prominence: float) -> None:
+    def add(self, frame: int, time_s: float, f: float, level: float, power: float, prominence: float,
+            strong: bool = True) -> None:
+        self.n_strong += bool(strong)
         self.frames.append(frame)
         self.times_s.append(time_s)
         self.frequencies_hz.append(f)
@@ -261,7 +288,8 @@ class ToneTracker:
         return closed
 
     def update(self, frame: int, time_s: float, frequencies_hz: Sequence[float], levels_db: Sequence[float],
-               powers_pa2: Sequence[float], prominences_db: Sequence[float]) -> list[Track]:
+               powers_pa2: Sequence[float], prominences_db: Sequence[float],
+               strong: Sequence[bool] | None = None) -> list[Track]:
         """Add the peaks of one frame; return the tracks that closed.
 
         Args:
@@ -269,13 +297,15 @@ class ToneTracker:
             time_s: frame time, s.
             frequencies_hz, levels_db, powers_pa2, prominences_db: the peaks
                 (Hz, dB, Pa^2, dB; sequences or arrays).
+            strong: per peak, whether it passed the narrowband criterion (default: all).
         """
         cfg = self.config
         if not self.open and len(frequencies_hz) == 0:
             return []
         # Few peaks and tracks per frame: plain floats are faster than numpy calls on tiny arrays.
         freqs = [float(f) for f in frequencies_hz]
-        peaks = list(zip(freqs, map(float, levels_db), map(float, powers_pa2), map(float, prominences_db)))
+        flags = [True] * len(freqs) if strong is None else [bool(v) for v in strong]
+        peaks = list(zip(freqs, map(float, levels_db), map(float, powers_pa2), map(float, prominences_db), flags))
         max_gap = cfg.max_gap_frames
         closed: list[Track] = []
         pairs = []
@@ -320,8 +350,10 @@ class ToneTracker:
         return round((time_s - track.times_s[-1]) / self.hop_s) - 1
 
     def confirmed(self, track: Track) -> bool:
-        """Whether an (open or closed) track lasted the minimum duration: span plus one hop."""
-        return track.span_s() + self.hop_s >= self.config.min_duration_s - 1e-9 and len(track.frames) >= 2
+        """Whether an (open or closed) track lasted the minimum duration (span plus one hop) and
+        passed the narrowband criterion ``min_strong_frames`` times."""
+        return (track.span_s() + self.hop_s >= self.config.min_duration_s - 1e-9 and len(track.frames) >= 2
+                and track.n_strong >= self.config.min_strong_frames)
 
 
 @dataclass
@@ -332,7 +364,18 @@ class _Pending:
 
 
 class EventBuilder:
-    """Turns closed tracks into events, grouping harmonics with their fundamental.
+    """Turns closed tracks into squeal events, one per episode.
+
+    A squeal episode is a run of tones without a silence longer than
+    ``episode_gap_s``: tracks whose spans overlap or nearly touch are chained
+    into one event (a tone with amplitude modulation and dropouts, tones
+    handing over to one another, several tones at once). Only tracks with
+    a detection that passed the narrowband criterion chain an episode, and
+    the episode needs ``min_strong_frames`` such detections; a weaker track
+    that overlaps an episode joins it as a partner without extending it.
+    The event is that of the dominant tone (the most energy over the
+    episode); tones at integer multiples of it are its harmonics, the
+    others its partner tones.
 
     Args:
         config: the :class:`TrackingConfig`.
@@ -354,60 +397,88 @@ class EventBuilder:
         self._pending.append(_Pending(track, start, end))
 
     def settle(self, now_s: float, open_tracks: list[Track], flush: bool = False) -> list[Event]:
-        """Events whose tracks can no longer gain a harmonic (or all with ``flush``)."""
+        """Events of the episodes that can no longer grow (or all with ``flush``)."""
         if not self._pending:
             return []
-        first_open = min((tr.times_s[0] for tr in open_tracks), default=math.inf)
-        ready = [p for p in self._pending
-                 if flush or p.end_s < first_open or now_s - p.end_s > self.config.max_event_delay_s]
-        if not ready:
-            return []
-        ids = {id(p) for p in ready}
-        self._pending = [p for p in self._pending if id(p) not in ids]
-        return self._group(ready)
-
-    def _group(self, items: list[_Pending]) -> list[Event]:
         cfg = self.config
-        items = sorted(items, key=lambda p: float(np.median(p.track.frequencies_hz)))
-        fundamentals: list[tuple[_Pending, list[float]]] = []
-        for p in items:
-            host = None
-            for fund, harmonics in fundamentals:
-                ratio = _overlap_ratio(fund, p, cfg.min_overlap)
-                if ratio is None:
-                    continue
-                k = round(ratio)
-                if 2 <= k <= cfg.max_harmonic and abs(ratio - k) <= cfg.harmonic_tolerance_rel * k:
-                    host = harmonics
-                    break
-            if host is not None:
-                host.append(float(np.median(p.track.frequencies_hz)))
+        strong, weak = self._split(self._pending)
+        episodes = _chain(strong, cfg.episode_gap_s)
+        # Strong open tracks started before an episode's end plus the gap will chain with it.
+        first_open = min((tr.times_s[0] for tr in open_tracks if tr.n_strong > 0), default=math.inf)
+        out: list[Event] = []
+        done: set[int] = set()
+        for ep in episodes:
+            end = max(p.end_s for p in ep)
+            waited = now_s - end
+            growing = first_open <= end + cfg.episode_gap_s or waited <= cfg.episode_gap_s
+            if not flush and growing and waited <= cfg.max_event_delay_s:
+                continue
+            start = min(p.start_s for p in ep)
+            members = ep + [w for w in weak if w.start_s < end and w.end_s > start]
+            done.update(id(p) for p in members)
+            if sum(p.track.n_strong for p in ep) >= cfg.min_strong_frames:
+                out.append(self._event(ep, members))
+        # A weak track that no strong tone overlaps, pending or open, is no squeal.
+        for w in weak:
+            if id(w) in done:
+                continue
+            reached = first_open < w.end_s or any(p.start_s < w.end_s and p.end_s > w.start_s for p in strong)
+            if flush or (not reached and now_s - w.end_s > cfg.episode_gap_s):
+                done.add(id(w))
+        self._pending = [p for p in self._pending if id(p) not in done]
+        return sorted(out, key=lambda e: (e.start_s, e.frequency_hz))
+
+    def _split(self, items: list[_Pending]) -> tuple[list[_Pending], list[_Pending]]:
+        strong = [p for p in items if p.track.n_strong > 0]
+        weak = [p for p in items if p.track.n_strong == 0]
+        return strong, weak
+
+    def _event(self, episode: list[_Pending], members: list[_Pending]) -> Event:
+        cfg = self.config
+        # Tones: tracks of (nearly) the same median frequency, fragments of one tone.
+        medians = sorted((float(np.median(p.track.frequencies_hz)), i) for i, p in enumerate(members))
+        tones: list[list[int]] = []
+        for f, i in medians:
+            if tones and f <= float(np.median(members[tones[-1][0]].track.frequencies_hz)) * (1 + cfg.tone_merge_rel):
+                tones[-1].append(i)
             else:
-                fundamentals.append((p, []))
-        events = [_event(p, harmonics) for p, harmonics in fundamentals]
-        return sorted(events, key=lambda e: (e.start_s, e.frequency_hz))
+                tones.append([i])
+        energy = [sum(float(np.sum(members[i].track.powers_pa2)) for i in tone) for tone in tones]
+        dom = tones[int(np.argmax(energy))]           # argmax: the lowest tone on ties
+        f_dom = float(np.median(np.concatenate([members[i].track.frequencies_hz for i in dom])))
+        harmonics, partners = [], []
+        for tone in tones:
+            if tone is dom:
+                continue
+            f = float(np.median(np.concatenate([members[i].track.frequencies_hz for i in tone])))
+            ratio = f / f_dom
+            k = round(ratio)
+            if 2 <= k <= cfg.max_harmonic and abs(ratio - k) <= cfg.harmonic_tolerance_rel * k:
+                harmonics.append(f)
+            else:
+                partners.append(f)
+        peak = max((members[i] for i in dom), key=lambda p: max(p.track.powers_pa2))
+        tr = peak.track
+        i = int(np.argmax(tr.powers_pa2))
+        dom_f = np.concatenate([members[j].track.frequencies_hz for j in dom])
+        frames = {fr for p in members for fr in p.track.frames}
+        return Event(start_s=min(p.start_s for p in episode), end_s=max(p.end_s for p in episode), kind='squeal',
+                     frequency_hz=tr.frequencies_hz[i], level_db=tr.levels_db[i],
+                     prominence_db=float(max(max(p.track.prominences_db) for p in members)),
+                     harmonics_hz=tuple(sorted(harmonics)), partner_tones_hz=tuple(sorted(partners)),
+                     frequency_min_hz=float(np.min(dom_f)), frequency_max_hz=float(np.max(dom_f)),
+                     n_frames=len(frames), track_id=tr.id)
 
 
-def _overlap_ratio(fund: _Pending, other: _Pending, min_overlap: float) -> float | None:
-    """Median of f_other / f_fund over their common time, or None if they overlap too little."""
-    lo = max(fund.start_s, other.start_s)
-    hi = min(fund.end_s, other.end_s)
-    shorter = min(fund.end_s - fund.start_s, other.end_s - other.start_s)
-    if hi <= lo or (hi - lo) < min_overlap * shorter:
-        return None
-    t_o = np.asarray(other.track.times_s)
-    sel = (t_o >= lo) & (t_o <= hi)
-    if not np.any(sel):
-        return None
-    f_f = np.interp(t_o[sel], fund.track.times_s, fund.track.frequencies_hz)
-    return float(np.median(np.asarray(other.track.frequencies_hz)[sel] / f_f))
-
-
-def _event(p: _Pending, harmonics: list[float]) -> Event:
-    tr = p.track
-    i = int(np.argmax(tr.powers_pa2))
-    return Event(start_s=p.start_s, end_s=p.end_s, kind='squeal', frequency_hz=tr.frequencies_hz[i],
-                 level_db=tr.levels_db[i], prominence_db=float(np.max(tr.prominences_db)),
-                 harmonics_hz=tuple(sorted(harmonics)), frequency_min_hz=float(np.min(tr.frequencies_hz)),
-                 frequency_max_hz=float(np.max(tr.frequencies_hz)), n_frames=len(tr.frames), track_id=tr.id)
-
+def _chain(items: list[_Pending], gap_s: float) -> list[list[_Pending]]:
+    """Groups of tracks whose spans overlap or lie at most ``gap_s`` apart, in time order."""
+    out: list[list[_Pending]] = []
+    end = -math.inf
+    for p in sorted(items, key=lambda q: q.start_s):
+        if out and p.start_s <= end + gap_s:
+            out[-1].append(p)
+            end = max(end, p.end_s)
+        else:
+            out.append([p])
+            end = p.end_s
+    return out

@@ -197,9 +197,10 @@ def test_bad_blocks_are_reported_and_the_detector_recovers():
     assert bad['nan'].has(IssueKind.NON_FINITE) and not bad['nan'].ok
     assert bad['empty'].has(IssueKind.EMPTY) and bad['shape'].has(IssueKind.WRONG_SHAPE)
     ev = squeal(events)
-    # the refused 0.1 s block at 2.0 s splits the tone; both parts are found
-    assert len(ev) == 2
-    assert ev[0].start_s == pytest.approx(0.5, abs=2 * HOP) and ev[1].end_s == pytest.approx(5.5, abs=2 * HOP)
+    # the refused 0.1 s block at 2.0 s cuts the tone's track, but a dropout shorter than the episode
+    # gap (0.3 s) leaves one squeal episode, found from end to end
+    assert len(ev) == 1
+    assert ev[0].start_s == pytest.approx(0.5, abs=2 * HOP) and ev[0].end_s == pytest.approx(5.5, abs=2 * HOP)
     assert all(abs(e.frequency_hz - 2000.0) < 3.0 for e in ev)
 
 

@@ -23,13 +23,16 @@ def analyse(x):
 def test_band_ratio_matches_the_signal_band_powers():
     x = syn.rolling_noise(6.0, FS, 80.0, 1) + syn.flanging_noise(6.0, FS, 84.0, 2)
     sp, p, c = analyse(x)
-    feat = flanging_features(p, sp.frequencies_hz, FlangingConfig(), c.row, c.frequency_hz, c.power_pa2)
+    feat = flanging_features(p, sp.frequencies_hz, FlangingConfig())
     expected = 10 * np.log10(syn.band_power_pa2(x, FS, 3000.0, 10000.0) / syn.band_power_pa2(x, FS, 400.0, 3000.0))
-    # frame ratios scatter with the 3 Hz modulation; their power mean is the signal's
+    # frame ratios scatter with the 3 Hz modulation; their power mean is the signal's: the median
+    # floor over ln 2 is the mean bin power of noise (exponentially distributed Hann bins)
     mean_ratio = 10 * np.log10(np.mean(10 ** (feat.high_level_db / 10)) /
                                np.mean(10 ** ((feat.high_level_db - feat.ratio_db) / 10)))
     assert mean_ratio == pytest.approx(expected, abs=0.5)
-    assert np.mean(feat.flag) > 0.9
+    assert np.mean(feat.start) > 0.9 and feat.hold.all()
+    assert np.all(feat.tonal_fraction < 0.1)                  # noise: nothing above the floor
+    assert np.all(np.abs(feat.slope_db_per_octave) < 3.0)     # a flat band, 3-9 kHz
     assert np.all((feat.centroid_hz > 5000.0) & (feat.centroid_hz < 7000.0))  # 3-9 kHz flat band: 6 kHz
 
 
@@ -37,15 +40,20 @@ def test_rolling_noise_is_not_flanging_and_tones_are_removed():
     x = syn.rolling_noise(6.0, FS, 85.0, 4)
     sp, p, c = analyse(x)
     feat = flanging_features(p, sp.frequencies_hz, FlangingConfig())
-    assert not feat.flag.any() and np.all(feat.ratio_db < -8.0)
-    # a loud tone at 5 kHz is squeal: removing the tonal peaks keeps the broadband ratio of the noise
+    assert not feat.start.any() and not feat.hold.any() and np.all(feat.ratio_db < -8.0)
+    # above its 1.5 kHz corner the rolling-noise spectrum falls as f^-4: -12 dB per octave
+    assert np.median(feat.slope_db_per_octave) == pytest.approx(-12.0, abs=1.5)
+    # a loud tone at 5 kHz (squeal) holds 98 % of the 3-10 kHz power: its total band power would
+    # make a high/low ratio of about +4 dB (old rule: >= 0 dB), but the floor ignores the tone and its skirts
     y = x + syn.tone(6.0, FS, 5000.0, 85.0)
     sp, p2, c2 = analyse(y)
     assert len(c2) == p2.shape[0]
-    raw = flanging_features(p2, sp.frequencies_hz, FlangingConfig())
-    clean = flanging_features(p2, sp.frequencies_hz, FlangingConfig(), c2.row, c2.frequency_hz, c2.power_pa2)
-    assert raw.flag.all()                               # the tone alone would pass the ratio test
-    assert not clean.flag.any()
+    f = sp.frequencies_hz
+    total = 10 * np.log10(p2[:, (f >= 3000) & (f <= 10000)].sum(1) / p2[:, (f >= 400) & (f < 3000)].sum(1))
+    assert np.all(total > 3.0)
+    clean = flanging_features(p2, f, FlangingConfig())
+    assert not clean.start.any() and not clean.hold.any()
+    assert np.all(clean.tonal_fraction > 0.9)
     np.testing.assert_allclose(clean.ratio_db, feat.ratio_db, atol=0.5)
 
 
@@ -54,7 +62,7 @@ def test_segmenter_bridges_gaps_and_drops_short_runs():
     flags = [0] * 4 + [1] * 6 + [0] * 2 + [1] * 4 + [0] * 10 + [1] * 2 + [0] * 10
     events = []
     for i, f in enumerate(flags):
-        events += seg.update(i * 0.05, bool(f), 5.0 + i * 0.01, 70.0, 6000.0)
+        events += seg.update(i * 0.05, bool(f), 5.0 + i * 0.01, 70.0, 6000.0)[0]
     events += seg.finish()
     assert len(events) == 1  # 6 + gap of 2 + 4 frames; the 2-frame run is too short
     e = events[0]

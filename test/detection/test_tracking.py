@@ -89,8 +89,11 @@ def test_harmonics_are_grouped_with_their_fundamental():
     events = b.settle(10.0, [], flush=True)
     fund = [e for e in events if e.frequency_hz == 1000.0][0]
     assert fund.harmonics_hz == (2003.0, 3001.0)
-    # 2150 Hz is no harmonic; the 2000 Hz track at 5 s does not overlap
-    assert sorted(e.frequency_hz for e in events) == [1000.0, 2000.0, 2150.0]
+    # 2150 Hz is no harmonic: a simultaneous partner tone of the same episode, listed with it; the
+    # 2000 Hz track at 5 s, 2 s after the episode, is an episode of its own
+    assert fund.partner_tones_hz == (2150.0,)
+    assert (fund.start_s, fund.end_s) == pytest.approx((1.0 - HOP / 2, 3.0 + HOP / 2))
+    assert sorted(e.frequency_hz for e in events) == [1000.0, 2000.0]
 
 
 def test_events_wait_for_overlapping_open_tracks():
@@ -100,7 +103,8 @@ def test_events_wait_for_overlapping_open_tracks():
     assert b.settle(1.6, still_open) == []
     assert len(b.settle(3.2, still_open)) == 1  # waited longer than max_event_delay_s
     b.add(make_track(2, 700.0, 4.0, 4.5))
-    assert len(b.settle(4.6, [])) == 1
+    assert b.settle(4.6, []) == []      # a tone may still resume within the episode gap (0.3 s)
+    assert len(b.settle(4.9, [])) == 1
 
 
 def test_event_edges_and_minimum_duration_from_spectra():
