@@ -1,0 +1,108 @@
+"""Squeal episodes through the Detector: a tone with amplitude modulation, dropouts, glides and
+partner tones is one event; tones separated by more than the episode gap are two."""
+import numpy as np
+import pytest
+
+from squeal_ros.detection import synthetic as syn
+from squeal_ros.detection.detector import Detector, DetectorConfig
+from squeal_ros.detection.tracking import TrackingConfig
+
+FS = 48000.0
+HOP = 0.05
+
+
+def squeal_events(x, config=None, block=4800):
+    det = Detector(config or DetectorConfig())
+    events = []
+    for i in range(0, x.size, block):
+        events += det.push(x[i:i + block]).events
+    events += det.finish().events
+    return [e for e in events if e.kind == 'squeal'], [e for e in events if e.kind == 'flanging']
+
+
+def test_amplitude_modulated_tone_is_one_event():
+    # 2 Hz modulation 95 % deep: the tone's minima are 32 dB below its maxima, far below the TNR
+    # criterion in the 74 dB rolling noise, for about 0.08 s in each 0.5 s cycle
+    d = 6.0
+    t = np.arange(int(d * FS)) / FS
+    env = 1.0 + 0.95 * np.sin(2 * np.pi * 2.0 * t)
+    x = syn.tone(d, FS, 2470.0, 82.0, start_s=1.0, end_s=5.0) * env + syn.rolling_noise(d, FS, 74.0, 5)
+    ev, fl = squeal_events(x)
+    assert len(ev) == 1 and fl == []
+    assert ev[0].start_s == pytest.approx(1.0, abs=0.3) and ev[0].end_s == pytest.approx(5.0, abs=0.3)
+    assert ev[0].frequency_hz == pytest.approx(2470.0, rel=1e-3)
+
+
+@pytest.mark.parametrize('gap_s, n_events', [(0.25, 1), (0.6, 2)])
+def test_dropout_shorter_than_the_episode_gap_is_bridged(gap_s, n_events):
+    d = 5.0
+    x = (syn.tone(d, FS, 1856.0, 82.0, start_s=0.8, end_s=2.2)
+         + syn.tone(d, FS, 1856.0, 82.0, start_s=2.2 + gap_s, end_s=4.2)
+         + syn.rolling_noise(d, FS, 70.0, 11))
+    ev, _ = squeal_events(x)
+    assert len(ev) == n_events
+    assert ev[0].start_s == pytest.approx(0.8, abs=2 * HOP) and ev[-1].end_s == pytest.approx(4.2, abs=2 * HOP)
+    if n_events == 2:
+        # the silence is 0.6 s, more than the 0.3 s episode gap: the first episode ends at the dropout
+        assert ev[0].end_s == pytest.approx(2.2, abs=2 * HOP) and ev[1].start_s == pytest.approx(2.8, abs=2 * HOP)
+    # the gap is configurable: with no bridging the 0.25 s dropout cuts the tone in two
+    if gap_s == 0.25:
+        ev0, _ = squeal_events(x, DetectorConfig(tracking=TrackingConfig(episode_gap_s=0.0)))
+        assert len(ev0) == 2
+
+
+def test_slow_glide_is_one_event_spanning_the_glide():
+    x = syn.chirp(5.0, FS, 3000.0, 3150.0, 80.0, start_s=1.0, end_s=4.0) + syn.rolling_noise(5.0, FS, 70.0, 3)
+    ev, _ = squeal_events(x)
+    assert len(ev) == 1
+    assert ev[0].frequency_min_hz == pytest.approx(3000.0, abs=15.0)
+    assert ev[0].frequency_max_hz == pytest.approx(3150.0, abs=15.0)
+
+
+def test_two_simultaneous_tones_are_one_event_with_the_partner_listed():
+    # 3300 Hz (85 dB) and 1600 Hz (78 dB) as on a squealing wheel with two modes; 6600 Hz is the
+    # louder tone's second harmonic
+    d = 5.0
+    x = (syn.tone(d, FS, 3300.0, 85.0, start_s=1.0, end_s=4.0) + syn.tone(d, FS, 1600.0, 78.0, start_s=1.5, end_s=3.5)
+         + syn.tone(d, FS, 6600.0, 70.0, start_s=1.0, end_s=4.0) + syn.rolling_noise(d, FS, 70.0, 21))
+    ev, fl = squeal_events(x)
+    assert len(ev) == 1 and fl == []
+    e = ev[0]
+    assert e.frequency_hz == pytest.approx(3300.0, rel=1e-3)
+    assert e.harmonics_hz == pytest.approx((6600.0,), rel=1e-3)
+    assert e.partner_tones_hz == pytest.approx((1600.0,), rel=1e-3)
+    assert e.start_s == pytest.approx(1.0, abs=2 * HOP) and e.end_s == pytest.approx(4.0, abs=2 * HOP)
+    d_json = e.to_dict()
+    assert d_json['partner_tones_hz'] == [pytest.approx(1600.0, rel=1e-3)]
+
+
+def test_weak_tone_alone_is_no_squeal_but_continues_a_strong_one():
+    # A tone at 4 dB TNR in its critical band passes the Annex K band rule at times but never the
+    # ECMA-418-1 criterion (8 dB): alone it is no squeal (a faint equipment tone), while the same
+    # tone next to a strong one is listed as a partner.
+    d = 5.0
+    ref = syn.amplitude_from_level(80.0) ** 2 / 2
+    weak = syn.tone(d, FS, 650.0, 80.0, start_s=0.5, end_s=4.5)
+    noise = syn.scale_to_snr(syn.rolling_noise(d, FS, 70.0, 9), FS, ref, 4.0, tone_frequency_hz=650.0)
+    ev, _ = squeal_events(weak + noise)
+    assert ev == []
+    strong = syn.tone(d, FS, 2470.0, 95.0, start_s=1.0, end_s=4.0)
+    ev, _ = squeal_events(weak + noise + strong)
+    assert len(ev) == 1 and ev[0].frequency_hz == pytest.approx(2470.0, rel=1e-3)
+
+
+def test_squeal_above_3_khz_is_not_flanging_and_a_faint_tone_does_not_hide_flanging():
+    d = 5.0
+    tones = (syn.tone(d, FS, 5300.0, 85.0, start_s=1.0, end_s=4.0) + syn.tone(d, FS, 3300.0, 82.0, start_s=1.0,
+                                                                                 end_s=4.0))
+    ev, fl = squeal_events(tones + syn.rolling_noise(d, FS, 78.0, 2))
+    assert len(ev) == 1 and fl == []
+    # A tone that passes the TNR criterion in its critical band (about 1 kHz wide at 5 kHz) holds
+    # more power than noise of the same density over the 7 kHz of the high band: squeal frames are
+    # squeal. A faint narrow peak inside flanging noise (70 dB against 84 dB of noise) is ignored
+    # by the floor: the flanging is found from start to end, and no squeal.
+    x = (syn.tone(d, FS, 5300.0, 70.0, start_s=1.0, end_s=4.0) + syn.flanging_noise(d, FS, 84.0, 4, start_s=0.5, end_s=4.5)
+         + syn.rolling_noise(d, FS, 78.0, 2))
+    ev, fl = squeal_events(x)
+    assert ev == [] and len(fl) == 1
+    assert fl[0].start_s == pytest.approx(0.5, abs=0.15) and fl[0].end_s == pytest.approx(4.5, abs=0.15)
