@@ -5,7 +5,7 @@ squeal from the "more intermittent, higher frequency noise that is
 sometimes called flanging noise": a broadband, noise-like sound of the
 flange rubbing the gauge face, with its energy at a few kHz up to 10 kHz.
 The rule judges the *broadband floor* of each frame, not its total power:
-the mean bin power of 250 Hz sub-bands estimated from their median (a
+the mean bin power of 500 Hz sub-bands estimated from their median (a
 Hann periodogram bin of noise is exponentially distributed: mean = median
 / ln 2), which ignores every narrow peak with its skirts and harmonics,
 detected or not. A squeal tone above 3 kHz therefore neither makes nor
@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -76,7 +77,7 @@ class FlangingConfig:
     min_level_db: float = 30.0
     min_duration_s: float = 0.2
     max_gap_s: float = 0.3
-    floor_width_hz: float = 250.0
+    floor_width_hz: float = 500.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.enabled, bool):
@@ -120,24 +121,41 @@ class FlangingFeatures:
     hold: NDArray[np.bool_]
 
 
-def _floor(p: NDArray[np.floating], f: NDArray[np.float64], lo: float, hi: float, width_bins: int
+#: The floor's median is taken over every STEP-th bin: the power of Hann bins four apart is
+#: uncorrelated for noise (the window's spectrum spans +-2 bins), so this keeps the statistics of
+#: the median and costs a quarter.
+_STEP = 4
+
+
+@lru_cache(maxsize=32)
+def _grid(f0: float, df: float, n: int, lo: float, hi: float, width: int) -> tuple[int, int, NDArray[np.float64]]:
+    """First bin, number of sub-bands and sub-band centres, Hz, of [lo, hi) on a uniform grid."""
+    f = f0 + df * np.arange(n)
+    i0, i1 = (int(i) for i in np.searchsorted(f, [lo, hi]))
+    n_sub = (i1 - i0) // (_STEP * width)
+    centres = f[i0:i0 + _STEP * n_sub * width:_STEP].reshape(n_sub, width).mean(axis=1)
+    return i0, n_sub, centres
+
+
+def _floor(p: NDArray[np.floating], f: NDArray[np.float64], lo: float, hi: float, width: int
            ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Broadband floor of the bins in [lo, hi): per sub-band mean bin power (frames, sub-bands), the
-    sub-band centres, Hz, and the bins' total power per frame.
+    sub-band centres, Hz, and the total power of the sub-bands' bins per frame.
 
     A Hann periodogram bin of Gaussian noise is exponentially distributed, so the mean bin power of
     a sub-band is its median over ln 2; the median ignores every narrow peak with its skirts (and
     harmonics, and tones too weak to be detected) as long as they hold fewer than half the bins.
+    ``width`` is the (odd) number of bins sampled per sub-band, every ``_STEP``-th.
     """
-    i0, i1 = (int(i) for i in np.searchsorted(f, [lo, hi]))
-    n_sub = (i1 - i0) // width_bins
+    i0, n_sub, centres = _grid(float(f[0]), float(f[1] - f[0]), f.size, lo, hi, width)
+    span = _STEP * n_sub * width
+    total = p[:, i0:i0 + span].sum(axis=1, dtype=np.float64)
     if n_sub < 1:
-        z = np.zeros((p.shape[0], 0))
-        return z, np.zeros(0), np.zeros(p.shape[0])
-    seg = p[:, i0:i0 + n_sub * width_bins].reshape(p.shape[0], n_sub, width_bins)
-    mean = np.median(seg, axis=2).astype(np.float64) / math.log(2.0)
-    centres = f[i0:i0 + n_sub * width_bins].reshape(n_sub, width_bins).mean(axis=1)
-    return mean, centres, seg.sum(axis=(1, 2), dtype=np.float64)
+        return np.zeros((p.shape[0], 0)), centres, total
+    seg = p[:, i0:i0 + span:_STEP].reshape(p.shape[0], n_sub, width)
+    k = width // 2
+    mean = np.partition(seg, k, axis=2)[:, :, k].astype(np.float64) / math.log(2.0)
+    return mean, centres, total
 
 
 def flanging_features(power_pa2: ArrayLike, frequencies_hz: ArrayLike, config: FlangingConfig) -> FlangingFeatures:
@@ -153,7 +171,7 @@ def flanging_features(power_pa2: ArrayLike, frequencies_hz: ArrayLike, config: F
         p = p.astype(np.float64)
     f = np.asarray(frequencies_hz, dtype=float)
     n = p.shape[0]
-    width = max(8, int(round(config.floor_width_hz / (f[1] - f[0]))))
+    width = max(9, int(round(config.floor_width_hz / (_STEP * (f[1] - f[0])))) | 1)
     low, _, _ = _floor(p, f, config.low_hz, config.split_hz, width)
     high, centres, high_total = _floor(p, f, config.split_hz, config.high_hz * (1 + 1e-12), width)
     if low.shape[1] < 1 or high.shape[1] < 2:
@@ -162,8 +180,9 @@ def flanging_features(power_pa2: ArrayLike, frequencies_hz: ArrayLike, config: F
         no = np.zeros(n, bool)
         return FlangingFeatures(nan, np.full(n, -np.inf), nan, nan, nan, no, no)
     tiny = 1e-30
-    p_low = np.maximum(low.sum(axis=1) * width, tiny)
-    p_high = np.maximum(high.sum(axis=1) * width, tiny)
+    # Floor power of a band: mean bin power times the bins (every bin, not only the ones sampled).
+    p_low = np.maximum(low.sum(axis=1) * _STEP * width, tiny)
+    p_high = np.maximum(high.sum(axis=1) * _STEP * width, tiny)
     ratio = 10.0 * np.log10(p_high / p_low)
     level = 10.0 * np.log10(p_high / P_REF_PA**2)
     centroid = (high @ centres) / np.maximum(high.sum(axis=1), tiny)

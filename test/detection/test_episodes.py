@@ -89,6 +89,7 @@ def test_weak_tone_alone_is_no_squeal_but_continues_a_strong_one():
     strong = syn.tone(d, FS, 2470.0, 95.0, start_s=1.0, end_s=4.0)
     ev, _ = squeal_events(weak + noise + strong)
     assert len(ev) == 1 and ev[0].frequency_hz == pytest.approx(2470.0, rel=1e-3)
+    assert ev[0].partner_tones_hz == pytest.approx((650.0,), rel=2e-3)
 
 
 def test_squeal_above_3_khz_is_not_flanging_and_a_faint_tone_does_not_hide_flanging():

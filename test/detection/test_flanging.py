@@ -31,8 +31,10 @@ def test_band_ratio_matches_the_signal_band_powers():
                                np.mean(10 ** ((feat.high_level_db - feat.ratio_db) / 10)))
     assert mean_ratio == pytest.approx(expected, abs=0.5)
     assert np.mean(feat.start) > 0.9 and feat.hold.all()
-    assert np.all(feat.tonal_fraction < 0.1)                  # noise: nothing above the floor
-    assert np.all(np.abs(feat.slope_db_per_octave) < 3.0)     # a flat band, 3-9 kHz
+    # noise: nothing above the floor but the scatter of a median of 21 bins (the median share is 0)
+    assert np.median(feat.tonal_fraction) < 0.02 and np.all(feat.tonal_fraction < 0.2)
+    # a flat band 3-9 kHz, lower only where 9-10 kHz is empty: far flatter than rolling noise (-12)
+    assert np.all((feat.slope_db_per_octave > -5.0) & (feat.slope_db_per_octave < 1.0))
     assert np.all((feat.centroid_hz > 5000.0) & (feat.centroid_hz < 7000.0))  # 3-9 kHz flat band: 6 kHz
 
 
