@@ -402,16 +402,17 @@ class EventBuilder:
             return []
         cfg = self.config
         strong, weak = self._split(self._pending)
-        episodes = _chain(strong, cfg.episode_gap_s)
+        episodes = _chain(strong, cfg.episode_gap_s, self.hop_s)
         # Strong open tracks started before an episode's end plus the gap will chain with it.
         first_open = min((tr.times_s[0] for tr in open_tracks if tr.n_strong > 0), default=math.inf)
         out: list[Event] = []
         done: set[int] = set()
         for ep in episodes:
             end = max(p.end_s for p in ep)
-            waited = now_s - end
-            growing = first_open <= end + cfg.episode_gap_s or waited <= cfg.episode_gap_s
-            if not flush and growing and waited <= cfg.max_event_delay_s:
+            # A dropout is the time between detections, less the hop: frames missing.
+            last = max(p.track.times_s[-1] for p in ep) + self.hop_s
+            growing = first_open - last <= cfg.episode_gap_s or now_s - last <= cfg.episode_gap_s
+            if not flush and growing and now_s - end <= cfg.max_event_delay_s:
                 continue
             start = min(p.start_s for p in ep)
             members = ep + [w for w in weak if w.start_s < end and w.end_s > start]
@@ -470,15 +471,21 @@ class EventBuilder:
                      n_frames=len(frames), track_id=tr.id)
 
 
-def _chain(items: list[_Pending], gap_s: float) -> list[list[_Pending]]:
-    """Groups of tracks whose spans overlap or lie at most ``gap_s`` apart, in time order."""
+def _chain(items: list[_Pending], gap_s: float, hop_s: float) -> list[list[_Pending]]:
+    """Groups of tracks whose detections overlap or leave at most ``gap_s`` without a detection
+    between them (frames missing: the time between two detections less one hop), in time order.
+
+    The dropout is judged on the detections, not on the tracks' power-crossing edges: a tone that
+    fades before a dropout has its edge where the fade began, but it was there until its last
+    detection.
+    """
     out: list[list[_Pending]] = []
-    end = -math.inf
-    for p in sorted(items, key=lambda q: q.start_s):
-        if out and p.start_s <= end + gap_s:
+    last = -math.inf
+    for p in sorted(items, key=lambda q: q.track.times_s[0]):
+        if out and p.track.times_s[0] - hop_s - last <= gap_s + 1e-9:
             out[-1].append(p)
-            end = max(end, p.end_s)
+            last = max(last, p.track.times_s[-1])
         else:
             out.append([p])
-            end = p.end_s
+            last = p.track.times_s[-1]
     return out
