@@ -8,7 +8,8 @@ Prints:
 - a detection-performance table: probability of detection of a 2 s tone in rolling noise against
   the SNR (tone power over the noise power in the critical band around the tone, ECMA-74 D.8) and
   false alarms per hour (squeal events not at the tone), plus false alarms per hour on rolling noise
-  with rail-joint impacts and on flanging noise.
+  with rail-joint impacts and on flanging noise;
+- the scores on the real pass-by recordings in ../shared/recordings (bench_real_recordings.py).
 
 Figures and ratios only; nothing here asserts on timing.
 Run: .venv/bin/python bench/bench_detection.py [--quick]
@@ -194,6 +195,10 @@ def main() -> None:
         played = 0.0 if kind == 'rail joints' else 1.0 / 30.0 * 3600.0  # one flanging segment per 30 s chunk
         print(f'{kind:>12} + rolling noise, {hours * 60:.0f} min: {n_sq / hours:.1f} squeal events/h '
               f'(false alarms), {n_fl / hours:.1f} flanging events/h ({played:.0f}/h played)')
+
+    print('\nreal pass-by recordings (bench_real_recordings.py):')
+    import bench_real_recordings
+    bench_real_recordings.report(bench_real_recordings.DEFAULT_FOLDER)
 
 
 if __name__ == '__main__':

@@ -41,20 +41,18 @@ def run_file(path: _Path) -> tuple[dict, float]:
     return result, result['duration_s'] / (time.perf_counter() - t0)
 
 
-def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
-    ap.add_argument('folder', nargs='?', type=_Path, default=DEFAULT_FOLDER)
-    args = ap.parse_args()
-    labels_path = args.folder / 'labels.json'
+def report(folder: _Path) -> None:
+    """Print the table for the recordings in ``folder`` (a message when it holds no labels)."""
+    labels_path = folder / 'labels.json'
     if not labels_path.is_file():
         print(f'no labelled recordings: {labels_path} is absent; nothing to measure')
-        return 0
+        return
     labels = load_labels(labels_path)
-    print(f'recordings: {args.folder}')
+    print(f'recordings: {folder}')
     print(f'{"file":22s} {"fs Hz":>6s} {"sq found":>8s} {"false sq":>8s} {"fl found":>8s} {"sq->fl":>6s} '
           f'{"fl->sq":>6s} {"n sq":>5s} {"n fl":>5s} {"median sq s":>11s} {"x RT":>5s}')
     for name in sorted(labels):
-        path = args.folder / name
+        path = folder / name
         if not path.is_file():
             print(f'{name:22s} missing')
             continue
@@ -65,7 +63,14 @@ def main() -> int:
               f'{pct(s.flanging_found):>8s} {pct(s.squeal_called_flanging):>6s} {pct(s.flanging_called_squeal):>6s} '
               f'{s.n_squeal_events:5d} {s.n_flanging_events:5d} {med:>11s} {rtf:5.0f}')
     print('shares in % of the labelled time (unscored time excluded); targets: squeal found >= 90, false squeal'
-          ' <= 2, flanging found >= 70, squeal->flanging <= 5, flanging->squeal <= 2')
+          ' <= 2, flanging found >= 70, squeal->flanging <= 5, flanging->squeal <= 2; x RT: real-time factor of'
+          ' squeal-detect (reading included)')
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    ap.add_argument('folder', nargs='?', type=_Path, default=DEFAULT_FOLDER)
+    report(ap.parse_args().folder)
     return 0
 
 
