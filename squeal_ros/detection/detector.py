@@ -29,7 +29,7 @@ from numpy.typing import ArrayLike
 
 from squeal_ros.detection.audio import AudioConditioner, AudioConfig, BlockReport, IssueKind
 from squeal_ros.detection.decision import DecisionConfig, FrictionModifierDecision, Request, Suppression
-from squeal_ros.detection.flanging import FlangingConfig, FlangingSegmenter, flanging_features
+from squeal_ros.detection.flanging import FlangingAnalyzer, FlangingConfig, FlangingSegmenter
 from squeal_ros.detection.matching import MatchingConfig, PredictedTone, match_frequency
 from squeal_ros.detection.spectrum import SAMPLE_RATE_RANGE_HZ, SpectrumConfig, StreamingSpectrum
 from squeal_ros.detection.tonal import TonalAnalyzer, TonalConfig
@@ -214,6 +214,7 @@ class Detector:
         fraction = cfg.tracking.edge_fraction or edge_power_fraction(sp.config.window, cfg.tonal.tone_half_width_bins)
         self.builder = EventBuilder(cfg.tracking, self.hop_s, fraction)
         self.flanging = FlangingSegmenter(cfg.flanging, self.hop_s)
+        self.flanging_analyzer = FlangingAnalyzer(cfg.flanging, sp.frequencies_hz, self.hop_s)
         self._clipped: list[tuple[int, int]] = []
         self._rebased = False
 
@@ -340,7 +341,7 @@ class Detector:
         power = np.vstack([f.power_pa2 for f in frames])
         bands = np.vstack([f.band_levels_db for f in frames])
         cands = self.tonal.analyse(power, bands)
-        fl = flanging_features(power, self.spectrum.frequencies_hz, cfg.flanging)
+        fl = self.flanging_analyzer.push(power)
         bounds = np.searchsorted(cands.row, np.arange(len(frames) + 1)).tolist()
         # Python lists: the per-frame loop below slices them many times.
         f_all, l_all = cands.frequency_hz.tolist(), cands.level_db.tolist()
@@ -361,7 +362,8 @@ class Detector:
             freqs, levels, proms = tuple(f_all[a:b]), tuple(l_all[a:b]), tuple(p_all[a:b])
             for tr in self.tracker.update(frame.index, t, freqs, levels, w_all[a:b], proms, s_all[a:b]):
                 self.builder.add(tr)
-            new, flag = self.flanging.update(t, starts[j], ratios[j], highs[j], centroids[j], holds[j])
+            new, flag = self.flanging.update(t - self.flanging_analyzer.delay_s, starts[j], ratios[j], highs[j],
+                                             centroids[j], holds[j])
             new += self.builder.settle(t, self.tracker.open)
             if new:
                 events += [self._matched(e) for e in new]

@@ -21,6 +21,10 @@ hides flanging. Per frame:
   (1 + (f/f_c)^3) in :func:`squeal_ros.detection.synthetic.rolling_noise`),
   -12 dB per octave; the flange's broadband noise is flat or falls slowly.
 
+The floors are averaged over the last ``smooth_s`` (0.15 s, three frames): the rule judges
+the spectral shape of a noise, whose estimate from one frame scatters; the events are placed at
+the centre of the frames averaged.
+
 A run starts on a frame with ratio >= ``min_ratio_db`` and slope >=
 ``min_slope_db_per_octave`` and continues (the noise fluctuates: it is
 amplitude-modulated and intermittent) while frames keep the weaker
@@ -40,7 +44,7 @@ from squeal_ros.acoustics import P_REF_PA
 from squeal_ros.detection.tracking import Event
 from squeal_ros.validation import ParameterError, check_real
 
-__all__ = ['FlangingConfig', 'FlangingFeatures', 'FlangingSegmenter', 'flanging_features']
+__all__ = ['FlangingAnalyzer', 'FlangingConfig', 'FlangingFeatures', 'FlangingSegmenter', 'flanging_features']
 
 
 @dataclass(frozen=True)
@@ -63,6 +67,7 @@ class FlangingConfig:
         min_duration_s: minimum event duration, s.
         max_gap_s: longest gap inside one event, s.
         floor_width_hz: width of the sub-bands whose median gives the broadband floor, Hz.
+        smooth_s: the floors are averaged over the frames of this trailing time, s.
     """
 
     enabled: bool = True
@@ -78,6 +83,7 @@ class FlangingConfig:
     min_duration_s: float = 0.2
     max_gap_s: float = 0.3
     floor_width_hz: float = 500.0
+    smooth_s: float = 0.15
 
     def __post_init__(self) -> None:
         if not isinstance(self.enabled, bool):
@@ -96,6 +102,7 @@ class FlangingConfig:
         check_real('flanging.min_duration_s', self.min_duration_s, 0.0, 60.0, unit='s')
         check_real('flanging.max_gap_s', self.max_gap_s, 0.0, 10.0, unit='s')
         check_real('flanging.floor_width_hz', self.floor_width_hz, 20.0, 2000.0, unit='Hz')
+        check_real('flanging.smooth_s', self.smooth_s, 0.0, 2.0, unit='s')
 
 
 @dataclass(frozen=True)
@@ -158,46 +165,100 @@ def _floor(p: NDArray[np.floating], f: NDArray[np.float64], lo: float, hi: float
     return mean, centres, total
 
 
-def flanging_features(power_pa2: ArrayLike, frequencies_hz: ArrayLike, config: FlangingConfig) -> FlangingFeatures:
-    """Flanging features of a batch of spectra.
+def _trailing_mean(history: NDArray[np.float64], new: NDArray[np.float64], n: int,
+                   seen: int) -> NDArray[np.float64]:
+    """Mean of each new row and the up to ``n - 1`` rows before it; ``history`` holds the last
+    ``n - 1`` rows of earlier batches (zeros before the stream's first row) and ``seen`` counts the
+    rows before ``new``. Every row's mean adds the same rows in the same order whatever the batch
+    it came in, so the result does not depend on how the stream was cut into blocks."""
+    stack = np.concatenate([history, new])
+    k = new.shape[0]
+    acc = stack[n - 1:n - 1 + k].copy()
+    for o in range(1, n):
+        acc += stack[n - 1 - o:n - 1 - o + k]
+    count = np.minimum(seen + 1 + np.arange(k), n)
+    return acc / count[:, None]
+
+
+class FlangingAnalyzer:
+    """Per-frame flanging features of a stream of spectra, the broadband floors averaged over the
+    last ``config.smooth_s`` (the rule judges the noise's spectral shape, whose estimate from one
+    frame scatters; the trailing mean carries across batches).
+
+    Args:
+        config: the rule.
+        frequencies_hz: bin frequencies of the spectra, Hz (uniform, sorted).
+        hop_s: frame hop, s; None: no averaging.
+    """
+
+    def __init__(self, config: FlangingConfig, frequencies_hz: ArrayLike, hop_s: float | None = None) -> None:
+        self.config = config
+        self.frequencies_hz = np.asarray(frequencies_hz, dtype=float)
+        self.n_smooth = 1 if hop_s is None else max(1, int(round(config.smooth_s / hop_s)))
+        #: The trailing mean describes the time this much before the newest frame, s (the centre of
+        #: the frames averaged): flanging events are placed there.
+        self.delay_s = 0.0 if hop_s is None else 0.5 * (self.n_smooth - 1) * hop_s
+        self._history: NDArray[np.float64] | None = None
+        self._seen = 0
+
+    def push(self, power_pa2: ArrayLike) -> FlangingFeatures:
+        """Features of a batch of spectra, (n_frames, n_bins) bin powers in Pa^2."""
+        config = self.config
+        p = np.atleast_2d(np.asarray(power_pa2))
+        if p.dtype not in (np.float32, np.float64):
+            p = p.astype(np.float64)
+        f = self.frequencies_hz
+        n = p.shape[0]
+        width = max(9, int(round(config.floor_width_hz / (_STEP * (f[1] - f[0])))) | 1)
+        low, _, _ = _floor(p, f, config.low_hz, config.split_hz, width)
+        high, centres, high_total = _floor(p, f, config.split_hz, config.high_hz * (1 + 1e-12), width)
+        if low.shape[1] < 1 or high.shape[1] < 2:
+            # The sample rate leaves no high band (fs/2 below the split): no flanging can be seen.
+            nan = np.full(n, np.nan)
+            no = np.zeros(n, bool)
+            return FlangingFeatures(nan, np.full(n, -np.inf), nan, nan, nan, no, no)
+        if self.n_smooth > 1:
+            # One array for the three floors: one trailing mean.
+            nl, nh = low.shape[1], high.shape[1]
+            both = np.concatenate([low, high, high_total[:, None]], axis=1)
+            if self._history is None or self._history.shape[1] != both.shape[1]:
+                self._history = np.zeros((self.n_smooth - 1, both.shape[1]))
+            mean = _trailing_mean(self._history, both, self.n_smooth, self._seen)
+            self._history = np.concatenate([self._history, both])[-(self.n_smooth - 1):]
+            self._seen += n
+            low, high, high_total = mean[:, :nl], mean[:, nl:nl + nh], mean[:, -1]
+        tiny = 1e-30
+        # Floor power of a band: mean bin power times the bins (every bin, not only the ones sampled).
+        p_low = np.maximum(low.sum(axis=1) * _STEP * width, tiny)
+        p_high = np.maximum(high.sum(axis=1) * _STEP * width, tiny)
+        ratio = 10.0 * np.log10(p_high / p_low)
+        level = 10.0 * np.log10(p_high / P_REF_PA**2)
+        centroid = (high @ centres) / np.maximum(high.sum(axis=1), tiny)
+        # Slope: mean floor of the upper half of the sub-bands over that of the lower half, per octave
+        # between the halves' geometric centres.
+        h = high.shape[1] // 2
+        d_lo = np.maximum(high[:, :h].mean(axis=1), tiny)
+        d_hi = np.maximum(high[:, -h:].mean(axis=1), tiny)
+        octaves = math.log2(math.sqrt(centres[-1] * centres[-h]) / math.sqrt(centres[0] * centres[h - 1]))
+        slope = 10.0 * np.log10(d_hi / d_lo) / octaves
+        tonal = np.clip(1.0 - p_high / np.maximum(high_total, tiny), 0.0, 1.0)
+        base = (level >= config.min_level_db) & (tonal <= config.max_tonal_fraction) & config.enabled
+        start = base & (ratio >= config.min_ratio_db) & (slope >= config.min_slope_db_per_octave)
+        hold = base & (ratio >= config.hold_ratio_db) & (slope >= config.hold_slope_db_per_octave)
+        return FlangingFeatures(ratio, level, slope, tonal, centroid, start, hold)
+
+
+def flanging_features(power_pa2: ArrayLike, frequencies_hz: ArrayLike, config: FlangingConfig,
+                      hop_s: float | None = None) -> FlangingFeatures:
+    """Flanging features of one batch of spectra (see :class:`FlangingAnalyzer`).
 
     Args:
         power_pa2: (n_frames, n_bins) bin powers, Pa^2.
         frequencies_hz: bin frequencies, Hz (uniform, sorted).
         config: the rule.
+        hop_s: frame hop, s, for the trailing mean over ``config.smooth_s``; None: frame by frame.
     """
-    p = np.atleast_2d(np.asarray(power_pa2))
-    if p.dtype not in (np.float32, np.float64):
-        p = p.astype(np.float64)
-    f = np.asarray(frequencies_hz, dtype=float)
-    n = p.shape[0]
-    width = max(9, int(round(config.floor_width_hz / (_STEP * (f[1] - f[0])))) | 1)
-    low, _, _ = _floor(p, f, config.low_hz, config.split_hz, width)
-    high, centres, high_total = _floor(p, f, config.split_hz, config.high_hz * (1 + 1e-12), width)
-    if low.shape[1] < 1 or high.shape[1] < 2:
-        # The sample rate leaves no high band (fs/2 below the split): no flanging can be seen.
-        nan = np.full(n, np.nan)
-        no = np.zeros(n, bool)
-        return FlangingFeatures(nan, np.full(n, -np.inf), nan, nan, nan, no, no)
-    tiny = 1e-30
-    # Floor power of a band: mean bin power times the bins (every bin, not only the ones sampled).
-    p_low = np.maximum(low.sum(axis=1) * _STEP * width, tiny)
-    p_high = np.maximum(high.sum(axis=1) * _STEP * width, tiny)
-    ratio = 10.0 * np.log10(p_high / p_low)
-    level = 10.0 * np.log10(p_high / P_REF_PA**2)
-    centroid = (high @ centres) / np.maximum(high.sum(axis=1), tiny)
-    # Slope: mean floor of the upper half of the sub-bands over that of the lower half, per octave
-    # between the halves' geometric centres.
-    h = high.shape[1] // 2
-    d_lo = np.maximum(high[:, :h].mean(axis=1), tiny)
-    d_hi = np.maximum(high[:, -h:].mean(axis=1), tiny)
-    octaves = math.log2(math.sqrt(centres[-1] * centres[-h]) / math.sqrt(centres[0] * centres[h - 1]))
-    slope = 10.0 * np.log10(d_hi / d_lo) / octaves
-    tonal = np.clip(1.0 - p_high / np.maximum(high_total, tiny), 0.0, 1.0)
-    base = (level >= config.min_level_db) & (tonal <= config.max_tonal_fraction) & config.enabled
-    start = base & (ratio >= config.min_ratio_db) & (slope >= config.min_slope_db_per_octave)
-    hold = base & (ratio >= config.hold_ratio_db) & (slope >= config.hold_slope_db_per_octave)
-    return FlangingFeatures(ratio, level, slope, tonal, centroid, start, hold)
+    return FlangingAnalyzer(config, frequencies_hz, hop_s).push(power_pa2)
 
 
 class FlangingSegmenter:

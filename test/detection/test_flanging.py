@@ -76,3 +76,38 @@ def test_segmenter_bridges_gaps_and_drops_short_runs():
 def test_config_errors():
     with pytest.raises(ParameterError, match='split_hz'):
         FlangingConfig(low_hz=4000.0, split_hz=3000.0)
+
+
+def test_hold_frames_continue_a_run_but_never_start_one():
+    seg = FlangingSegmenter(FlangingConfig(min_duration_s=0.2, max_gap_s=0.3), 0.05)
+    # (start, hold) per frame: hold-only frames, then a start, hold-only frames, a gap of 0.25 s
+    # (4 frames: bridged, time between flagged frames 0.25 s <= 0.3 s), hold-only frames, nothing
+    frames = [(0, 1)] * 6 + [(1, 1)] + [(0, 1)] * 5 + [(0, 0)] * 4 + [(0, 1)] * 3 + [(0, 0)] * 10
+    events, flags = [], []
+    for i, (start, hold) in enumerate(frames):
+        new, flag = seg.update(i * 0.05, bool(start), 0.0, 70.0, 6000.0, bool(hold))
+        events += new
+        flags.append(flag)
+    events += seg.finish()
+    assert flags[:6] == [False] * 6                      # hold alone starts nothing
+    assert all(flags[6:12]) and not any(flags[12:16]) and all(flags[16:19])
+    assert len(events) == 1
+    assert events[0].start_s == pytest.approx(6 * 0.05 - 0.025)
+    assert events[0].end_s == pytest.approx(18 * 0.05 + 0.025) and events[0].n_frames == 9
+
+
+def test_trailing_mean_of_the_floors_does_not_depend_on_the_batches():
+    from squeal_ros.detection.flanging import FlangingAnalyzer
+    x = syn.rolling_noise(4.0, FS, 80.0, 7) + syn.flanging_noise(4.0, FS, 84.0, 8, start_s=1.0, end_s=3.0)
+    sp, p, _ = analyse(x)
+    whole = FlangingAnalyzer(FlangingConfig(), sp.frequencies_hz, 0.05).push(p)
+    a = FlangingAnalyzer(FlangingConfig(), sp.frequencies_hz, 0.05)
+    parts = [a.push(p[i:i + 7]) for i in range(0, p.shape[0], 7)]
+    np.testing.assert_array_equal(np.concatenate([q.ratio_db for q in parts]), whole.ratio_db)
+    np.testing.assert_array_equal(np.concatenate([q.start for q in parts]), whole.start)
+    # three frames averaged: the floor's frame-to-frame scatter in the steady flanging drops by
+    # about sqrt(3) against frame-by-frame features
+    single = flanging_features(p, sp.frequencies_hz, FlangingConfig())
+    t = np.arange(p.shape[0]) * 0.05
+    steady = (t > 1.5) & (t < 2.5)
+    assert np.std(np.diff(whole.ratio_db[steady])) < 0.8 * np.std(np.diff(single.ratio_db[steady]))

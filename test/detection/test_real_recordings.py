@@ -70,7 +70,7 @@ def test_zischen_flanging_is_never_squeal():
     assert s.n_flanging_events >= 1
 
 
-@pytest.mark.xfail(strict=True, reason='flanging found in 69 % of the labelled time of zischen.wav (target 70 %): '
+@pytest.mark.xfail(strict=True, reason='flanging found in 68 % of the labelled time of zischen.wav (target 70 %): '
                                        'its last 2 s have a high-band floor falling at 10-11 dB per octave, '
                                        'close to rolling noise, and the rule does not hold the run through them')
 def test_zischen_flanging_found():
