@@ -89,8 +89,9 @@ class TrackingConfig:
             ECMA-418-1 tone-to-noise ratio; the band rule when that is
             switched off) that an episode needs; weaker detections continue
             a tone but cannot make one.
-        tone_merge_rel: tracks of one episode within this relative distance
-            of frequency are one tone (fragments of a tone cut by dropouts).
+        tone_merge_rel: tracks of one episode whose median frequencies follow
+            one another within this relative distance are one tone (fragments
+            of a tone cut by dropouts, also as it glides).
     """
 
     max_gap_frames: int = 2
@@ -434,27 +435,58 @@ class EventBuilder:
         weak = [p for p in items if p.track.n_strong == 0]
         return strong, weak
 
+    def _tones(self, members: list[_Pending]) -> list[list[int]]:
+        """Indices of ``members`` grouped into tones, lowest first: tracks are one tone when their
+        median frequencies lie within ``tone_merge_rel`` (chained), or when one starts, after the
+        other's last detection, within ``tone_merge_rel`` of the frequency it ended at (a tone that
+        glides on through a dropout)."""
+        rel = self.config.tone_merge_rel
+        n = len(members)
+        parent = list(range(n))
+
+        def root(i: int) -> int:
+            while parent[i] != i:
+                parent[i] = parent[parent[i]]
+                i = parent[i]
+            return i
+
+        med = [float(np.median(p.track.frequencies_hz)) for p in members]
+        order = sorted(range(n), key=lambda i: med[i])
+        for a, b in zip(order, order[1:]):
+            if med[b] <= med[a] * (1 + rel):
+                parent[root(b)] = root(a)
+        for i, p in enumerate(members):
+            t_end, f_end = p.track.times_s[-1], p.track.frequencies_hz[-1]
+            for j, q in enumerate(members):
+                if j != i and q.track.times_s[0] > t_end - 1e-9 and abs(q.track.frequencies_hz[0] - f_end) <= rel * f_end:
+                    parent[root(j)] = root(i)
+        groups: dict[int, list[int]] = {}
+        for i in order:
+            groups.setdefault(root(i), []).append(i)
+        return sorted(groups.values(), key=lambda g: med[g[0]])
+
+    def _harmonic(self, fund: _Pending, other: _Pending) -> bool:
+        """Whether ``other`` is at k f (2 <= k <= max_harmonic) of ``fund`` over their common time."""
+        cfg = self.config
+        ratio = _overlap_ratio(fund, other, cfg.min_overlap)
+        if ratio is None:
+            return False
+        k = round(ratio)
+        return 2 <= k <= cfg.max_harmonic and abs(ratio - k) <= cfg.harmonic_tolerance_rel * k
+
     def _event(self, episode: list[_Pending], members: list[_Pending]) -> Event:
         cfg = self.config
-        # Tones: tracks of (nearly) the same median frequency, fragments of one tone.
-        medians = sorted((float(np.median(p.track.frequencies_hz)), i) for i, p in enumerate(members))
-        tones: list[list[int]] = []
-        for f, i in medians:
-            if tones and f <= float(np.median(members[tones[-1][0]].track.frequencies_hz)) * (1 + cfg.tone_merge_rel):
-                tones[-1].append(i)
-            else:
-                tones.append([i])
+        tones = self._tones(members)
         energy = [sum(float(np.sum(members[i].track.powers_pa2)) for i in tone) for tone in tones]
         dom = tones[int(np.argmax(energy))]           # argmax: the lowest tone on ties
-        f_dom = float(np.median(np.concatenate([members[i].track.frequencies_hz for i in dom])))
         harmonics, partners = [], []
         for tone in tones:
             if tone is dom:
                 continue
             f = float(np.median(np.concatenate([members[i].track.frequencies_hz for i in tone])))
-            ratio = f / f_dom
-            k = round(ratio)
-            if 2 <= k <= cfg.max_harmonic and abs(ratio - k) <= cfg.harmonic_tolerance_rel * k:
+            # A harmonic follows the dominant tone in time: k f over their common time, track by track
+            # (medians over the whole episode would mix a glide's fragments).
+            if any(self._harmonic(members[d], members[i]) for i in tone for d in dom):
                 harmonics.append(f)
             else:
                 partners.append(f)
@@ -469,6 +501,21 @@ class EventBuilder:
                      harmonics_hz=tuple(sorted(harmonics)), partner_tones_hz=tuple(sorted(partners)),
                      frequency_min_hz=float(np.min(dom_f)), frequency_max_hz=float(np.max(dom_f)),
                      n_frames=len(frames), track_id=tr.id)
+
+
+def _overlap_ratio(fund: _Pending, other: _Pending, min_overlap: float) -> float | None:
+    """Median of f_other / f_fund over their common time, or None if they overlap too little."""
+    lo = max(fund.start_s, other.start_s)
+    hi = min(fund.end_s, other.end_s)
+    shorter = min(fund.end_s - fund.start_s, other.end_s - other.start_s)
+    if hi <= lo or (hi - lo) < min_overlap * shorter:
+        return None
+    t_o = np.asarray(other.track.times_s)
+    sel = (t_o >= lo) & (t_o <= hi)
+    if not np.any(sel):
+        return None
+    f_f = np.interp(t_o[sel], fund.track.times_s, fund.track.frequencies_hz)
+    return float(np.median(np.asarray(other.track.frequencies_hz)[sel] / f_f))
 
 
 def _chain(items: list[_Pending], gap_s: float, hop_s: float) -> list[list[_Pending]]:

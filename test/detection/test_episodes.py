@@ -107,3 +107,30 @@ def test_squeal_above_3_khz_is_not_flanging_and_a_faint_tone_does_not_hide_flang
     ev, fl = squeal_events(x)
     assert ev == [] and len(fl) == 1
     assert fl[0].start_s == pytest.approx(0.5, abs=0.15) and fl[0].end_s == pytest.approx(4.5, abs=0.15)
+
+
+def test_gliding_tone_cut_by_a_dropout_is_one_tone_with_its_harmonic():
+    # 3000 -> 3300 Hz (10 %) with a 0.3 s dropout half-way (the tracks break: the window sees the
+    # silence for more than the two frames a track bridges): the two fragments' medians differ by
+    # 5 %, yet one starts where the other ended, and they are one tone; its second harmonic glides
+    # with it
+    d = 5.0
+    x = syn.rolling_noise(d, FS, 70.0, 13)
+    for f0, f1, t0, t1 in ((3000.0, 3135.0, 1.0, 2.35), (3165.0, 3300.0, 2.65, 4.0)):
+        x = x + syn.chirp(d, FS, f0, f1, 82.0, start_s=t0, end_s=t1)
+        x = x + syn.chirp(d, FS, 2 * f0, 2 * f1, 74.0, start_s=t0, end_s=t1)
+    det = Detector(DetectorConfig())
+    tracks = []
+    original = det.builder.add
+    det.builder.add = lambda tr: (tracks.append(tr), original(tr))[1]
+    ev = []
+    for i in range(0, x.size, 4800):
+        ev += det.push(x[i:i + 4800]).events
+    ev += det.finish().events
+    fundamentals = [t for t in tracks if t.frequencies_hz[0] < 4000.0 and len(t.frames) > 5]
+    assert len(fundamentals) == 2                          # the dropout broke the track
+    assert len(ev) == 1
+    e = ev[0]
+    assert e.partner_tones_hz == ()
+    assert len(e.harmonics_hz) == 1 and 6000.0 < e.harmonics_hz[0] < 6600.0
+    assert e.frequency_min_hz == pytest.approx(3000.0, abs=15.0) and e.frequency_max_hz == pytest.approx(3300.0, abs=15.0)
