@@ -475,7 +475,6 @@ class EventBuilder:
         return 2 <= k <= cfg.max_harmonic and abs(ratio - k) <= cfg.harmonic_tolerance_rel * k
 
     def _event(self, episode: list[_Pending], members: list[_Pending]) -> Event:
-        cfg = self.config
         tones = self._tones(members)
         energy = [sum(float(np.sum(members[i].track.powers_pa2)) for i in tone) for tone in tones]
         dom = tones[int(np.argmax(energy))]           # argmax: the lowest tone on ties
