@@ -346,7 +346,7 @@ class Detector:
         # Python lists: the per-frame loop below slices them many times.
         f_all, l_all = cands.frequency_hz.tolist(), cands.level_db.tolist()
         w_all, p_all = cands.power_pa2.tolist(), cands.prominence_db.tolist()
-        # The narrowband criterion that may start a tone (TrackingConfig.min_strong_frames); the
+        # The narrowband criterion that may start a tone (TrackingConfig.min_strong_s); the
         # band rule alone only continues one, unless it is the only rule.
         with np.errstate(invalid='ignore'):
             strong = (cands.tnr_db >= cands.tnr_criterion_db if cfg.tonal.use_tnr

@@ -85,10 +85,14 @@ class TrackingConfig:
             squeal episode, s (a squealing wheel's tone drops out for a few
             frames as the contact conditions fluctuate, and its tones hand
             over to one another).
-        min_strong_frames: detections passing the narrowband criterion (the
-            ECMA-418-1 tone-to-noise ratio; the band rule when that is
-            switched off) that an episode needs; weaker detections continue
-            a tone but cannot make one.
+        min_strong_s: time, s, for which a squeal episode (and a track, for
+            the frame-by-frame squeal flag) must pass the narrowband criterion
+            (the ECMA-418-1 tone-to-noise ratio; the band rule when that is
+            switched off), counted in hops of its detections that pass. Squeal
+            is a sustained self-excited oscillation, prominent for a good part
+            of its life; a faint steady tone near the criterion crosses it in
+            a frame or two now and then. Weaker detections continue a tone but
+            cannot make one.
         tone_merge_rel: tracks of one episode whose median frequencies follow
             one another within this relative distance are one tone (fragments
             of a tone cut by dropouts, also as it glides).
@@ -104,7 +108,7 @@ class TrackingConfig:
     min_overlap: float = 0.5
     max_event_delay_s: float = 60.0
     episode_gap_s: float = 0.3
-    min_strong_frames: int = 2
+    min_strong_s: float = 0.2
     tone_merge_rel: float = 0.02
 
     def __post_init__(self) -> None:
@@ -119,7 +123,7 @@ class TrackingConfig:
         check_real('tracking.min_overlap', self.min_overlap, 0.0, 1.0)
         check_real('tracking.max_event_delay_s', self.max_event_delay_s, 0.0, 600.0, unit='s')
         check_real('tracking.episode_gap_s', self.episode_gap_s, 0.0, 10.0, unit='s')
-        check_int('tracking.min_strong_frames', self.min_strong_frames, 0, 1000)
+        check_real('tracking.min_strong_s', self.min_strong_s, 0.0, 60.0, unit='s')
         check_real('tracking.tone_merge_rel', self.tone_merge_rel, 0.0, 0.2)
 
 
@@ -352,9 +356,9 @@ class ToneTracker:
 
     def confirmed(self, track: Track) -> bool:
         """Whether an (open or closed) track lasted the minimum duration (span plus one hop) and
-        passed the narrowband criterion ``min_strong_frames`` times."""
+        passed the narrowband criterion for ``min_strong_s``."""
         return (track.span_s() + self.hop_s >= self.config.min_duration_s - 1e-9 and len(track.frames) >= 2
-                and track.n_strong >= self.config.min_strong_frames)
+                and track.n_strong * self.hop_s >= self.config.min_strong_s - 1e-9)
 
 
 @dataclass
@@ -372,7 +376,7 @@ class EventBuilder:
     into one event (a tone with amplitude modulation and dropouts, tones
     handing over to one another, several tones at once). Only tracks with
     a detection that passed the narrowband criterion chain an episode, and
-    the episode needs ``min_strong_frames`` such detections; a weaker track
+    the episode needs ``min_strong_s`` of such detections; a weaker track
     that overlaps an episode joins it as a partner without extending it.
     The event is that of the dominant tone (the most energy over the
     episode); tones at integer multiples of it are its harmonics, the
@@ -418,7 +422,7 @@ class EventBuilder:
             start = min(p.start_s for p in ep)
             members = ep + [w for w in weak if w.start_s < end and w.end_s > start]
             done.update(id(p) for p in members)
-            if sum(p.track.n_strong for p in ep) >= cfg.min_strong_frames:
+            if sum(p.track.n_strong for p in ep) * self.hop_s >= cfg.min_strong_s - 1e-9:
                 out.append(self._event(ep, members))
         # A weak track that no strong tone overlaps, pending or open, is no squeal.
         for w in weak:
