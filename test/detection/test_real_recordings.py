@@ -97,3 +97,42 @@ def test_real_recording_at_32768_hz_does_not_depend_on_the_block_size():
     finally:
         detect_cli.BLOCK_S = old
     assert other == reference
+
+
+def resampled_score(name: str, rate: int, tmp_path: Path):
+    """Score of the recording resampled to ``rate`` (polyphase, Kaiser window) and written as 24-bit PCM."""
+    from fractions import Fraction
+
+    from scipy.signal import resample_poly
+
+    from squeal_ros.detection.wavio import write_wav
+    path = FOLDER / name
+    if not path.is_file():
+        pytest.skip(f'{path} absent')
+    wav = read_wav(path)
+    ratio = Fraction(rate, int(wav.sample_rate_hz)).limit_denominator(1000)
+    y = resample_poly(wav.samples.astype(float), ratio.numerator, ratio.denominator) / wav.full_scale
+    out = tmp_path / f'{rate}_{name}'
+    write_wav(out, y * (2 ** 23 - 1), rate, bits=24)
+    r = detect_cli.analyse(detect_cli.build_parser().parse_args([str(out)]))
+    assert r['sample_rate_hz'] == rate
+    return score_events(r['events'], load_labels(FOLDER / 'labels.json')[name], r['duration_s'])
+
+
+@pytest.mark.parametrize('rate', [16000, 44100, 96000])
+@pytest.mark.parametrize('name', ['SR157.wav', 'zug_m0104_mic6.wav', 'zischen.wav'])
+def test_no_false_squeal_at_other_sample_rates(name, rate, tmp_path):
+    s = resampled_score(name, rate, tmp_path)
+    assert s.false_squeal <= 0.02, s
+
+
+def test_kreischen_at_96_khz_as_at_48_khz(tmp_path):
+    s = resampled_score('kreischen.wav', 96000, tmp_path)
+    assert s.squeal_found >= 0.90 and s.median_squeal_s >= 1.0 and s.squeal_called_flanging <= 0.05, s
+
+
+@pytest.mark.xfail(strict=True, reason='at 44.1 kHz kreischen.wav is found 84 % of its labelled time in 5 events: '
+                                       'pauses of 0.35-0.9 s with no tone above 2 dB TNR split it (at 48 kHz the '
+                                       'one pause of 0.30 s is just bridged)')
+def test_kreischen_at_44_1_khz_found(tmp_path):
+    assert resampled_score('kreischen.wav', 44100, tmp_path).squeal_found >= 0.90
