@@ -17,9 +17,13 @@ marks the true onset, not the first frame that merely overlaps it. The
 resolution of the duration is about half a window: tones shorter than that
 read as about half a window long.
 
-:class:`EventBuilder` groups tracks that overlap in time and whose
-frequencies are integer multiples k f0 (k >= 2, within a relative
-tolerance) into one event of the fundamental with ``harmonics_hz``.
+:class:`EventBuilder` makes one event per squeal episode: the tracks whose
+detections overlap or leave dropouts of at most ``episode_gap_s`` between
+them, provided the episode passed the narrowband (TNR) criterion for
+``min_strong_s``. The event is that of its dominant tone (most energy);
+tones at integer multiples k f (k >= 2, within a relative tolerance, over
+their common time) are its ``harmonics_hz``, the other tones its
+``partner_tones_hz``. Its start and end are the outer power-crossing edges.
 """
 from __future__ import annotations
 
@@ -81,10 +85,11 @@ class TrackingConfig:
             overlapping open tracks (its harmonics and partners, or its own
             continuation), s; a squeal episode longer than this while another
             of its tones is still open is reported in parts.
-        episode_gap_s: tones separated by at most this silence belong to one
-            squeal episode, s (a squealing wheel's tone drops out for a few
-            frames as the contact conditions fluctuate, and its tones hand
-            over to one another).
+        episode_gap_s: tones with at most this time without a detection
+            between them (the time between two detections less one hop)
+            belong to one squeal episode, s (a squealing wheel's tone drops
+            out for a few frames as the contact conditions fluctuate, and its
+            tones hand over to one another).
         min_strong_s: time, s, for which a squeal episode (and a track, for
             the frame-by-frame squeal flag) must pass the narrowband criterion
             (the ECMA-418-1 tone-to-noise ratio; the band rule when that is
@@ -144,9 +149,9 @@ class Event:
             integer multiples k f (k >= 2) of the dominant tone, Hz.
         partner_tones_hz: median frequencies of the episode's other
             simultaneous tones (neither the dominant tone nor its harmonics), Hz.
-        frequency_min_hz, frequency_max_hz: frequency range of the track, Hz.
-        n_frames: frames with a detection.
-        track_id: id of the fundamental's track (-1 for flanging).
+        frequency_min_hz, frequency_max_hz: frequency range of the dominant tone, Hz.
+        n_frames: frames with a detection (of any tone of the episode).
+        track_id: id of the dominant tone's loudest track (-1 for flanging).
         matched_frequency_hz: the predicted frequency that explains the
             event (k f_p for a harmonic k), Hz, or ``None``.
         matched_label: label (mode) of the predicted tone, or ``None``.
@@ -371,9 +376,9 @@ class _Pending:
 class EventBuilder:
     """Turns closed tracks into squeal events, one per episode.
 
-    A squeal episode is a run of tones without a silence longer than
-    ``episode_gap_s``: tracks whose spans overlap or nearly touch are chained
-    into one event (a tone with amplitude modulation and dropouts, tones
+    A squeal episode is a run of tones without a dropout longer than
+    ``episode_gap_s``: tracks whose detections overlap or follow one another
+    within that gap are chained into one event (a tone with amplitude modulation and dropouts, tones
     handing over to one another, several tones at once). Only tracks with
     a detection that passed the narrowband criterion chain an episode, and
     the episode needs ``min_strong_s`` of such detections; a weaker track
