@@ -29,7 +29,12 @@ A run starts on a frame with ratio >= ``min_ratio_db`` and slope >=
 ``min_slope_db_per_octave`` and continues (the noise fluctuates: it is
 amplitude-modulated and intermittent) while frames keep the weaker
 ``hold_*`` bounds, bridging gaps up to ``max_gap_s``; a run is an event when
-it lasts ``min_duration_s``.
+it lasts ``min_duration_s``. The defaults place the bounds between the two
+sources: rolling noise with its corner at 1.5 kHz (the synthetic model)
+gives a ratio of -15.3 dB and a slope of -12 dB per octave; a run starts
+at a ratio of -6 dB and a slope of -6 dB per octave (f^-2) or flatter, and
+holds while the ratio stays above that of rolling noise (-15 dB) and the
+slope above -9 dB per octave (f^-3).
 """
 from __future__ import annotations
 
@@ -128,9 +133,10 @@ class FlangingFeatures:
     hold: NDArray[np.bool_]
 
 
-#: The floor's median is taken over every STEP-th bin: the power of Hann bins four apart is
-#: uncorrelated for noise (the window's spectrum spans +-2 bins), so this keeps the statistics of
-#: the median and costs a quarter.
+#: The floor's median is taken over every STEP-th bin: Hann-windowed bins of white noise three or
+#: more apart are uncorrelated (the squared window has Fourier coefficients at 0, +-1 and +-2 bins
+#: only: correlation -2/3, 1/6, 0 at 1, 2, 3 bins), so this keeps the statistics of the median of
+#: independent samples and costs a quarter.
 _STEP = 4
 
 
