@@ -29,7 +29,9 @@ A run starts on a frame with ratio >= ``min_ratio_db`` and slope >=
 ``min_slope_db_per_octave`` and continues (the noise fluctuates: it is
 amplitude-modulated and intermittent) while frames keep the weaker
 ``hold_*`` bounds, bridging gaps up to ``max_gap_s``; a run is an event when
-it lasts ``min_duration_s``. The defaults place the bounds between the two
+it lasts ``min_duration_s``. For ``resume_s`` after an event, frames within
+the hold bounds start a new run: flanging once heard resumes at the next
+wheelset without having to pass the start bounds again. The defaults place the bounds between the two
 sources: rolling noise with its corner at 1.5 kHz (the synthetic model)
 gives a ratio of -15.3 dB and a slope of -12 dB per octave; a run starts
 at a ratio of -6 dB and a slope of -6 dB per octave (f^-2) or flatter, and
@@ -71,6 +73,9 @@ class FlangingConfig:
         min_level_db: minimum broadband high-band level, dB re 20 uPa (or dBFS).
         min_duration_s: minimum event duration, s.
         max_gap_s: longest gap inside one event, s.
+        resume_s: for this long after a flanging event ended, frames within
+            the hold bounds start a new one, s (flanging is intermittent: it
+            resumes at the next wheelset or bogie once it has been heard).
         floor_width_hz: width of the sub-bands whose median gives the broadband floor, Hz.
         smooth_s: the floors are averaged over the frames of this trailing time, s.
     """
@@ -87,6 +92,7 @@ class FlangingConfig:
     min_level_db: float = 30.0
     min_duration_s: float = 0.2
     max_gap_s: float = 0.3
+    resume_s: float = 1.0
     floor_width_hz: float = 500.0
     smooth_s: float = 0.15
 
@@ -106,6 +112,7 @@ class FlangingConfig:
         check_real('flanging.min_level_db', self.min_level_db, -300.0, 200.0, unit='dB')
         check_real('flanging.min_duration_s', self.min_duration_s, 0.0, 60.0, unit='s')
         check_real('flanging.max_gap_s', self.max_gap_s, 0.0, 10.0, unit='s')
+        check_real('flanging.resume_s', self.resume_s, 0.0, 60.0, unit='s')
         check_real('flanging.floor_width_hz', self.floor_width_hz, 20.0, 2000.0, unit='Hz')
         check_real('flanging.smooth_s', self.smooth_s, 0.0, 2.0, unit='s')
 
@@ -278,6 +285,7 @@ class FlangingSegmenter:
     def __init__(self, config: FlangingConfig, hop_s: float) -> None:
         self.config = config
         self.hop_s = hop_s
+        self._resume_until = -np.inf
         self.reset()
 
     def reset(self) -> None:
@@ -308,7 +316,7 @@ class FlangingSegmenter:
         out: list[Event] = []
         if self._start is not None and time_s - self._last > self.config.max_gap_s + 1e-9:
             out = self.finish()
-        flag = bool(start or (hold and self._start is not None))
+        flag = bool(start or (hold and (self._start is not None or time_s <= self._resume_until + 1e-9)))
         if flag:
             if self._start is None:
                 self._start = time_s
@@ -331,4 +339,7 @@ class FlangingSegmenter:
                    level_db=float(self._peak_level), prominence_db=float(self._peak_ratio), n_frames=self._n)
         long_enough = end - start >= self.config.min_duration_s - 1e-9
         self.reset()
-        return [ev] if long_enough else []
+        if not long_enough:
+            return []
+        self._resume_until = end + self.config.resume_s
+        return [ev]

@@ -111,3 +111,22 @@ def test_trailing_mean_of_the_floors_does_not_depend_on_the_batches():
     t = np.arange(p.shape[0]) * 0.05
     steady = (t > 1.5) & (t < 2.5)
     assert np.std(np.diff(whole.ratio_db[steady])) < 0.8 * np.std(np.diff(single.ratio_db[steady]))
+
+
+def test_hold_frames_resume_flanging_for_a_while_after_an_event():
+    cfg = FlangingConfig(min_duration_s=0.2, max_gap_s=0.3, resume_s=1.0)
+    seg = FlangingSegmenter(cfg, 0.05)
+    # a flanging run of 0.5 s, then 0.5 s of nothing, 0.3 s of hold-only frames (resumed: a new
+    # event), 1.5 s of nothing, 0.3 s of hold-only frames (too late: nothing)
+    frames = ([(1, 1)] * 10 + [(0, 0)] * 10 + [(0, 1)] * 6 + [(0, 0)] * 30 + [(0, 1)] * 6 + [(0, 0)] * 10)
+    events = []
+    for i, (start, hold) in enumerate(frames):
+        events += seg.update(i * 0.05, bool(start), 0.0, 70.0, 6000.0, bool(hold))[0]
+    events += seg.finish()
+    assert [(round(e.start_s, 3), round(e.end_s, 3)) for e in events] == [(-0.025, 0.475), (0.975, 1.275)]
+    # without the resumption only the first run is an event
+    seg = FlangingSegmenter(FlangingConfig(min_duration_s=0.2, max_gap_s=0.3, resume_s=0.0), 0.05)
+    events = []
+    for i, (start, hold) in enumerate(frames):
+        events += seg.update(i * 0.05, bool(start), 0.0, 70.0, 6000.0, bool(hold))[0]
+    assert len(events + seg.finish()) == 1

@@ -70,9 +70,6 @@ def test_zischen_flanging_is_never_squeal():
     assert s.n_flanging_events >= 1
 
 
-@pytest.mark.xfail(strict=True, reason='flanging found in 68 % of the labelled time of zischen.wav (target 70 %): '
-                                       'its last 2 s have a high-band floor falling at 10-11 dB per octave, '
-                                       'close to rolling noise, and the rule does not hold the run through them')
 def test_zischen_flanging_found():
     assert score('zischen.wav').flanging_found >= 0.70
 
@@ -136,3 +133,9 @@ def test_kreischen_at_96_khz_as_at_48_khz(tmp_path):
                                        'one pause of 0.30 s is just bridged)')
 def test_kreischen_at_44_1_khz_found(tmp_path):
     assert resampled_score('kreischen.wav', 44100, tmp_path).squeal_found >= 0.90
+
+
+@pytest.mark.parametrize('rate', [16000, 44100, 96000])
+def test_zischen_flanging_found_at_other_sample_rates(rate, tmp_path):
+    s = resampled_score('zischen.wav', rate, tmp_path)
+    assert s.flanging_found >= 0.70 and s.flanging_called_squeal <= 0.02, s
