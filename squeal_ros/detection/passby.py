@@ -1,0 +1,443 @@
+"""Pass-by summary: the levels a railway noise engineer reports, streamed over blocks.
+
+:class:`PassByMeter` takes the calibrated pressure stream (Pa, or the
+pseudo-pressure of uncalibrated input that reads in dBFS, see
+:func:`squeal_ros.detection.wavio.level_calibration`) block by block and keeps,
+in bounded memory, what is needed to report any interval of it afterwards:
+
+- per slot of 10 ms: the A-weighted energy (LAeq), the maximum of the
+  F-time-weighted A level (LAFmax; IEC 61672-1 time weighting F, tau = 0.125 s,
+  exponential) and the largest C-weighted sample magnitude (LCpeak; the
+  sampled peak, without oversampling: a tone at f reads up to
+  20 lg cos(pi f / fs) low, 0.06 dB at 1 kHz and 0.3 dB at 4 kHz at 48 kHz);
+  the weighting filters are those of :mod:`squeal_ros.detection.levels`;
+- per analysis frame (about 85 ms): the unweighted energy in every IEC 61260-1
+  one-third-octave band from 100 Hz to 10 kHz.
+
+Band energies come from a sine-windowed FFT with 50 % overlap: the square of
+the sine window is the periodic Hann window, whose copies at half-length
+shifts add to exactly 1, so every sample's energy is counted once (Parseval):
+the band energies of a frame add up to its windowed energy, and the bands of a
+record add up to its unweighted energy, transients included. Bin k stands for
+[(k - 1/2) df, (k + 1/2) df] and gives each band the fraction of that interval
+inside the band (IEC 61260-1 band edges f_m 10^(-+1/20)). This is an FFT
+synthesis of the bands, not the IEC 61260-1 filter bank: energies are exact
+for broadband sound; a tone leaks less than 1 % of its energy (sine-window
+side lobes, -23 dB and falling 12 dB per octave) into the neighbouring band,
+and the frame length (df <= 6 Hz, 4 bins in the 100 Hz band) keeps tones
+inside their band down to 100 Hz.
+
+:func:`summarise` combines the meter with the detector's events into a
+:class:`PassBySummary`: LAeq, LAFmax, LCpeak, the band Leq spectrum, squeal and
+flanging durations (union of the events' spans) and their share of the
+interval, the dominant squeal tones with their levels, and per event its
+LAFmax and its one-third-octave band (the band holding its frequency, with
+that band's Leq over the event).
+
+No ROS imports.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from squeal_ros.acoustics import P_REF_PA, nominal_third_octave_hz, third_octave_centres_hz, third_octave_edges_hz
+from squeal_ros.detection.levels import TimeWeightedLevel, WeightingFilter
+from squeal_ros.validation import ParameterError, check_real
+
+#: Frequency range of the band spectrum, Hz (nominal one-third-octave mid-band frequencies).
+BAND_RANGE_HZ = (100.0, 10000.0)
+#: Slot of the level history, s: interval ends are resolved to it.
+SLOT_S = 0.01
+#: Squeal events whose frequencies differ by less than this fraction count as one tone
+#: (a wayside pass-by at 30 m/s shifts a tone by about +-9 %; this groups the
+#: fragments of one steady tone, not the two Doppler plateaus).
+TONE_GROUP_FRACTION = 0.02
+
+_DB_P_REF = 10.0 * math.log10(P_REF_PA**2)
+
+
+def _db(mean_square: float) -> float | None:
+    """dB of a mean square (Pa^2), None for no energy (JSON has no -inf)."""
+    return 10.0 * math.log10(mean_square) - _DB_P_REF if mean_square > 0.0 else None
+
+
+def _frame_length(sample_rate_hz: float) -> int:
+    """Power of two giving a bin width of at most 6 Hz (4 bins in the 100 Hz band, 23 Hz wide)."""
+    return 1 << max(8, math.ceil(math.log2(sample_rate_hz / 6.0)))
+
+
+def band_weights(frequencies_hz: NDArray[np.float64], df_hz: float,
+                 edges_lo_hz: NDArray[np.float64], edges_hi_hz: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(n_bins, n_bands) fraction of each bin's interval [f - df/2, f + df/2] inside each band."""
+    lo = frequencies_hz[:, None] - df_hz / 2.0
+    hi = frequencies_hz[:, None] + df_hz / 2.0
+    return np.clip(np.minimum(hi, edges_hi_hz[None, :]) - np.maximum(lo, edges_lo_hz[None, :]), 0.0, None) / df_hz
+
+
+class PassByMeter:
+    """Streaming levels of a pressure stream for later interval summaries.
+
+    Args:
+        sample_rate_hz: sample rate, Hz (8000..96000).
+        history_s: stream time kept for interval queries, s; None keeps all
+            (memory: about 2.4 kB per second of stream at any sample rate).
+
+    Stream time counts the samples pushed, from 0 at the first sample.
+    """
+
+    def __init__(self, sample_rate_hz: float, history_s: float | None = None) -> None:
+        self.laf = TimeWeightedLevel(sample_rate_hz, 'A', 'F')
+        self.sample_rate_hz = fs = self.laf.filter.sample_rate_hz
+        self.c_filter = WeightingFilter(fs, 'C')
+        if history_s is not None:
+            check_real('history_s', history_s, 1.0, None, unit='s')
+        self.history_s = history_s
+        self.slot_samples = max(1, round(SLOT_S * fs))
+        self.nfft = _frame_length(fs)
+        self.hop = self.nfft // 2
+        self.window = np.sin(np.pi * np.arange(self.nfft) / self.nfft)  # squared: periodic Hann
+        self._window_cum = np.concatenate(([0.0], np.cumsum(self.window**2)))
+        centres = third_octave_centres_hz(*BAND_RANGE_HZ)
+        lo, hi = third_octave_edges_hz(centres)
+        self.band_centres_hz = centres
+        self.band_nominal_hz = nominal_third_octave_hz(centres)
+        #: bands wholly below the Nyquist frequency (others are not reported)
+        self.band_valid = hi <= fs / 2.0
+        df = fs / self.nfft
+        k_lo = max(0, int(lo[0] / df) - 1)
+        k_hi = min(self.nfft // 2, int(hi[-1] / df) + 2)
+        f = np.arange(k_lo, k_hi + 1) * df
+        self._bins = slice(k_lo, k_hi + 1)
+        # Parseval of the one-sided rfft: energy of bin k is c_k |X_k|^2 / N, c = 2 but 1 at DC and Nyquist.
+        c = np.where((f == 0.0) | (np.arange(k_lo, k_hi + 1) == self.nfft // 2), 1.0, 2.0)
+        self._weights = band_weights(f, df, lo, hi) * (c / self.nfft)[:, None]
+        self._slots = np.zeros((3, 1024))   # rows: sum pA^2, max LAF mean square, max |pC|
+        self._n_slots = 0
+        self._first_slot = 0
+        self._part = [0.0, 0.0, 0.0]
+        self._frames = np.zeros((1024, centres.size))   # band energy per frame, Pa^2 samples
+        self._n_frames = 0
+        self._first_frame = 0
+        # Frame j covers stream samples [(j - 1) hop, (j + 1) hop): frame 0 starts half a frame before
+        # the first sample so the first hop gets its second window copy too.
+        self._buf = np.zeros(self.hop)
+        self._n = 0
+        self._finished = False
+
+    @property
+    def duration_s(self) -> float:
+        """Stream time pushed so far, s."""
+        return self._n / self.sample_rate_hz
+
+    def push(self, pressure_pa: ArrayLike) -> None:
+        """Append a block of pressure samples, Pa (any length, including 0)."""
+        if self._finished:
+            raise ParameterError('pass-by meter', 'finished', 'push() before finish()')
+        e, y = self.laf.push_squares(pressure_pa)
+        if e.size == 0:
+            return
+        c = np.abs(self.c_filter.push(pressure_pa))
+        self._push_slots(e, y, c)
+        self._push_frames(np.asarray(pressure_pa, dtype=np.float64))
+        self._n += e.size
+
+    def finish(self) -> None:
+        """Flush the last band frames (the stream is taken as silent afterwards)."""
+        if not self._finished and self._n:
+            self._push_frames(np.zeros(self.nfft))
+        self._finished = True
+
+    def _push_slots(self, e: NDArray, y: NDArray, c: NDArray) -> None:
+        m = self.slot_samples
+        pos = self._n % m
+        starts = np.arange((m - pos) % m, e.size, m)
+        if starts.size == 0 or starts[0] != 0:
+            starts = np.concatenate(([0], starts))
+        rows = np.vstack((np.add.reduceat(e, starts), np.maximum.reduceat(y, starts),
+                          np.maximum.reduceat(c, starts)))
+        rows[0, 0] += self._part[0]
+        rows[1:, 0] = np.maximum(rows[1:, 0], self._part[1:])
+        done = (self._n + e.size) % m == 0
+        n_done = starts.size if done else starts.size - 1
+        self._store_slots(rows[:, :n_done])
+        self._part = [0.0, 0.0, 0.0] if done else [float(v) for v in rows[:, -1]]
+
+    def _store_slots(self, rows: NDArray) -> None:
+        keep = None if self.history_s is None else int(self.history_s / SLOT_S) + 1
+        need = self._n_slots + rows.shape[1]
+        if keep is not None and need > 2 * keep:
+            drop = self._n_slots - keep
+            self._slots[:, :keep] = self._slots[:, drop:self._n_slots]
+            self._first_slot += drop
+            self._n_slots = keep
+            need = keep + rows.shape[1]
+        if need > self._slots.shape[1]:
+            grown = np.zeros((3, max(need, 2 * self._slots.shape[1])))
+            grown[:, :self._n_slots] = self._slots[:, :self._n_slots]
+            self._slots = grown
+        self._slots[:, self._n_slots:need] = rows
+        self._n_slots = need
+
+    def _push_frames(self, x: NDArray) -> None:
+        buf = np.concatenate((self._buf, x))
+        n_new = (buf.size - self.nfft) // self.hop + 1 if buf.size >= self.nfft else 0
+        if n_new > 0:
+            idx = np.arange(n_new)[:, None] * self.hop + np.arange(self.nfft)[None, :]
+            for k in range(0, n_new, 64):   # bounded temporary memory for long blocks
+                seg = buf[idx[k:k + 64]] * self.window
+                spec = np.fft.rfft(seg, axis=1)[:, self._bins]
+                self._store_frames((spec.real**2 + spec.imag**2) @ self._weights)
+        self._buf = buf[n_new * self.hop:]
+
+    def _store_frames(self, rows: NDArray) -> None:
+        keep = None if self.history_s is None else int(self.history_s * self.sample_rate_hz / self.hop) + 1
+        need = self._n_frames + rows.shape[0]
+        if keep is not None and need > 2 * keep:
+            drop = self._n_frames - keep
+            self._frames[:keep] = self._frames[drop:self._n_frames]
+            self._first_frame += drop
+            self._n_frames = keep
+            need = keep + rows.shape[0]
+        if need > self._frames.shape[0]:
+            grown = np.zeros((max(need, 2 * self._frames.shape[0]), self._frames.shape[1]))
+            grown[:self._n_frames] = self._frames[:self._n_frames]
+            self._frames = grown
+        self._frames[self._n_frames:need] = rows
+        self._n_frames = need
+
+    def _span(self, start_s: float, end_s: float | None) -> tuple[int, int]:
+        fs = self.sample_rate_hz
+        lo = max(self._first_slot * self.slot_samples, round(check_real('start_s', start_s, 0.0, unit='s') * fs))
+        hi = self._n if end_s is None else min(self._n, round(check_real('end_s', end_s, unit='s') * fs))
+        if hi <= lo:
+            raise ParameterError('end_s', end_s, f'an interval overlapping the recorded 0..{self._n / fs:g} s '
+                                 f'after start_s = {start_s:g} s (and inside the kept history)')
+        return lo, hi
+
+    def levels(self, start_s: float = 0.0, end_s: float | None = None) -> dict[str, Any]:
+        """LAeq, LAFmax, LCpeak and band Leq over [start_s, end_s), dB in the stream's reference.
+
+        Slot and frame boundaries resolve the interval: LAeq counts partial
+        slots pro rata (slots of 10 ms), LAFmax and LCpeak every slot touched,
+        band energies the frames by their window energy inside (frames of
+        about 170 ms; exact over the whole stream once :meth:`finish` ran).
+        """
+        lo, hi = self._span(start_s, end_s)
+        m = self.slot_samples
+        store = np.hstack((self._slots[:, :self._n_slots], np.array(self._part)[:, None]))
+        j = np.arange(self._first_slot, self._first_slot + store.shape[1])
+        s_lo = j * m
+        s_hi = np.minimum(s_lo + m, self._n)
+        width = np.maximum(s_hi - s_lo, 1)
+        overlap = np.clip(np.minimum(s_hi, hi) - np.maximum(s_lo, lo), 0, None)
+        touched = overlap > 0
+        energy = float(np.sum(store[0] * overlap / width))
+        lafmax = float(np.max(store[1, touched]))
+        peak = float(np.max(store[2, touched]))
+        # Frame j covers stream samples [s_j, s_j + N), s_j = (j - 1) hop. Its energy counts by the
+        # fraction of its window energy inside [lo, hi) among its window energy inside the stream
+        # (outside the stream it saw zeros): exact for the whole stream, and for an interval exact
+        # to the extent the sound is steady over one frame (about 170 ms).
+        s_j = (np.arange(self._n_frames) + self._first_frame - 1) * self.hop
+        cum = self._window_cum
+
+        def w(a: NDArray, b: NDArray) -> NDArray:
+            return cum[np.clip(b - s_j, 0, self.nfft)] - cum[np.clip(a - s_j, 0, self.nfft)]
+        inside = w(np.full_like(s_j, lo), np.full_like(s_j, hi))
+        whole = w(np.zeros_like(s_j), np.full_like(s_j, self._n))
+        frac = np.divide(inside, whole, out=np.zeros_like(inside), where=whole > 0)
+        band_ms = frac @ self._frames[:self._n_frames] / (hi - lo)
+        return {
+            'start_s': lo / self.sample_rate_hz, 'end_s': hi / self.sample_rate_hz,
+            'laeq_db': _db(energy / (hi - lo)), 'lafmax_db': _db(lafmax),
+            'lcpeak_db': _db(peak * peak),
+            'bands_leq_db': [(_db(float(v)) if ok else None) for v, ok in zip(band_ms, self.band_valid)],
+        }
+
+    def band_of(self, frequency_hz: float) -> int | None:
+        """Index of the band holding ``frequency_hz``, or None outside 100 Hz-10 kHz."""
+        lo, hi = third_octave_edges_hz(self.band_centres_hz)
+        k = np.nonzero((frequency_hz >= lo) & (frequency_hz < hi))[0]
+        return int(k[0]) if k.size else None
+
+
+class EventLike(Protocol):
+    start_s: float
+    end_s: float
+    kind: str
+    frequency_hz: float
+    level_db: float
+
+
+@dataclass(frozen=True)
+class PassBySummary:
+    """Levels and squeal figures of one interval (a file or a train).
+
+    Levels are dB in :attr:`level_reference` ('dB re 20 uPa' or 'dBFS'):
+    ``laeq_db`` A-weighted equivalent level; ``lafmax_db`` maximum A level with
+    time weighting F; ``lcpeak_db`` C-weighted peak; ``bands_leq_db``
+    unweighted (Z) Leq per one-third-octave band at ``band_nominal_hz`` (None
+    above the Nyquist frequency or without energy). Durations in s; shares are
+    fractions of the interval. ``tones``: dominant squeal tones, longest first
+    (frequency Hz, the tone's highest level in the detector's reference,
+    duration s, events). ``events``: per event start/end s, kind, frequency
+    Hz, LAFmax and its one-third-octave band (nominal Hz, band Leq over the event).
+    """
+
+    label: str
+    level_reference: str
+    start_s: float
+    end_s: float
+    laeq_db: float | None
+    lafmax_db: float | None
+    lcpeak_db: float | None
+    band_nominal_hz: tuple[float, ...]
+    bands_leq_db: tuple[float | None, ...]
+    squeal_duration_s: float
+    squeal_share: float
+    flanging_duration_s: float
+    flanging_share: float
+    tones: tuple[dict[str, Any], ...]
+    events: tuple[dict[str, Any], ...]
+
+    @property
+    def duration_s(self) -> float:
+        return self.end_s - self.start_s
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON form; levels rounded to 0.01 dB, times to 1 ms."""
+        def r(v: float | None, nd: int = 2) -> float | None:
+            return None if v is None or not math.isfinite(v) else round(float(v), nd)
+        return {
+            'label': self.label, 'level_reference': self.level_reference,
+            'start_s': r(self.start_s, 3), 'end_s': r(self.end_s, 3), 'duration_s': r(self.duration_s, 3),
+            'laeq_db': r(self.laeq_db), 'lafmax_db': r(self.lafmax_db), 'lcpeak_db': r(self.lcpeak_db),
+            'third_octave_leq_db': {f'{f:g}': r(v) for f, v in zip(self.band_nominal_hz, self.bands_leq_db)},
+            'squeal_duration_s': r(self.squeal_duration_s, 3), 'squeal_share': r(self.squeal_share, 4),
+            'flanging_duration_s': r(self.flanging_duration_s, 3), 'flanging_share': r(self.flanging_share, 4),
+            'tones': [{k: (r(v, 1 if k == 'frequency_hz' else 2) if isinstance(v, float) else v)
+                       for k, v in t.items()} for t in self.tones],
+            'events': [{k: (r(v, 3) if isinstance(v, float) else v) for k, v in e.items()} for e in self.events],
+        }
+
+
+def union_duration_s(spans: Iterable[tuple[float, float]], start_s: float, end_s: float) -> float:
+    """Total time covered by the spans inside [start_s, end_s], s (overlaps counted once)."""
+    clipped = sorted((max(a, start_s), min(b, end_s)) for a, b in spans if b > start_s and a < end_s)
+    total, cur_a, cur_b = 0.0, None, None
+    for a, b in clipped:
+        if cur_b is None or a > cur_b:
+            if cur_b is not None and cur_a is not None:
+                total += cur_b - cur_a
+            cur_a, cur_b = a, b
+        else:
+            cur_b = max(cur_b, b)
+    if cur_b is not None and cur_a is not None:
+        total += cur_b - cur_a
+    return total
+
+
+def dominant_tones(events: Sequence[EventLike], start_s: float, end_s: float, n: int = 5) -> list[dict[str, Any]]:
+    """Squeal tones in the interval: events within TONE_GROUP_FRACTION of each other grouped.
+
+    Each tone: frequency (duration-weighted mean of its events, Hz), level (the
+    highest event level), duration (union of its events' spans in the
+    interval, s) and number of events; the ``n`` longest, longest first.
+    """
+    squeal = sorted((e for e in events if e.kind == 'squeal' and e.end_s > start_s and e.start_s < end_s),
+                    key=lambda e: e.frequency_hz)
+    groups: list[list[EventLike]] = []
+    for e in squeal:
+        if groups and e.frequency_hz <= groups[-1][-1].frequency_hz * (1.0 + TONE_GROUP_FRACTION):
+            groups[-1].append(e)
+        else:
+            groups.append([e])
+    tones = []
+    for g in groups:
+        w = np.array([max(min(e.end_s, end_s) - max(e.start_s, start_s), 1e-6) for e in g])
+        tones.append({'frequency_hz': float(np.sum(w * [e.frequency_hz for e in g]) / np.sum(w)),
+                      'level_db': float(max(e.level_db for e in g)),
+                      'duration_s': union_duration_s([(e.start_s, e.end_s) for e in g], start_s, end_s),
+                      'n_events': len(g)})
+    tones.sort(key=lambda t: (-t['duration_s'], -t['level_db']))
+    return tones[:n]
+
+
+def summarise(meter: PassByMeter, events: Sequence[EventLike], level_reference: str, label: str = 'file',
+              start_s: float = 0.0, end_s: float | None = None, n_tones: int = 5) -> PassBySummary:
+    """The :class:`PassBySummary` of [start_s, end_s) of the metered stream (end None: all of it)."""
+    lv = meter.levels(start_s, end_s)
+    a, b = lv['start_s'], lv['end_s']
+    inside = [e for e in events if e.end_s > a and e.start_s < b]
+    per_event = []
+    for e in inside:
+        ea, eb = max(e.start_s, a), min(e.end_s, b)
+        try:
+            ev = meter.levels(ea, eb)
+        except ParameterError:   # an event shorter than a sample at the interval edge
+            continue
+        k = meter.band_of(e.frequency_hz)
+        per_event.append({'start_s': float(e.start_s), 'end_s': float(e.end_s), 'kind': e.kind,
+                          'frequency_hz': float(e.frequency_hz), 'lafmax_db': ev['lafmax_db'],
+                          'band_hz': None if k is None else float(meter.band_nominal_hz[k]),
+                          'band_leq_db': None if k is None else ev['bands_leq_db'][k]})
+    dur = b - a
+    squeal = union_duration_s([(e.start_s, e.end_s) for e in inside if e.kind == 'squeal'], a, b)
+    flanging = union_duration_s([(e.start_s, e.end_s) for e in inside if e.kind == 'flanging'], a, b)
+    return PassBySummary(
+        label=label, level_reference=level_reference, start_s=a, end_s=b,
+        laeq_db=lv['laeq_db'], lafmax_db=lv['lafmax_db'], lcpeak_db=lv['lcpeak_db'],
+        band_nominal_hz=tuple(float(f) for f in meter.band_nominal_hz), bands_leq_db=tuple(lv['bands_leq_db']),
+        squeal_duration_s=squeal, squeal_share=squeal / dur, flanging_duration_s=flanging,
+        flanging_share=flanging / dur, tones=tuple(dominant_tones(inside, a, b, n_tones)),
+        events=tuple(per_event))
+
+
+#: Columns of the CSV summary (one row per file or train); bands follow as L_<nominal Hz>.
+SUMMARY_COLUMNS = ('label', 'level_reference', 'start_s', 'end_s', 'duration_s', 'laeq_db', 'lafmax_db',
+                   'lcpeak_db', 'squeal_duration_s', 'squeal_share', 'flanging_duration_s', 'flanging_share',
+                   'tones')
+
+
+def summary_csv_rows(summaries: Sequence[PassBySummary]) -> list[list[Any]]:
+    """Header and one row per summary: the scalar figures, the tones, the band Leq spectrum."""
+    if not summaries:
+        return [list(SUMMARY_COLUMNS)]
+    bands = summaries[0].band_nominal_hz
+    rows: list[list[Any]] = [list(SUMMARY_COLUMNS) + [f'Leq_{f:g}Hz' for f in bands]]
+    for s in summaries:
+        d = s.to_dict()
+        tones = ' '.join(f'{t["frequency_hz"]:.1f}Hz@{t["level_db"]:.1f}dB/{t["duration_s"]:.2f}s' for t in d['tones'])
+        rows.append([('' if d[c] is None else d[c]) for c in SUMMARY_COLUMNS[:-1]] + [tones]
+                    + [('' if v is None else v) for v in d['third_octave_leq_db'].values()])
+    return rows
+
+
+def format_summary(s: PassBySummary) -> str:
+    """The printed table of one summary (levels with their reference and weighting)."""
+    d = s.to_dict()
+    ref = s.level_reference
+
+    def f(v: float | None) -> str:
+        return '-' if v is None else f'{v:.1f}'
+    lines = [f'pass-by summary [{s.label}] {d["start_s"]:.2f}-{d["end_s"]:.2f} s, levels in {ref}:',
+             f'  LAeq {f(d["laeq_db"])}  LAFmax {f(d["lafmax_db"])}  LCpeak {f(d["lcpeak_db"])}  '
+             f'(A/C weighted, F = 125 ms)',
+             f'  squeal {d["squeal_duration_s"]:.2f} s ({100 * d["squeal_share"]:.1f} %), '
+             f'flanging {d["flanging_duration_s"]:.2f} s ({100 * d["flanging_share"]:.1f} %)']
+    if d['tones']:
+        lines.append('  dominant squeal tones: ' + ', '.join(
+            f'{t["frequency_hz"]:.0f} Hz at {t["level_db"]:.1f} ({t["duration_s"]:.1f} s)' for t in d['tones']))
+    bands = d['third_octave_leq_db']
+    lines.append(f'  one-third-octave Leq (Z) [{ref}]:')
+    items = list(bands.items())
+    for i in range(0, len(items), 7):
+        lines.append('   ' + ''.join(f'{k:>7}' for k, _ in items[i:i + 7]))
+        lines.append('   ' + ''.join(f'{f(v):>7}' for _, v in items[i:i + 7]))
+    return '\n'.join(lines)

@@ -1,0 +1,182 @@
+"""Pass-by levels against independent computations (IEC 61672-1 definitions, Parseval)."""
+import math
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from squeal_ros.acoustics import P_REF_PA, a_weighting_db, c_weighting_db, third_octave_edges_hz
+from squeal_ros.detection import synthetic as syn
+from squeal_ros.detection.passby import (
+    PassByMeter,
+    dominant_tones,
+    format_summary,
+    summarise,
+    summary_csv_rows,
+    union_duration_s,
+)
+from squeal_ros.validation import ParameterError
+
+FS = 48000.0
+
+
+def meter_of(x, fs=FS, block=4800):
+    m = PassByMeter(fs)
+    for i in range(0, x.size, block):
+        m.push(x[i:i + block])
+    m.finish()
+    return m
+
+
+def sine(f, amp, dur, fs=FS, ramp=0.05):
+    t = np.arange(int(dur * fs)) / fs
+    g = np.clip(np.minimum(t, dur - t) / ramp, 0, 1)
+    return amp * np.sin(2 * np.pi * f * t) * (0.5 - 0.5 * np.cos(np.pi * g))
+
+
+@pytest.mark.parametrize('f', [125.0, 1000.0, 4000.0])
+def test_laeq_and_lcpeak_of_steady_sines(f):
+    amp = 0.5  # Pa
+    x = np.zeros(int(4 * FS))
+    x[int(FS):int(3 * FS)] = sine(f, amp, 2.0)
+    lv = meter_of(x).levels(1.2, 2.8)   # inside the steady part, away from the ramps
+    expected = 20 * math.log10(amp / math.sqrt(2) / P_REF_PA) + float(a_weighting_db(f))
+    assert lv['laeq_db'] == pytest.approx(expected, abs=0.03)
+    # LCpeak is the sampled peak: between the true peak and cos(pi f / fs) of it (samples straddling the crest)
+    true_peak = 20 * math.log10(amp / P_REF_PA) + float(c_weighting_db(f))
+    assert true_peak + 20 * math.log10(math.cos(math.pi * f / FS)) - 0.02 <= lv['lcpeak_db'] <= true_peak + 0.02
+    # LAFmax of a steady tone is its LAeq (ripple of the 125 ms average of sin^2: < 0.01 dB)
+    assert lv['lafmax_db'] == pytest.approx(expected, abs=0.05)
+
+
+def test_lafmax_of_a_tone_burst_follows_the_exponential():
+    """A 1 kHz burst of 0.2 s: LAF peaks at P^2/2 (1 - exp(-T/tau)), tau = 0.125 s (IEC 61672-1)."""
+    amp, dur = 1.0, 0.2
+    x = np.zeros(int(2 * FS))
+    x[int(0.5 * FS):int(0.5 * FS) + int(dur * FS)] = amp * np.sin(2 * np.pi * 1000 * np.arange(int(dur * FS)) / FS)
+    lv = meter_of(x).levels()
+    expected = 20 * math.log10(amp / math.sqrt(2) / P_REF_PA) + 10 * math.log10(1 - math.exp(-dur / 0.125))
+    assert lv['lafmax_db'] == pytest.approx(expected, abs=0.05)
+    assert expected < 94.0 - 1.0  # the burst is shorter than the exponential settles: LAFmax below its level
+
+
+def test_lcpeak_of_a_single_pulse_is_its_c_weighted_peak():
+    """Z peak independent check: a 4 kHz 5-cycle sine burst's C-weighted peak from an FFT-domain filter."""
+    n = int(FS)
+    x = np.zeros(n)
+    k = np.arange(int(5 * FS / 4000))
+    x[20000:20000 + k.size] = 2.0 * np.sin(2 * np.pi * 4000 * k / FS) * np.hanning(k.size)
+    spec = np.fft.rfft(x)
+    f = np.fft.rfftfreq(n, 1 / FS)
+    with np.errstate(divide='ignore'):
+        g = 10 ** (c_weighting_db(f) / 20)
+    g[0] = 0.0
+    y = np.fft.irfft(spec * g, n)  # zero-phase C weighting: |peak| differs only by the filter's phase
+    lv = meter_of(x).levels()
+    assert lv['lcpeak_db'] == pytest.approx(20 * math.log10(np.max(np.abs(y)) / P_REF_PA), abs=0.5)
+
+
+def test_band_leq_of_a_sine_falls_in_its_band():
+    m = meter_of(sine(1000.0, 1.0, 3.0))
+    lv = m.levels()
+    bands = np.array([-np.inf if v is None else v for v in lv['bands_leq_db']])
+    k = m.band_of(1000.0)
+    assert m.band_nominal_hz[k] == 1000.0 and int(np.argmax(bands)) == k
+    total = 10 * math.log10(np.mean(sine(1000.0, 1.0, 3.0) ** 2) / P_REF_PA**2)
+    assert bands[k] == pytest.approx(total, abs=0.05)
+    assert bands[k - 1] < total - 20 and bands[k + 1] < total - 20
+
+
+def test_pink_noise_gives_equal_band_levels_and_bands_add_to_the_energy():
+    fs, dur = 32768.0, 30.0
+    rng = np.random.default_rng(7)
+    n = int(fs * dur)
+    spec = np.fft.rfft(rng.standard_normal(n))
+    f = np.fft.rfftfreq(n, 1 / fs)
+    spec[1:] /= np.sqrt(f[1:])   # PSD ~ 1/f: equal energy per constant-percentage band
+    spec[0] = 0.0
+    x = np.fft.irfft(spec, n)
+    x *= 0.2 / np.std(x)
+    m = meter_of(x, fs)
+    lv = m.levels()
+    bands = np.array(lv['bands_leq_db'], float)
+    assert np.ptp(bands) < 0.8   # BT >= 23 Hz x 30 s: 0.2 dB scatter per band
+    # Independent: the periodogram of the whole record summed inside the exact IEC 61260-1 edges.
+    lo, hi = third_octave_edges_hz(m.band_centres_hz)
+    p = np.abs(np.fft.rfft(x)) ** 2 * 2 / n**2
+    ref = [10 * math.log10(p[(f >= a) & (f < b)].sum() / P_REF_PA**2) for a, b in zip(lo, hi)]
+    assert np.max(np.abs(bands - ref)) < 0.15
+
+
+def test_white_noise_bands_rise_one_third_octave_and_energy_is_conserved():
+    """White noise: band level rises 10 lg(2^(1/3)) = 1.0 dB per band; Parseval over all frames."""
+    rng = np.random.default_rng(3)
+    x = rng.standard_normal(int(20 * FS)) * 0.1
+    m = meter_of(x, block=7777)
+    bands = np.array(m.levels()['bands_leq_db'], float)
+    slope = np.polyfit(np.arange(bands.size), bands, 1)[0]
+    assert slope == pytest.approx(1.0, abs=0.05)
+    # energy of all frames and all bins (not just the bands) equals the record's: check via the 100 Hz..10 kHz
+    # band sum against the exact band energy of the periodogram
+    f = np.fft.rfftfreq(x.size, 1 / FS)
+    p = np.abs(np.fft.rfft(x)) ** 2 * 2 / x.size**2
+    lo, hi = third_octave_edges_hz(m.band_centres_hz)
+    band_total = p[(f >= lo[0]) & (f < hi[-1])].sum()
+    ours = np.sum(10 ** (bands / 10)) * P_REF_PA**2
+    assert 10 * math.log10(ours / band_total) == pytest.approx(0.0, abs=0.05)
+
+
+def test_results_do_not_depend_on_block_size_and_history_bounds_memory():
+    x = syn.rolling_noise(6.0, FS, 75.0, 1) + syn.tone(6.0, FS, 2000.0, 80.0, start_s=2.0, end_s=4.0)
+    a, b = meter_of(x, block=4800), meter_of(x, block=1001)
+    for lv_a, lv_b in ((a.levels(), b.levels()), (a.levels(2.0, 4.0), b.levels(2.0, 4.0))):
+        for key in ('laeq_db', 'lafmax_db', 'lcpeak_db'):
+            assert lv_a[key] == pytest.approx(lv_b[key], abs=1e-9)
+        assert np.allclose(lv_a['bands_leq_db'], lv_b['bands_leq_db'], atol=1e-9)
+    m = PassByMeter(8000.0, history_s=2.0)
+    for _ in range(300):   # 300 s: 30,000 slots and 2,343 frames if all were kept
+        m.push(np.ones(8000) * 0.01)
+    assert m._slots.shape[1] <= 1024 and m._frames.shape[0] <= 1024
+    assert m.levels(298.0)['laeq_db'] is not None
+    with pytest.raises(ParameterError, match='end_s'):
+        m.levels(10.0, 20.0)
+
+
+def test_bands_above_nyquist_are_not_reported():
+    m = meter_of(np.random.default_rng(1).standard_normal(16000) * 0.1, fs=16000.0)
+    d = dict(zip(m.band_nominal_hz, m.levels()['bands_leq_db']))
+    assert d[6300.0] is not None and d[8000.0] is None and d[10000.0] is None
+
+
+def ev(a, b, kind='squeal', f=2000.0, level=80.0):
+    return SimpleNamespace(start_s=a, end_s=b, kind=kind, frequency_hz=f, level_db=level)
+
+
+def test_durations_shares_tones_and_event_levels():
+    assert union_duration_s([(0, 2), (1, 3), (5, 6), (8, 20)], 0, 10) == pytest.approx(6.0)
+    x = syn.rolling_noise(10.0, FS, 60.0, 2) + syn.tone(10.0, FS, 2000.0, 85.0, start_s=2.0, end_s=6.0)
+    m = meter_of(x)
+    events = [ev(2.0, 4.0, f=1995.0), ev(3.9, 6.0, f=2010.0, level=85.0), ev(7.0, 7.5, 'flanging', 5000.0, 60.0),
+              ev(8.0, 8.5, f=800.0, level=60.0)]
+    s = summarise(m, events, 'dB re 20 uPa')
+    assert s.squeal_duration_s == pytest.approx(4.5) and s.squeal_share == pytest.approx(0.45)
+    assert s.flanging_duration_s == pytest.approx(0.5)
+    assert len(s.tones) == 2 and s.tones[0]['n_events'] == 2 and s.tones[0]['duration_s'] == pytest.approx(4.0)
+    assert s.tones[0]['frequency_hz'] == pytest.approx((1995 * 2 + 2010 * 2.1) / 4.1)
+    e0 = s.events[0]
+    assert e0['band_hz'] == 2000.0
+    tone_db = 85.0 + float(a_weighting_db(2000.0))
+    assert e0['lafmax_db'] == pytest.approx(tone_db, abs=0.3)
+    assert e0['band_leq_db'] == pytest.approx(85.0, abs=0.3)
+    # per train: an interval of the stream
+    t = summarise(m, events, 'dB re 20 uPa', label='train 1', start_s=1.0, end_s=5.0)
+    assert t.squeal_duration_s == pytest.approx(3.0) and t.squeal_share == pytest.approx(0.75)
+    d = s.to_dict()
+    assert d['level_reference'] == 'dB re 20 uPa' and d['third_octave_leq_db']['2000'] == pytest.approx(
+        85.0 + 10 * math.log10(0.4), abs=0.3)   # the tone is on for 4 s of 10
+    rows = summary_csv_rows([s, t])
+    assert rows[0][:3] == ['label', 'level_reference', 'start_s'] and rows[0][-1] == 'Leq_10000Hz'
+    assert len(rows) == 3 and rows[2][0] == 'train 1'
+    text = format_summary(s)
+    assert 'dB re 20 uPa' in text and 'LAFmax' in text and '2000' in text
+    assert dominant_tones(events, 0.0, 10.0, n=1)[0]['level_db'] == 85.0
