@@ -112,7 +112,7 @@ class PassByMeter:
         df = fs / self.nfft
         k_lo = max(0, int(lo[0] / df) - 1)
         k_hi = min(self.nfft // 2, int(hi[-1] / df) + 2)
-        f = np.arange(k_lo, k_hi + 1) * df
+        f = np.arange(k_lo, k_hi + 1, dtype=np.float64) * df
         self._bins = slice(k_lo, k_hi + 1)
         # Parseval of the one-sided rfft: energy of bin k is c_k |X_k|^2 / N, c = 2 but 1 at DC and Nyquist.
         c = np.where((f == 0.0) | (np.arange(k_lo, k_hi + 1) == self.nfft // 2), 1.0, 2.0)
