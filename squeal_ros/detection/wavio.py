@@ -1,6 +1,7 @@
-"""Reading and writing WAV files (RIFF WAVE) for the detector and its tests.
+"""Reading and writing WAV files (RIFF WAVE; RF64 and FLAC read through soundfile).
 
-Supported: integer PCM of 8 (unsigned), 16, 24 and 32 bits, IEEE float of
+Files are read in blocks (:class:`AudioStream`), so memory does not grow with
+the length of the recording. Supported: integer PCM of 8 (unsigned), 16, 24 and 32 bits, IEEE float of
 32 and 64 bits, plain ``WAVE_FORMAT_PCM`` / ``WAVE_FORMAT_IEEE_FLOAT`` and
 ``WAVE_FORMAT_EXTENSIBLE`` headers, any number of channels. The parser is
 written out here (rather than the stdlib ``wave``, which reads integer PCM
@@ -15,9 +16,12 @@ No ROS imports.
 """
 from __future__ import annotations
 
+import math
 import os
 import struct
+from collections.abc import Iterator
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -50,7 +54,8 @@ class WavAudio:
         bits: bits per sample (container size: 24 for packed 24-bit).
         format: 'int' (PCM) or 'float' (IEEE float).
         full_scale: largest positive value of the format in file units
-            (2^(bits-1) - 1 for int, 1.0 for float), for clipping checks.
+            (2^(bits-1) - 1 for int, 1.0 for float): the dBFS reference; a
+            clipping threshold for integer files only (see :func:`level_calibration`).
         n_channels: channels in the file.
     """
 
@@ -67,17 +72,217 @@ class WavAudio:
         return self.samples.shape[0] / self.sample_rate_hz
 
 
-def _chunks(data: bytes):
-    """(chunk id, payload start, declared size) of every chunk after the RIFF header."""
-    pos = 12
-    while pos + 8 <= len(data):
-        cid, size = struct.unpack_from('<4sI', data, pos)
-        yield cid, pos + 8, size
-        pos += 8 + size + (size & 1)  # chunks are padded to even length
+@dataclass(frozen=True)
+class WavInfo:
+    """Format of an audio file (what :class:`AudioStream` reads).
+
+    Attributes: as :class:`WavAudio`, plus ``n_frames`` (frames in the file)
+    and ``container`` ('wav', 'rf64' or 'flac').
+    """
+
+    sample_rate_hz: float
+    bits: int
+    format: str
+    full_scale: float
+    n_channels: int
+    n_frames: int
+    container: str
+
+    @property
+    def duration_s(self) -> float:
+        """Length of the recording, s."""
+        return self.n_frames / self.sample_rate_hz
+
+
+class AudioStream:
+    """A WAV, RF64 or FLAC file read block by block (bounded memory).
+
+    RIFF WAVE files are parsed here (every malformed header gets an error
+    naming the problem); RF64 (WAV beyond 4 GB, written by sound level meters)
+    and FLAC go through ``soundfile`` (libsndfile). Values are float64 in
+    file units for every container (integer formats keep their integer values).
+
+    Args:
+        path: file to read.
+        channel: channel index (0-based) or None for all channels.
+
+    Use as a context manager, or call :meth:`close`.
+    """
+
+    def __init__(self, path: str | os.PathLike, channel: int | None = 0) -> None:
+        self.path = path
+        self._fh: Any = None
+        self._sf: Any = None
+        try:
+            self._fh = open(path, 'rb')
+            size = os.fstat(self._fh.fileno()).st_size
+            head = self._fh.read(12)
+        except OSError as exc:
+            self.close()
+            raise WavError(path, f'cannot be opened: {exc.strerror or exc}') from exc
+        try:
+            if size == 0:
+                raise WavError(path, 'the file is empty (0 bytes)')
+            if head[:4] == b'fLaC' or (head[:4] == b'RF64' and head[8:12] == b'WAVE'):
+                self.info = self._open_soundfile(head[:4] == b'fLaC')
+            elif len(head) < 12 or head[:4] != b'RIFF' or head[8:12] != b'WAVE':
+                raise WavError(path, f'no RIFF/WAVE header (first bytes {head!r})')
+            else:
+                self.info = self._parse_riff(size)
+            n_ch = self.info.n_channels
+            if channel is not None:
+                ch = check_int('channel', channel, 0)
+                if ch >= n_ch:
+                    raise WavError(path, f'channel {ch} asked for, the file has {n_ch}',
+                                   f'a channel index in [0, {n_ch - 1}]')
+            self.channel = channel
+            self._done = 0
+        except BaseException:
+            self.close()
+            raise
+
+    def __enter__(self) -> AudioStream:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Release the file."""
+        if self._sf is not None:
+            self._sf.close()
+            self._sf = None
+        if self._fh is not None:
+            self._fh.close()
+            self._fh = None
+
+    def _open_soundfile(self, flac: bool) -> WavInfo:
+        import soundfile  # libsndfile: loaded only for RF64 and FLAC
+
+        kind = 'FLAC' if flac else 'RF64'
+        try:
+            sf = soundfile.SoundFile(self._fh.name)
+        except (RuntimeError, soundfile.LibsndfileError) as exc:
+            raise WavError(self.path, f'{kind} file that libsndfile cannot read: {exc}',
+                           'a readable WAV, RF64 or FLAC file') from exc
+        subtypes = {'PCM_S8': (8, 'int'), 'PCM_U8': (8, 'int'), 'PCM_16': (16, 'int'), 'PCM_24': (24, 'int'),
+                    'PCM_32': (32, 'int'), 'FLOAT': (32, 'float'), 'DOUBLE': (64, 'float')}
+        if sf.subtype not in subtypes:
+            sf.close()
+            raise WavError(self.path, f'{kind} sub-format {sf.subtype} is not supported',
+                           '8/16/24/32-bit integer PCM or 32/64-bit float')
+        if sf.frames == 0:
+            sf.close()
+            raise WavError(self.path, 'the data chunk holds no samples')
+        self._sf = sf
+        bits, fmt = subtypes[sf.subtype]
+        # libsndfile scales integers by 2^-(bits-1) when reading floats: multiply back to file units.
+        self._sf_scale = float(2 ** (bits - 1)) if fmt == 'int' else 1.0
+        full = float(2 ** (bits - 1) - 1) if fmt == 'int' else 1.0
+        return WavInfo(float(sf.samplerate), bits, fmt, full, sf.channels, sf.frames, 'flac' if flac else 'rf64')
+
+    def _parse_riff(self, size: int) -> WavInfo:
+        path, fh = self.path, self._fh
+        fmt = None
+        pos = 12
+        data_start = data_size = None
+        while pos + 8 <= size:
+            fh.seek(pos)
+            cid, csize = struct.unpack('<4sI', fh.read(8))
+            start = pos + 8
+            if cid == b'fmt ':
+                if csize < 16 or start + csize > size:
+                    raise WavError(path, f'fmt chunk of {csize} bytes is too short or truncated')
+                fmt = fh.read(csize)
+            elif cid == b'data':
+                if fmt is None:
+                    raise WavError(path, 'data chunk before the fmt chunk')
+                available = size - start
+                if csize > available:
+                    raise WavError(path, f'truncated: data chunk declares {csize} bytes, '
+                                         f'the file holds {available}')
+                data_start, data_size = start, csize
+                break
+            pos = start + csize + (csize & 1)  # chunks are padded to even length
+        if fmt is None:
+            raise WavError(path, 'no fmt chunk')
+        if data_start is None or data_size is None:
+            raise WavError(path, 'no data chunk')
+        code, n_ch, rate, _, block_align, bits = struct.unpack_from('<HHIIHH', fmt, 0)
+        if code == _EXTENSIBLE:
+            if len(fmt) < 40:
+                raise WavError(path, f'WAVE_FORMAT_EXTENSIBLE fmt chunk of {len(fmt)} bytes (40 needed)')
+            # wValidBitsPerSample (offset 18) is not used: values stay in container
+            # units (a 20-bit recording in a 24-bit container reads as 24-bit).
+            guid = fmt[24:40]
+            if guid[2:] != _GUID_TAIL:
+                raise WavError(path, f'unknown WAVE_FORMAT_EXTENSIBLE sub-format {guid.hex()}',
+                               'PCM or IEEE float sub-format')
+            code = struct.unpack_from('<H', guid, 0)[0]
+        if n_ch < 1:
+            raise WavError(path, f'{n_ch} channels in the fmt chunk', 'at least 1 channel')
+        if rate < 1:
+            raise WavError(path, f'sample rate {rate} Hz in the fmt chunk', 'a positive sample rate')
+        supported = {(_PCM, 8), (_PCM, 16), (_PCM, 24), (_PCM, 32), (_FLOAT, 32), (_FLOAT, 64)}
+        if (code, bits) not in supported:
+            kind = {_PCM: 'integer PCM', _FLOAT: 'IEEE float'}.get(code, f'format code 0x{code:04x}')
+            raise WavError(path, f'{kind} with {bits} bits per sample is not supported',
+                           '8/16/24/32-bit integer PCM or 32/64-bit float')
+        width = bits // 8
+        if block_align != width * n_ch:
+            raise WavError(path, f'block align {block_align} bytes does not match {n_ch} channels '
+                                 f'of {bits} bits ({width * n_ch} bytes)')
+        if data_size == 0:
+            raise WavError(path, 'the data chunk holds no samples')
+        n_frames = data_size // block_align
+        if n_frames * block_align != data_size:
+            raise WavError(path, f'truncated: data chunk of {data_size} bytes is not a whole '
+                                 f'number of {block_align}-byte frames')
+        self._code, self._width, self._block_align = code, width, block_align
+        self._data_start = data_start
+        fmt_name = 'float' if code == _FLOAT else 'int'
+        full_scale = 1.0 if code == _FLOAT else float(2 ** (bits - 1) - 1)
+        return WavInfo(float(rate), bits, fmt_name, full_scale, n_ch, n_frames, 'wav')
+
+    def _decode(self, payload: bytes) -> NDArray[np.float64]:
+        bits = self.info.bits
+        if self._code == _FLOAT:
+            return np.frombuffer(payload, dtype='<f4' if bits == 32 else '<f8').astype(np.float64)
+        if bits == 8:
+            return np.frombuffer(payload, dtype=np.uint8).astype(np.float64) - 128.0  # 8-bit WAV is unsigned
+        if bits == 24:
+            b = np.frombuffer(payload, dtype=np.uint8).reshape(-1, 3).astype(np.int32)
+            v = b[:, 0] | (b[:, 1] << 8) | (b[:, 2] << 16)
+            return np.where(v >= 1 << 23, v - (1 << 24), v).astype(np.float64)
+        return np.frombuffer(payload, dtype='<i2' if bits == 16 else '<i4').astype(np.float64)
+
+    def read(self, n_frames: int) -> NDArray[np.float64]:
+        """Up to ``n_frames`` next frames (fewer at the end, empty after it), float64 in file units."""
+        n = min(check_int('n_frames', n_frames, 1), self.info.n_frames - self._done)
+        n_ch = self.info.n_channels
+        if n <= 0:
+            return np.zeros(0) if self.channel is not None else np.zeros((0, n_ch))
+        if self._sf is not None:
+            frames = self._sf.read(n, dtype='float64', always_2d=True) * self._sf_scale
+        else:
+            self._fh.seek(self._data_start + self._done * self._block_align)
+            frames = self._decode(self._fh.read(n * self._block_align)).reshape(n, n_ch)
+        self._done += n
+        if self.channel is None:
+            return frames
+        return np.ascontiguousarray(frames[:, self.channel])
+
+    def blocks(self, n_frames: int) -> Iterator[NDArray[np.float64]]:
+        """The rest of the file in blocks of ``n_frames`` frames (the last one shorter)."""
+        while True:
+            x = self.read(n_frames)
+            if x.shape[0] == 0:
+                return
+            yield x
 
 
 def read_wav(path: str | os.PathLike, channel: int | None = 0) -> WavAudio:
-    """Read a WAV file.
+    """Read a whole WAV (or RF64, FLAC) file; see :class:`AudioStream` for long files.
 
     Args:
         path: file to read.
@@ -88,96 +293,137 @@ def read_wav(path: str | os.PathLike, channel: int | None = 0) -> WavAudio:
         WavError: missing, empty, truncated, malformed or unsupported file
             (the message names the problem), or a channel out of range.
     """
-    try:
-        with open(path, 'rb') as fh:
-            data = fh.read()
-    except OSError as exc:
-        raise WavError(path, f'cannot be opened: {exc.strerror or exc}') from exc
-    if not data:
-        raise WavError(path, 'the file is empty (0 bytes)')
-    if len(data) < 12 or data[:4] not in (b'RIFF', b'RF64') or data[8:12] != b'WAVE':
-        raise WavError(path, f'no RIFF/WAVE header (first bytes {data[:12]!r})')
-    if data[:4] == b'RF64':
-        raise WavError(path, 'RF64 (WAV larger than 4 GB) is not supported', 'a RIFF WAVE file < 4 GB')
+    with AudioStream(path, channel) as stream:
+        info = stream.info
+        samples = stream.read(info.n_frames)
+    return WavAudio(samples, info.sample_rate_hz, info.bits, info.format, info.full_scale, info.n_channels)
 
-    fmt = None
-    payload = None
-    for cid, start, size in _chunks(data):
-        if cid == b'fmt ':
-            if size < 16 or start + size > len(data):
-                raise WavError(path, f'fmt chunk of {size} bytes is too short or truncated')
-            fmt = data[start:start + size]
-        elif cid == b'data':
-            if fmt is None:
-                raise WavError(path, 'data chunk before the fmt chunk')
-            available = len(data) - start
-            if size > available:
-                raise WavError(path, f'truncated: data chunk declares {size} bytes, '
-                                     f'the file holds {available}')
-            payload = data[start:start + size]
-            break
-    if fmt is None:
-        raise WavError(path, 'no fmt chunk')
-    if payload is None:
-        raise WavError(path, 'no data chunk')
 
-    code, n_ch, rate, _, block_align, bits = struct.unpack_from('<HHIIHH', fmt, 0)
-    if code == _EXTENSIBLE:
-        if len(fmt) < 40:
-            raise WavError(path, f'WAVE_FORMAT_EXTENSIBLE fmt chunk of {len(fmt)} bytes (40 needed)')
-        # wValidBitsPerSample (offset 18) is not used: values stay in container
-        # units (a 20-bit recording in a 24-bit container reads as 24-bit).
-        guid = fmt[24:40]
-        if guid[2:] != _GUID_TAIL:
-            raise WavError(path, f'unknown WAVE_FORMAT_EXTENSIBLE sub-format {guid.hex()}',
-                           'PCM or IEEE float sub-format')
-        code = struct.unpack_from('<H', guid, 0)[0]
-    if n_ch < 1:
-        raise WavError(path, f'{n_ch} channels in the fmt chunk', 'at least 1 channel')
-    if rate < 1:
-        raise WavError(path, f'sample rate {rate} Hz in the fmt chunk', 'a positive sample rate')
-    supported = {(_PCM, 8), (_PCM, 16), (_PCM, 24), (_PCM, 32), (_FLOAT, 32), (_FLOAT, 64)}
-    if (code, bits) not in supported:
-        kind = {_PCM: 'integer PCM', _FLOAT: 'IEEE float'}.get(code, f'format code 0x{code:04x}')
-        raise WavError(path, f'{kind} with {bits} bits per sample is not supported',
-                       '8/16/24/32-bit integer PCM or 32/64-bit float')
-    width = bits // 8
-    if block_align != width * n_ch:
-        raise WavError(path, f'block align {block_align} bytes does not match {n_ch} channels '
-                             f'of {bits} bits ({width * n_ch} bytes)')
-    if len(payload) == 0:
-        raise WavError(path, 'the data chunk holds no samples')
-    n_frames = len(payload) // block_align
-    if n_frames * block_align != len(payload):
-        raise WavError(path, f'truncated: data chunk of {len(payload)} bytes is not a whole '
-                             f'number of {block_align}-byte frames')
+#: Level references of the outputs.
+CALIBRATED = 'dB re 20 uPa'
+UNCALIBRATED = 'dBFS'
 
-    raw = np.frombuffer(payload, dtype=np.uint8)
-    if code == _FLOAT:
-        values = np.frombuffer(payload, dtype='<f4' if bits == 32 else '<f8').astype(np.float64)
-        full_scale = 1.0
-        fmt_name = 'float'
-    else:
-        fmt_name = 'int'
-        full_scale = float(2 ** (bits - 1) - 1)
-        if bits == 8:
-            values = raw.astype(np.float64) - 128.0  # 8-bit WAV is unsigned, offset 128
-        elif bits == 24:
-            b = raw.reshape(-1, 3).astype(np.int32)
-            v = b[:, 0] | (b[:, 1] << 8) | (b[:, 2] << 16)
-            values = np.where(v >= 1 << 23, v - (1 << 24), v).astype(np.float64)
-        else:
-            values = np.frombuffer(payload, dtype='<i2' if bits == 16 else '<i4').astype(np.float64)
-    frames = values.reshape(n_frames, n_ch)
-    if channel is None:
-        samples = frames
-    else:
-        ch = check_int('channel', channel, 0)
-        if ch >= n_ch:
-            raise WavError(path, f'channel {ch} asked for, the file has {n_ch}',
-                           f'a channel index in [0, {n_ch - 1}]')
-        samples = np.ascontiguousarray(frames[:, ch])
-    return WavAudio(samples, float(rate), bits, fmt_name, full_scale, n_ch)
+
+@dataclass(frozen=True)
+class LevelCalibration:
+    """How file units become the pressure the detector and the level meters see.
+
+    Attributes:
+        sensitivity_pa_per_unit: multiplier applied to the file values.
+            Uncalibrated, it is sqrt(2) 20 uPa / full scale, so that levels
+            "in dB re 20 uPa" of the scaled samples read in dBFS (0 dBFS: a
+            sine whose peak is full scale, AES17).
+        clip_full_scale: clipping threshold in file units, or None (no check).
+        level_reference: :data:`CALIBRATED` or :data:`UNCALIBRATED`.
+    """
+
+    sensitivity_pa_per_unit: float
+    clip_full_scale: float | None
+    level_reference: str
+
+
+def level_calibration(file_format: str, bits: int, sensitivity_pa_per_unit: float | None = None,
+                      full_scale: float | None = None) -> LevelCalibration:
+    """The one rule both command-line tools use for a file's levels and clipping.
+
+    - With a sensitivity (Pa per file unit) levels are dB re 20 uPa, without
+      one dBFS.
+    - Full scale (file units) is what the user gives; without it, an integer
+      file's is 2^(bits-1) - 1 and a float file has no clipping threshold: a
+      float file holding pressure in Pa is read as it is, values beyond 1
+      are not clipped. Its dBFS reference is then 1.0, the nominal float
+      full scale.
+    """
+    check_choice('format', file_format, ('int', 'float'))
+    fs_given = None if full_scale is None else check_real('--full-scale', full_scale, 0.0, lo_open=True,
+                                                          unit='file units')
+    nominal = float(2 ** (bits - 1) - 1) if file_format == 'int' else 1.0
+    clip = fs_given if fs_given is not None else (nominal if file_format == 'int' else None)
+    if sensitivity_pa_per_unit is not None:
+        sens = check_real('--sensitivity', sensitivity_pa_per_unit, 0.0, lo_open=True, unit='Pa per unit')
+        return LevelCalibration(sens, clip, CALIBRATED)
+    ref_fs = fs_given if fs_given is not None else nominal
+    return LevelCalibration(math.sqrt(2.0) * 20e-6 / ref_fs, clip, UNCALIBRATED)
+
+
+class WavWriter:
+    """A WAV file written block by block (32-bit float or integer PCM), sizes patched on close.
+
+    Args:
+        path: file to write.
+        sample_rate_hz: sample rate, Hz (a whole number).
+        n_channels: channels.
+        bits, format: as :func:`write_wav`.
+    """
+
+    def __init__(self, path: str | os.PathLike, sample_rate_hz: float, n_channels: int = 1, bits: int = 32,
+                 format: str = 'float') -> None:
+        check_choice('format', format, ('int', 'float'))
+        allowed = (8, 16, 24, 32) if format == 'int' else (32, 64)
+        if bits not in allowed:
+            raise ParameterError('bits', bits, 'one of ' + ', '.join(map(str, allowed)))
+        rate = check_real('sample_rate_hz', sample_rate_hz, 1.0, 2.0**32 - 1, unit='Hz')
+        if rate != int(rate):
+            raise ParameterError('sample_rate_hz', sample_rate_hz, 'a whole number of Hz')
+        self.n_channels = check_int('n_channels', n_channels, 1, 65535)
+        self.bits, self.format = bits, format
+        block = bits // 8 * self.n_channels
+        fmt = struct.pack('<HHIIHH', _FLOAT if format == 'float' else _PCM, self.n_channels, int(rate),
+                          int(rate) * block, block, bits)
+        self._fh: Any = open(path, 'wb')
+        self._fh.write(b'RIFF\0\0\0\0WAVEfmt ' + struct.pack('<I', len(fmt)) + fmt + b'data\0\0\0\0')
+        self._data_pos = self._fh.tell() - 4
+        self.n_frames = 0
+        self._bytes = 0
+
+    def write(self, samples: ArrayLike) -> None:
+        """Append frames: 1-D for one channel or (n, n_channels), in file units."""
+        x = np.asarray(samples, dtype=np.float64)
+        if x.ndim == 1:
+            x = x[:, None]
+        if x.ndim != 2 or x.shape[1] != self.n_channels:
+            raise ParameterError('samples.shape', x.shape, f'(n,) or (n, {self.n_channels})')
+        if not np.isfinite(x).all():
+            raise ParameterError('samples', 'non-finite values', 'finite values')
+        payload = _encode(x, self.bits, self.format)
+        if self._bytes + len(payload) > 0xFFFFFFFF - 64:
+            raise ParameterError('wav', self._fh.name, 'a WAV file smaller than 4 GB (RIFF size field)')
+        self._fh.write(payload)
+        self._bytes += len(payload)
+        self.n_frames += x.shape[0]
+
+    def close(self) -> None:
+        """Pad, write the chunk sizes and close."""
+        if self._fh is None:
+            return
+        if self._bytes & 1:
+            self._fh.write(b'\x00')
+        end = self._fh.tell()
+        self._fh.seek(4)
+        self._fh.write(struct.pack('<I', end - 8))
+        self._fh.seek(self._data_pos)
+        self._fh.write(struct.pack('<I', self._bytes))
+        self._fh.close()
+        self._fh = None
+
+    def __enter__(self) -> WavWriter:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def _encode(x: NDArray[np.float64], bits: int, format: str) -> bytes:
+    if format == 'float':
+        return x.astype('<f4' if bits == 32 else '<f8').tobytes()
+    lo, hi = -(2 ** (bits - 1)), 2 ** (bits - 1) - 1
+    v = np.clip(np.round(x), lo, hi).astype(np.int64)
+    if bits == 8:
+        return (v + 128).astype(np.uint8).tobytes()
+    if bits == 24:
+        u = (v & 0xFFFFFF).astype(np.uint32).reshape(-1)
+        return np.stack((u & 0xFF, (u >> 8) & 0xFF, (u >> 16) & 0xFF), axis=1).astype(np.uint8).tobytes()
+    return v.astype('<i2' if bits == 16 else '<i4').tobytes()
 
 
 def write_wav(path: str | os.PathLike, samples: ArrayLike, sample_rate_hz: float, bits: int = 16,
@@ -209,20 +455,8 @@ def write_wav(path: str | os.PathLike, samples: ArrayLike, sample_rate_hz: float
     if not np.isfinite(x).all():
         raise ParameterError('samples', 'non-finite values', 'finite values')
     n_ch = x.shape[1]
-    if format == 'float':
-        payload = x.astype('<f4' if bits == 32 else '<f8').tobytes()
-        code = _FLOAT
-    else:
-        code = _PCM
-        lo, hi = -(2 ** (bits - 1)), 2 ** (bits - 1) - 1
-        v = np.clip(np.round(x), lo, hi).astype(np.int64)
-        if bits == 8:
-            payload = (v + 128).astype(np.uint8).tobytes()
-        elif bits == 24:
-            u = (v & 0xFFFFFF).astype(np.uint32).reshape(-1)
-            payload = np.stack((u & 0xFF, (u >> 8) & 0xFF, (u >> 16) & 0xFF), axis=1).astype(np.uint8).tobytes()
-        else:
-            payload = v.astype('<i2' if bits == 16 else '<i4').tobytes()
+    payload = _encode(x, bits, format)
+    code = _FLOAT if format == 'float' else _PCM
     width = bits // 8
     block = width * n_ch
     if extensible:

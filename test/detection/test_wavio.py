@@ -8,7 +8,16 @@ import pytest
 from scipy.io import wavfile
 
 from squeal_ros.detection.audio import AudioConditioner, AudioConfig
-from squeal_ros.detection.wavio import WavError, read_wav, write_wav
+from squeal_ros.detection.wavio import (
+    CALIBRATED,
+    UNCALIBRATED,
+    AudioStream,
+    WavError,
+    WavWriter,
+    level_calibration,
+    read_wav,
+    write_wav,
+)
 from squeal_ros.validation import ParameterError
 
 FS = 48000
@@ -122,7 +131,8 @@ def _good_file(tmp_path, n=100):
     (lambda raw: raw[:22] + struct.pack('<H', 0) + raw[24:], '0 channels'),
     (lambda raw: raw[:32] + struct.pack('<H', 4) + raw[34:], 'block align'),
     (lambda raw: raw[:40] + struct.pack('<I', 0), 'holds no samples'),
-    (lambda raw: b'RF64' + raw[4:], 'RF64'),
+    (lambda raw: b'RF64' + raw[4:30], 'RF64 file that libsndfile cannot read'),
+    (lambda raw: b'fLaC' + raw[4:30], 'FLAC file that libsndfile cannot read'),
 ])
 def test_bad_files_give_clear_errors(tmp_path, make, fragment):
     _, raw = _good_file(tmp_path)
@@ -168,3 +178,63 @@ def test_full_scale_feeds_clipping_check(tmp_path):
                                         full_scale=wav.full_scale))
     _, report = cond.push(wav.samples)
     assert report.clipped and report.issues[0].count == 15
+
+
+@pytest.mark.parametrize('container,subtype,bits', [('RF64', 'PCM_24', 24), ('RF64', 'FLOAT', 32),
+                                                     ('FLAC', 'PCM_16', 16), ('FLAC', 'PCM_24', 24)])
+def test_rf64_and_flac_through_soundfile_keep_file_units(tmp_path, container, subtype, bits):
+    """Independent writer: libsndfile. Integer files read back as their integer values."""
+    import soundfile
+    x = _int_signal(bits if subtype.startswith('PCM') else 16, n=3000, n_ch=2, seed=5)
+    if subtype == 'FLOAT':
+        x = x / 32768.0 * 3.5   # float file of pressure in Pa, beyond 1.0
+    path = tmp_path / f'x.{container.lower()}'
+    soundfile.write(path, x if subtype == 'FLOAT' else (x / 2 ** (bits - 1)), 32768, subtype=subtype,
+                    format=container)
+    wav = read_wav(path, channel=1)
+    expected = x[:, 1].astype(np.float32).astype(float) if subtype == 'FLOAT' else x[:, 1]
+    np.testing.assert_array_equal(wav.samples, expected)
+    assert (wav.bits, wav.format, wav.sample_rate_hz, wav.n_channels) == (
+        bits, 'float' if subtype == 'FLOAT' else 'int', 32768.0, 2)
+    with AudioStream(path, channel=None) as st:
+        assert st.info.container == container.lower() and st.info.n_frames == 3000
+        blocks = list(st.blocks(1000 - 7))
+    assert [b.shape[0] for b in blocks] == [993, 993, 993, 21]
+    np.testing.assert_array_equal(np.vstack(blocks)[:, 1], expected)
+
+
+def test_blocks_equal_the_whole_file_and_writer_round_trip(tmp_path):
+    x = _int_signal(24, n=10001, n_ch=3, seed=9)
+    path = tmp_path / 'big.wav'
+    with WavWriter(path, FS, n_channels=3, bits=24, format='int') as w:
+        for i in range(0, 10001, 4096):
+            w.write(x[i:i + 4096])
+    whole = read_wav(path, channel=None)
+    np.testing.assert_array_equal(whole.samples, x)
+    assert wavfile.read(path)[1].shape == (10001, 3)   # scipy reads the header we patched
+    with AudioStream(path, channel=2) as st:
+        got = np.concatenate(list(st.blocks(777)))
+    np.testing.assert_array_equal(got, x[:, 2])
+    f = tmp_path / 'f.wav'
+    with WavWriter(f, 24000) as w:
+        w.write(np.array([0.5, -3.25, 12.0]))
+    np.testing.assert_array_equal(read_wav(f).samples, [0.5, -3.25, 12.0])
+    with pytest.raises(ParameterError, match='samples.shape'):
+        WavWriter(tmp_path / 'g.wav', 24000, n_channels=2).write(np.zeros(3))
+
+
+def test_level_calibration_rule():
+    """dB re 20 uPa with a sensitivity, dBFS without; float files are not clipped unless told."""
+    c = level_calibration('float', 32)
+    assert c.level_reference == UNCALIBRATED and c.clip_full_scale is None
+    assert c.sensitivity_pa_per_unit == pytest.approx(np.sqrt(2) * 20e-6)
+    c = level_calibration('float', 32, sensitivity_pa_per_unit=1.0)
+    assert (c.level_reference, c.clip_full_scale, c.sensitivity_pa_per_unit) == (CALIBRATED, None, 1.0)
+    c = level_calibration('float', 32, 1.0, full_scale=200.0)
+    assert c.clip_full_scale == 200.0
+    c = level_calibration('int', 16)
+    assert c.clip_full_scale == 32767 and c.sensitivity_pa_per_unit == pytest.approx(np.sqrt(2) * 20e-6 / 32767)
+    assert level_calibration('int', 24, full_scale=1000.0).sensitivity_pa_per_unit == pytest.approx(
+        np.sqrt(2) * 20e-6 / 1000.0)
+    with pytest.raises(ParameterError, match='--full-scale'):
+        level_calibration('int', 16, full_scale=0.0)
