@@ -2,12 +2,23 @@
 
 Usage::
 
-    squeal-detect AUDIO.wav [--sensitivity PA_PER_UNIT] [--channel N] [--predicted TONES.json]
-                  [--speed M_PER_S] [--mounting wayside|onboard] [--json] [--plot FILE.png]
+    squeal-detect AUDIO.wav [--sensitivity PA_PER_UNIT] [--full-scale UNITS] [--channel N]
+                  [--predicted TONES.json] [--speed M_PER_S] [--mounting wayside|onboard]
+                  [--json] [--csv FILE.csv] [--plot FILE.png]
 
-Without ``--sensitivity`` levels are in dBFS (0 dBFS: a full-scale sine,
-AES17); with it the samples are converted to Pa and levels are in dB re
-20 uPa. ``--predicted`` takes the JSON written by ``squeal-predict --json``;
+AUDIO is a WAV (integer or float), RF64 or FLAC file, read in blocks (memory
+does not grow with its length). Without ``--sensitivity`` levels are in dBFS
+(0 dBFS: a full-scale sine, AES17); with it the samples are converted to Pa
+and levels are in dB re 20 uPa. Full scale (the clipping threshold) is the
+format's for integer files; a float file is read as it is (values beyond 1,
+e.g. pressure in Pa, are not clipped) unless ``--full-scale`` is given.
+
+Besides the events, the output holds the pass-by summary
+(:mod:`squeal_ros.detection.passby`): LAeq, LAFmax, LCpeak, the
+one-third-octave Leq spectrum, squeal and flanging durations, dominant tones
+and per event its LAFmax and band. ``--csv FILE`` writes the summary row to
+FILE and the events with their levels to FILE's stem + ``_events.csv``.
+``--predicted`` takes the JSON written by ``squeal-predict --json``;
 its ``operating_point.speed_m_s`` is the speed when ``--speed`` is not given.
 Exit codes: 0 success, 2 bad arguments or an unreadable file (the message
 names the problem).
@@ -19,26 +30,29 @@ import json
 import math
 import sys
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from squeal_ros.acoustics import P_REF_PA
 from squeal_ros.detection.decision import DecisionConfig
 from squeal_ros.detection.detector import Detector, DetectorConfig, FrameResult
-from squeal_ros.detection.flanging import FlangingConfig
 from squeal_ros.detection.matching import MOUNTINGS, MatchingConfig, PredictedTone, load_predicted_tones
-from squeal_ros.detection.tonal import TonalConfig
+from squeal_ros.detection.passby import PassByMeter, PassBySummary, event_levels, format_summary, summarise
 from squeal_ros.detection.tracking import Event
-from squeal_ros.detection.wavio import read_wav
+from squeal_ros.detection.wavio import (
+    CALIBRATED,
+    DEFAULT_MIN_LEVEL,
+    UNCALIBRATED,
+    AudioStream,
+    LevelCalibration,
+    level_calibration,
+)
 from squeal_ros.validation import ParameterError, check_real
 
-#: Level references written to the JSON.
-CALIBRATED = 'dB re 20 uPa'
-UNCALIBRATED = 'dBFS'
-#: Default minimum tone level: calibrated, dB re 20 uPa; uncalibrated, dBFS.
-DEFAULT_MIN_LEVEL = {CALIBRATED: 30.0, UNCALIBRATED: -100.0}
+__all__ = ['CALIBRATED', 'UNCALIBRATED', 'DEFAULT_MIN_LEVEL', 'analyse', 'build_parser', 'format_table', 'main',
+           'plot', 'write_csv']
 #: Block length fed to the detector, s (the results do not depend on it).
 BLOCK_S = 1.0
 
@@ -49,6 +63,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--sensitivity', type=float, metavar='PA_PER_UNIT',
                    help='Pa per sample unit (file units: integers for PCM, floats for float WAV); '
                         'without it levels are dBFS')
+    p.add_argument('--full-scale', type=float, metavar='UNITS',
+                   help='clipping threshold and dBFS reference in file units (default: the integer format\'s; '
+                        'float files: no clipping check, dBFS re 1.0)')
     p.add_argument('--channel', type=int, default=0, metavar='N', help='channel to analyse, 0-based (default 0)')
     p.add_argument('--predicted', type=Path, metavar='TONES.json', help='tones predicted by squeal-predict --json')
     p.add_argument('--speed', type=float, metavar='M_PER_S', help='train speed for the Doppler tolerance, m/s')
@@ -62,31 +79,37 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--min-level', type=float, metavar='DB',
                    help='minimum tone level (default 30 dB re 20 uPa, or -100 dBFS without --sensitivity)')
     p.add_argument('--json', action='store_true', help='print the result as JSON')
+    p.add_argument('--csv', type=Path, metavar='FILE.csv',
+                   help='write the pass-by summary to FILE.csv and the events to FILE_events.csv')
     p.add_argument('--plot', type=Path, metavar='FILE.png',
                    help='spectrogram with detected tones, predicted tones and request times')
     return p
 
 
-def _config(args: argparse.Namespace, sample_rate_hz: float, full_scale: float) -> tuple[DetectorConfig, str]:
-    if args.sensitivity is not None:
-        sens = check_real('--sensitivity', args.sensitivity, 0.0, lo_open=True, unit='Pa per unit')
-        reference = CALIBRATED
-    else:
-        # dB re 20 uPa of samples scaled by sqrt(2) P_REF / FS equal dBFS: a full-scale sine reads 0.
-        sens = math.sqrt(2.0) * P_REF_PA / full_scale
-        reference = UNCALIBRATED
-    min_level = DEFAULT_MIN_LEVEL[reference] if args.min_level is None else check_real('--min-level', args.min_level)
-    cfg = DetectorConfig(
-        sample_rate_hz=sample_rate_hz, sensitivity_pa_per_unit=sens, full_scale=full_scale,
-        tonal=TonalConfig(min_level_db=min_level),
-        flanging=FlangingConfig(min_level_db=min_level),
+def detector_config(sample_rate_hz: float, cal: LevelCalibration, min_level_db: float | None = None,
+                    base: DetectorConfig | None = None) -> DetectorConfig:
+    """The detector configuration of a file: calibration, clipping threshold and level floor.
+
+    Shared by squeal-detect and squeal-analyze so that one file gives one result.
+    ``min_level_db`` None: :data:`DEFAULT_MIN_LEVEL` of the level reference.
+    """
+    min_level = DEFAULT_MIN_LEVEL[cal.level_reference] if min_level_db is None else check_real(
+        '--min-level', min_level_db, -300.0, 200.0, unit='dB')
+    base = base or DetectorConfig()
+    return replace(base, sample_rate_hz=sample_rate_hz, sensitivity_pa_per_unit=cal.sensitivity_pa_per_unit,
+                   full_scale=cal.clip_full_scale, tonal=replace(base.tonal, min_level_db=min_level),
+                   flanging=replace(base.flanging, min_level_db=min_level))
+
+
+def _config(args: argparse.Namespace, sample_rate_hz: float, cal: LevelCalibration) -> DetectorConfig:
+    base = DetectorConfig(
         matching=MatchingConfig(relative_uncertainty=check_real('--uncertainty', args.uncertainty, 0.0, 0.5,
                                                                 hi_open=True),
                                 mounting=args.mounting),
         decision=DecisionConfig(policy=args.policy,
                                 min_duration_s=check_real('--min-duration', args.min_duration, 0.0, 3600.0)),
     )
-    return cfg, reference
+    return detector_config(sample_rate_hz, cal, args.min_level, base)
 
 
 def _predicted(path: Path | None) -> tuple[tuple[PredictedTone, ...], float | None]:
@@ -103,43 +126,92 @@ def _predicted(path: Path | None) -> tuple[tuple[PredictedTone, ...], float | No
 
 
 def analyse(args: argparse.Namespace) -> dict[str, Any]:
-    """Run the detector over the file; return the JSON result (and the frames for the plot)."""
-    wav = read_wav(args.audio, channel=args.channel)
-    cfg, reference = _config(args, wav.sample_rate_hz, wav.full_scale)
-    tones, op_speed = _predicted(args.predicted)
-    speed = args.speed if args.speed is not None else (op_speed or 0.0)
-    det = Detector(cfg)
-    det.set_predicted(tones)
-    det.set_speed(speed)
-    block = max(256, int(BLOCK_S * wav.sample_rate_hz))
-    events: list[Event] = []
-    frames: list[FrameResult] = []
-    suppressed = []
-    issues = []
-    x = wav.samples
-    for i in range(0, x.size, block):
-        u = det.push(x[i:i + block])
-        events += u.events
-        frames += u.frames
-        suppressed += u.suppressed
-        issues += [{'start_s': round(u.report.start_sample / wav.sample_rate_hz, 4), 'kind': iss.kind.value,
-                    'message': iss.message} for iss in u.report.issues]
+    """Run the detector and the pass-by meter over the file, block by block; return the JSON result.
+
+    Keys starting with ``_`` are for the plot and the CSV (not printed).
+    """
+    stream = AudioStream(args.audio, channel=args.channel)
+    with stream:
+        info = stream.info
+        cal = level_calibration(info.format, info.bits, args.sensitivity, args.full_scale)
+        cfg = _config(args, info.sample_rate_hz, cal)
+        tones, op_speed = _predicted(args.predicted)
+        speed = args.speed if args.speed is not None else (op_speed or 0.0)
+        det = Detector(cfg)
+        det.set_predicted(tones)
+        det.set_speed(speed)
+        meter = PassByMeter(info.sample_rate_hz)
+        picture = None
+        if getattr(args, 'plot', None) is not None:
+            from squeal_ros.runtime.analysis import ReportSpectrogram
+            picture = ReportSpectrogram(info.sample_rate_hz, pool_s=max(0.02, info.duration_s / 1500.0))
+        block = max(256, int(BLOCK_S * info.sample_rate_hz))
+        events: list[Event] = []
+        frames: list[FrameResult] = []
+        suppressed: list[Any] = []
+        issues = []
+        for x in stream.blocks(block):
+            u = det.push(x)
+            events += u.events
+            frames += u.frames
+            suppressed += u.suppressed
+            if u.report is not None:
+                issues += [{'start_s': round(u.report.start_sample / info.sample_rate_hz, 4),
+                            'kind': iss.kind.value, 'message': iss.message} for iss in u.report.issues]
+            p = x * cal.sensitivity_pa_per_unit
+            if np.isfinite(p).all():   # a bad block is reported by the detector; the meter skips it
+                meter.push(p)
+                if picture is not None:
+                    picture.push(p)
+    meter.finish()
     u = det.finish()
     events += u.events
     suppressed += u.suppressed
     events.sort(key=lambda e: (e.start_s, e.frequency_hz))
+    summary = summarise(meter, events, cal.level_reference, label=Path(args.audio).name)
+    event_dicts = []
+    for e in events:
+        d = e.to_dict()
+        lv = event_levels(meter, e)
+        d.update({k: (None if lv is None or lv[k] is None else round(lv[k], 2))
+                  for k in ('lafmax_db', 'band_hz', 'band_leq_db')})
+        event_dicts.append(d)
     return {
-        'file': str(args.audio), 'channel': args.channel, 'sample_rate_hz': wav.sample_rate_hz,
-        'duration_s': round(wav.duration_s, 4), 'level_reference': reference,
+        'file': str(args.audio), 'channel': args.channel, 'sample_rate_hz': info.sample_rate_hz,
+        'duration_s': round(info.duration_s, 4), 'level_reference': cal.level_reference,
+        'full_scale': cal.clip_full_scale,
         'speed_m_s': speed, 'mounting': args.mounting,
-        'events': [e.to_dict() for e in events],
+        'summary': summary.to_dict(),
+        'events': event_dicts,
         'requests': [r.to_dict() for r in det.requests],
         'suppressed': [s.to_dict() for s in suppressed],
         'input_issues': issues,
         'predicted': [{'frequency_hz': t.frequency_hz, 'spl_db': t.spl_db, 'label': t.label,
                        'harmonic_of_hz': t.harmonic_of_hz} for t in tones],
-        '_frames': frames, '_samples': x, '_config': cfg,
+        '_frames': frames, '_summary': summary, '_config': cfg,
+        '_picture': None if picture is None else picture.result(),
     }
+
+
+def write_csv(path: Path, summaries: Sequence[PassBySummary], events: Sequence[dict[str, Any]]) -> tuple[Path, Path]:
+    """The summary rows to ``path`` and the events (with LAFmax and band) to ``<stem>_events.csv``."""
+    import csv
+
+    from squeal_ros.detection.passby import summary_csv_rows
+    from squeal_ros.wire import EVENT_KEYS
+
+    with open(path, 'w', newline='', encoding='utf-8') as fh:
+        csv.writer(fh).writerows(summary_csv_rows(summaries))
+    ev_path = path.with_name(path.stem + '_events.csv')
+    ref = summaries[0].level_reference if summaries else ''
+    keys = list(EVENT_KEYS) + ['lafmax_db', 'band_hz', 'band_leq_db']
+    with open(ev_path, 'w', newline='', encoding='utf-8') as fh:
+        w = csv.writer(fh)
+        w.writerow(keys + ['level_reference'])
+        for e in events:
+            w.writerow([' '.join(f'{h:.1f}' for h in e[k]) if k == 'harmonics_hz' else ('' if e.get(k) is None
+                        else e[k]) for k in keys] + [ref])
+    return path, ev_path
 
 
 def format_table(result: dict[str, Any]) -> str:
@@ -150,12 +222,17 @@ def format_table(result: dict[str, Any]) -> str:
         lines.append('no squeal or flanging detected')
     else:
         lines.append(f'{"start [s]":>9} {"end [s]":>8} {"kind":>8} {"freq [Hz]":>10} {"level":>7} '
-                     f'{"prom [dB]":>9} {"matched [Hz]":>12}  harmonics [Hz]')
+                     f'{"prom [dB]":>9} {"LAFmax":>7} {"band [Hz]":>9} {"band Leq":>8} {"matched [Hz]":>12}  '
+                     f'harmonics [Hz]')
         for e in result['events']:
             matched = '-' if e['matched_frequency_hz'] is None else f'{e["matched_frequency_hz"]:.1f}'
             harm = ', '.join(f'{h:.1f}' for h in e['harmonics_hz']) or '-'
+
+            def opt(v: float | None, fmt: str = '.1f') -> str:
+                return '-' if v is None else format(v, fmt)
             lines.append(f'{e["start_s"]:9.2f} {e["end_s"]:8.2f} {e["kind"]:>8} {e["frequency_hz"]:10.1f} '
-                         f'{e["level_db"]:7.1f} {e["prominence_db"]:9.1f} {matched:>12}  {harm}')
+                         f'{e["level_db"]:7.1f} {e["prominence_db"]:9.1f} {opt(e.get("lafmax_db")):>7} '
+                         f'{opt(e.get("band_hz"), "g"):>9} {opt(e.get("band_leq_db")):>8} {matched:>12}  {harm}')
     if result['requests']:
         lines.append('friction-modifier requests:')
         lines += [f'  {r["time_s"]:8.2f} s  {r["rule"]}: {r["reason"]}' for r in result['requests']]
@@ -165,51 +242,80 @@ def format_table(result: dict[str, Any]) -> str:
         lines.append(f'  suppressed at {s["time_s"]:.2f} s ({s["cause"]}): {s["reason"]}')
     for iss in result['input_issues']:
         lines.append(f'  input at {iss["start_s"]:.2f} s: {iss["kind"]}: {iss["message"]}')
+    if '_summary' in result:
+        lines.append(format_summary(result['_summary']))
     return '\n'.join(lines)
 
 
+#: Predicted tones labelled in the picture (the loudest fundamentals); the others are drawn unlabelled.
+PLOT_LABELLED_TONES = 4
+
+
 def plot(result: dict[str, Any], path: Path) -> None:
-    """Spectrogram (the detector's own spectra) with tones, predicted tones and requests."""
+    """Spectrogram to 10 kHz with detected and predicted tones, squeal and flanging spans, requests."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
 
-    from squeal_ros.detection.spectrum import StreamingSpectrum
-
-    cfg: DetectorConfig = result['_config']
-    sp = StreamingSpectrum(cfg.spectrum_config(result['sample_rate_hz']))
-    frames = sp.push(np.asarray(result['_samples']) * cfg.sensitivity_pa_per_unit)
     ref = result['level_reference']
-    fig, ax = plt.subplots(figsize=(11, 6))
-    if frames:
-        times = np.array([f.time_s for f in frames])
-        with np.errstate(divide='ignore'):
-            level = 10.0 * np.log10(np.vstack([f.power_pa2 for f in frames]) / P_REF_PA**2)
-        top = np.nanmax(level[np.isfinite(level)]) if np.isfinite(level).any() else 0.0
-        mesh = ax.pcolormesh(times, sp.frequencies_hz, level.T, shading='nearest', cmap='magma',
-                             vmin=top - 70.0, vmax=top)
-        fig.colorbar(mesh, ax=ax, label=f'bin level [{ref}]')
-    for fr in result['_frames']:
-        if fr.tone_frequencies_hz:
-            ax.plot([fr.time_s] * len(fr.tone_frequencies_hz), fr.tone_frequencies_hz, '.', color='cyan', ms=2)
+    dur = max(result['duration_s'], 1e-3)
+    f_top = min(10000.0, result['sample_rate_hz'] / 2.0)
+    fig, ax = plt.subplots(figsize=(12, 6.5))
+    times, freqs, db = result['_picture'] if result.get('_picture') else (None, None, None)
+    if db is not None and times is not None and freqs is not None:
+        finite = np.isfinite(db)
+        top = float(np.max(db[finite])) if finite.any() else 0.0
+        mesh = ax.pcolormesh(times, freqs, db.T, shading='nearest', cmap='Greys', vmin=top - 60.0, vmax=top)
+        fig.colorbar(mesh, ax=ax, pad=0.01, label=f'narrowband level (4096-point FFT bin) [{ref}]')
+    # Spans as shaded strips along the bottom (squeal) and top (flanging) edges: full-height shading
+    # would hide the spectrogram where they overlap.
+    for e in result['events']:
+        lo, hi = (0.0, 0.045) if e['kind'] == 'squeal' else (0.955, 1.0)
+        ax.axvspan(e['start_s'], e['end_s'], ymin=lo, ymax=hi, color='tab:green' if e['kind'] == 'squeal'
+                   else 'tab:orange', alpha=0.75, lw=0)
+    tf = [(fr.time_s, f) for fr in result['_frames'] for f in fr.tone_frequencies_hz]
+    if tf:
+        t_, f_ = zip(*tf)
+        ax.plot(t_, f_, '.', color='limegreen', ms=2.5, alpha=0.7)
     for e in result['events']:
         if e['kind'] == 'squeal':
-            ax.plot([e['start_s'], e['end_s']], [e['frequency_hz']] * 2, color='lime', lw=1.5)
+            ax.plot([e['start_s'], e['end_s']], [e['frequency_hz']] * 2, color='green', lw=2.2)
             for h in e['harmonics_hz']:
-                ax.plot([e['start_s'], e['end_s']], [h] * 2, color='lime', lw=0.8, ls=':')
-        else:
-            ax.axvspan(e['start_s'], e['end_s'], color='white', alpha=0.15)
-    for t in result['predicted']:
-        ax.axhline(t['frequency_hz'], color='deepskyblue', ls='--', lw=0.8)
-        ax.text(0.0, t['frequency_hz'], f' {t["label"] or "predicted"}', color='deepskyblue', fontsize=7,
-                va='bottom')
+                ax.plot([e['start_s'], e['end_s']], [h] * 2, color='green', lw=1.0, ls=':')
+    predicted = [t for t in result['predicted'] if t['frequency_hz'] <= f_top]
+    loudest = sorted((t for t in predicted if t['harmonic_of_hz'] is None),
+                     key=lambda t: -(t['spl_db'] if t['spl_db'] is not None else -math.inf))[:PLOT_LABELLED_TONES]
+    for t in predicted:
+        labelled = t in loudest
+        ax.axhline(t['frequency_hz'], color='magenta', ls='--', lw=1.1 if labelled else 0.5,
+                   alpha=0.9 if labelled else 0.45)
+        if labelled:
+            level = '' if t['spl_db'] is None else f', {t["spl_db"]:.0f} dB'
+            ax.text(dur * 0.995, t['frequency_hz'], f'{t["label"] or "predicted"} {t["frequency_hz"]:.0f} Hz{level}',
+                    color='magenta', fontsize=7, va='bottom', ha='right',
+                    bbox={'facecolor': 'white', 'alpha': 0.6, 'lw': 0, 'pad': 1})
     for r in result['requests']:
         ax.axvline(r['time_s'], color='red', lw=1.5)
-        ax.text(r['time_s'], ax.get_ylim()[1] * 0.97, ' FM request', color='red', fontsize=8, va='top')
+    ax.set_yscale('log')
+    ax.set_ylim(100.0, f_top)
+    ax.set_xlim(0.0, dur)
     ax.set_xlabel('time [s]')
     ax.set_ylabel('frequency [Hz]')
-    ax.set_title(f'{Path(result["file"]).name}: squeal (green), tone peaks (cyan), flanging (light), '
-                 f'predicted (blue), requests (red)', fontsize=9)
+    handles = [Line2D([], [], color='limegreen', marker='.', ls='', label='detected tone peaks'),
+               Line2D([], [], color='green', lw=2.2, label='squeal event (dotted: harmonics)'),
+               Line2D([], [], color='magenta', ls='--', label='predicted tone'),
+               Patch(color='tab:green', alpha=0.75, label='squeal span (bottom strip)'),
+               Patch(color='tab:orange', alpha=0.75, label='flanging span (top strip)'),
+               Line2D([], [], color='red', label='friction-modifier request')]
+    ax.legend(handles=handles, loc='upper center', bbox_to_anchor=(0.5, -0.09), fontsize=8, ncol=6,
+              frameon=False)
+    s = result.get('summary') or {}
+    lv = ', '.join(f'{k} {s[key]:.1f}' for k, key in (('LAeq', 'laeq_db'), ('LAFmax', 'lafmax_db'),
+                                                         ('LCpeak', 'lcpeak_db')) if s.get(key) is not None)
+    ax.set_title(f'{Path(result["file"]).name}: {lv} {ref}; squeal {s.get("squeal_duration_s", 0):.1f} s, '
+                 f'flanging {s.get("flanging_duration_s", 0):.1f} s', fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -225,6 +331,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         result = analyse(args)
         if args.plot is not None:
             plot(result, args.plot)
+        if args.csv is not None:
+            write_csv(args.csv, [result['_summary']], result['events'])
     except ParameterError as exc:
         print(f'squeal-detect: error: {exc}', file=sys.stderr)
         return 2
@@ -235,7 +343,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.json:
         print(json.dumps(public, indent=2))
     else:
-        print(format_table(public))
+        print(format_table(result))
     return 0
 
 

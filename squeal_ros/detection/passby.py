@@ -268,11 +268,18 @@ class PassByMeter:
 
 
 class EventLike(Protocol):
-    start_s: float
-    end_s: float
-    kind: str
-    frequency_hz: float
-    level_db: float
+    """What the summary reads of an event (:class:`squeal_ros.detection.tracking.Event` has it)."""
+
+    @property
+    def start_s(self) -> float: ...
+    @property
+    def end_s(self) -> float: ...
+    @property
+    def kind(self) -> str: ...
+    @property
+    def frequency_hz(self) -> float: ...
+    @property
+    def level_db(self) -> float: ...
 
 
 @dataclass(frozen=True)
@@ -369,24 +376,30 @@ def dominant_tones(events: Sequence[EventLike], start_s: float, end_s: float, n:
     return tones[:n]
 
 
+def event_levels(meter: PassByMeter, e: EventLike, start_s: float = 0.0,
+                 end_s: float = math.inf) -> dict[str, Any] | None:
+    """An event's LAFmax and its one-third-octave band (nominal Hz, the band's Leq over the event).
+
+    The event's span is clipped to [start_s, end_s]; None when nothing of it is left.
+    """
+    try:
+        ev = meter.levels(max(e.start_s, start_s), min(e.end_s, end_s, meter.duration_s))
+    except ParameterError:   # an event shorter than a sample at the interval edge
+        return None
+    k = meter.band_of(e.frequency_hz)
+    return {'start_s': float(e.start_s), 'end_s': float(e.end_s), 'kind': e.kind,
+            'frequency_hz': float(e.frequency_hz), 'lafmax_db': ev['lafmax_db'],
+            'band_hz': None if k is None else float(meter.band_nominal_hz[k]),
+            'band_leq_db': None if k is None else ev['bands_leq_db'][k]}
+
+
 def summarise(meter: PassByMeter, events: Sequence[EventLike], level_reference: str, label: str = 'file',
               start_s: float = 0.0, end_s: float | None = None, n_tones: int = 5) -> PassBySummary:
     """The :class:`PassBySummary` of [start_s, end_s) of the metered stream (end None: all of it)."""
     lv = meter.levels(start_s, end_s)
     a, b = lv['start_s'], lv['end_s']
     inside = [e for e in events if e.end_s > a and e.start_s < b]
-    per_event = []
-    for e in inside:
-        ea, eb = max(e.start_s, a), min(e.end_s, b)
-        try:
-            ev = meter.levels(ea, eb)
-        except ParameterError:   # an event shorter than a sample at the interval edge
-            continue
-        k = meter.band_of(e.frequency_hz)
-        per_event.append({'start_s': float(e.start_s), 'end_s': float(e.end_s), 'kind': e.kind,
-                          'frequency_hz': float(e.frequency_hz), 'lafmax_db': ev['lafmax_db'],
-                          'band_hz': None if k is None else float(meter.band_nominal_hz[k]),
-                          'band_leq_db': None if k is None else ev['bands_leq_db'][k]})
+    per_event = [d for d in (event_levels(meter, e, a, b) for e in inside) if d is not None]
     dur = b - a
     squeal = union_duration_s([(e.start_s, e.end_s) for e in inside if e.kind == 'squeal'], a, b)
     flanging = union_duration_s([(e.start_s, e.end_s) for e in inside if e.kind == 'flanging'], a, b)

@@ -302,6 +302,8 @@ def read_wav(path: str | os.PathLike, channel: int | None = 0) -> WavAudio:
 #: Level references of the outputs.
 CALIBRATED = 'dB re 20 uPa'
 UNCALIBRATED = 'dBFS'
+#: Default minimum tone and flanging level of the detector per reference: dB re 20 uPa; dBFS.
+DEFAULT_MIN_LEVEL = {CALIBRATED: 30.0, UNCALIBRATED: -100.0}
 
 
 @dataclass(frozen=True)

@@ -135,16 +135,21 @@ class ReportSpectrogram:
     costs 14,400 FFTs and 3.5 MB.
     """
 
-    def __init__(self, sample_rate_hz: float, nfft: int = 4096) -> None:
+    def __init__(self, sample_rate_hz: float, nfft: int = 4096, pool_s: float = SPECTROGRAM_POOL_S) -> None:
         self.fs = sample_rate_hz
         self.nfft = nfft
-        self.hop = int(round(SPECTROGRAM_POOL_S * sample_rate_hz))
+        self.hop = max(1, int(round(pool_s * sample_rate_hz)))
         self.window = np.hanning(nfft)
         f = np.fft.rfftfreq(nfft, 1.0 / sample_rate_hz)
         edges = np.geomspace(100.0, min(10000.0, sample_rate_hz / 2), SPECTROGRAM_BINS + 1)
         self.centres = np.sqrt(edges[:-1] * edges[1:])
-        self._bin = np.searchsorted(edges, f) - 1
-        self._valid = (self._bin >= 0) & (self._bin < SPECTROGRAM_BINS)
+        band_of_bin = np.searchsorted(edges, f) - 1
+        valid = np.nonzero((band_of_bin >= 0) & (band_of_bin < SPECTROGRAM_BINS))[0]
+        self._k0, self._k1 = int(valid[0]), int(valid[-1]) + 1
+        # First bin of every band (relative to _k0); a band narrower than a bin (low frequencies)
+        # starts where the next one does and shows that bin: no empty rows in the picture.
+        self._starts = np.minimum(np.searchsorted(band_of_bin[self._k0:self._k1], np.arange(SPECTROGRAM_BINS)),
+                                  self._k1 - self._k0 - 1)
         # power per bin of a sine of amplitude P: P^2/2 summed over the main lobe (Hann: sum w^2)
         self._scale = 2.0 / (np.sum(self.window) ** 2)
         self._buf = np.zeros(0)
@@ -153,20 +158,25 @@ class ReportSpectrogram:
         self._rows: list = []
 
     def push(self, pressure_pa: NDArray) -> None:
-        self._buf = np.concatenate([self._buf, np.asarray(pressure_pa, float)])[-max(self.nfft, self.hop) * 2:]
+        """Append samples (Pa); one FFT every hop of stream time, over the latest nfft samples."""
+        x = np.asarray(pressure_pa, float)
+        offset = self._n - self._buf.size          # stream sample of _buf[0]
+        buf = np.concatenate([self._buf, x])
         before = self._n
-        self._n += len(pressure_pa)
-        for k in range(before // self.hop + 1, self._n // self.hop + 1):
-            end = k * self.hop - (self._n - self._buf.size)
-            if end < self.nfft or end > self._buf.size:
-                continue
-            seg = self._buf[end - self.nfft:end] * self.window
-            p = np.abs(np.fft.rfft(seg)) ** 2 * self._scale
-            row = np.zeros(SPECTROGRAM_BINS)
-            np.maximum.at(row, self._bin[self._valid], p[self._valid])
+        self._n += x.size
+        k = np.arange(before // self.hop + 1, self._n // self.hop + 1)
+        ends = k * self.hop - offset
+        keep = ends >= self.nfft
+        k, ends = k[keep], ends[keep]
+        for i in range(0, k.size, 64):   # bounded temporary memory
+            e = ends[i:i + 64]
+            seg = buf[e[:, None] - self.nfft + np.arange(self.nfft)[None, :]] * self.window
+            p = np.abs(np.fft.rfft(seg, axis=1)[:, self._k0:self._k1]) ** 2 * self._scale
+            row = np.maximum.reduceat(p, self._starts, axis=1)
             with np.errstate(divide='ignore'):
-                self._rows.append(10.0 * np.log10(row / (20e-6) ** 2))
-            self._times.append(k * self.hop / self.fs)
+                self._rows += list(10.0 * np.log10(row / (20e-6) ** 2))
+            self._times += list(k[i:i + 64] * self.hop / self.fs)
+        self._buf = buf[-self.nfft:]
 
     def result(self) -> tuple[NDArray | None, NDArray, NDArray | None]:
         if not self._rows:
