@@ -3,15 +3,25 @@
 Usage::
 
     squeal-analyze INPUT -o OUTDIR [--scenario FILE] [--speed M_PER_S --radius M] [--mounting wayside|onboard]
-                   [--sample-rate HZ] [--sensitivity PA_PER_UNIT] [--channel N]
+                   [--sample-rate HZ] [--sensitivity PA_PER_UNIT] [--full-scale UNITS] [--channel N]
+                   [--csv FILE.csv] [--wav OUT.wav]
 
-INPUT is a rosbag2 bag directory (or its .mcap/.db3 file) or a WAV file. OUTDIR receives:
+INPUT is a rosbag2 bag directory (or its .mcap/.db3 file) or a WAV, RF64 or FLAC file (read in
+blocks). Levels: a bag's audio is Pa (dB re 20 uPa); a WAV file is dB re 20 uPa with
+``--sensitivity`` and dBFS without, as in ``squeal-detect`` (the same file gives the same numbers in
+both). OUTDIR receives:
 
 - ``result_bag/``: the predicted tones, detections and requests on the nodes' topics;
-- ``events.json`` (the ``squeal-detect`` JSON, plus the ground-truth comparison when the bag has one)
-  and ``events.csv``;
+- ``events.json`` (the ``squeal-detect`` JSON with the pass-by summary of the recording and of every
+  train the bag's ground truth knows, plus the ground-truth comparison) and ``events.csv`` (events
+  with their LAFmax and one-third-octave band);
+- ``summary.csv`` (also to ``--csv FILE``): one row per recording and train: LAeq, LAFmax, LCpeak,
+  squeal and flanging durations, dominant tones, one-third-octave Leq 100 Hz-10 kHz;
 - ``report.png``: spectrogram with the predicted tone lines, detections and requests, speed and
-  radius traces and a table of events.
+  radius traces where the input has them, the band spectrum and a table of the top events.
+
+``--wav OUT.wav`` writes a bag's audio to a 32-bit float WAV file (Pa) to listen to; without ``-o``
+that is all it does.
 
 Exit codes: 0 success; 2 bad arguments or unreadable input (the message names the problem; what
 could be read is still analysed and written when the input is only truncated).
@@ -23,24 +33,40 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from squeal_ros.cli.report import compare_with_truth, plot_report, truth_table, write_events, write_result_bag
-from squeal_ros.runtime.analysis import AnalysisConfig, analyze_bag, analyze_wav
+from squeal_ros.cli.report import (
+    compare_with_truth,
+    plot_report,
+    truth_table,
+    write_events,
+    write_result_bag,
+    write_summary_csv,
+)
+from squeal_ros.detection.passby import format_summary
+from squeal_ros.runtime.analysis import AnalysisConfig, analyze_bag, analyze_wav, export_bag_wav
 from squeal_ros.validation import ParameterError
+
+#: Input file suffixes read as audio files (anything else is a bag).
+AUDIO_SUFFIXES = ('.wav', '.wave', '.rf64', '.flac')
 
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog='squeal-analyze', description=__doc__.split('\n\n')[0])
     p.add_argument('input', type=Path, help='bag directory, .mcap/.db3 file, or WAV file')
-    p.add_argument('-o', '--output', type=Path, required=True, help='output directory')
+    p.add_argument('-o', '--output', type=Path, help='output directory (required unless only --wav)')
     p.add_argument('--scenario', default='metro_wheel', help='scenario preset or YAML file')
     p.add_argument('--speed', type=float, metavar='M_PER_S', help='train speed (WAV input, or overrides the bag)')
     p.add_argument('--radius', type=float, metavar='M', help='curve radius (WAV input, or overrides the bag)')
     p.add_argument('--mounting', choices=('wayside', 'onboard'), default=None,
                    help='microphone mounting (default: from the bag, else wayside)')
     p.add_argument('--sample-rate', type=float, metavar='HZ', help='audio sample rate of a bag (default: from the bag)')
-    p.add_argument('--sensitivity', type=float, default=1.0, metavar='PA_PER_UNIT',
-                   help='Pa per sample unit (WAV files of integer samples)')
+    p.add_argument('--sensitivity', type=float, metavar='PA_PER_UNIT',
+                   help='Pa per sample unit (default: 1 for a bag; a WAV file without it is dBFS)')
+    p.add_argument('--full-scale', type=float, metavar='UNITS',
+                   help='clipping threshold and dBFS reference of a WAV file, file units '
+                        '(default: the integer format\'s; float files: no clipping check)')
     p.add_argument('--channel', type=int, default=0, help='WAV channel')
+    p.add_argument('--csv', type=Path, metavar='FILE.csv', help='also write the summary rows to FILE.csv')
+    p.add_argument('--wav', type=Path, metavar='OUT.wav', help='write a bag\'s audio to a float WAV file (Pa)')
     return p
 
 
@@ -51,20 +77,32 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise ParameterError('--speed/--radius', (args.speed, args.radius), 'both or neither')
         cfg = AnalysisConfig(scenario=args.scenario, mounting=args.mounting or 'wayside',
                              sample_rate_hz=args.sample_rate, speed_m_s=args.speed, radius_m=args.radius,
-                             sensitivity_pa_per_unit=args.sensitivity)
+                             sensitivity_pa_per_unit=args.sensitivity, full_scale=args.full_scale)
         inp: Path = args.input
         if not inp.exists():
             raise ParameterError('input', str(inp), 'an existing bag directory, bag file or WAV file')
-        if inp.suffix.lower() in ('.wav', '.wave'):
+        is_audio_file = inp.suffix.lower() in AUDIO_SUFFIXES
+        if args.wav is not None and is_audio_file:
+            raise ParameterError('--wav', str(args.wav), 'a bag as INPUT (the input is already an audio file)')
+        if args.output is None and args.wav is None:
+            raise ParameterError('-o/--output', None, 'an output directory (or --wav OUT.wav alone)')
+        if args.output is None:
+            n, fs = export_bag_wav(inp, args.wav, cfg)
+            print(f'written: {args.wav} ({n} samples, {n / fs:.1f} s at {fs:g} Hz, 32-bit float, Pa)')
+            return 0
+        if is_audio_file:
             result = analyze_wav(inp, cfg, channel=args.channel)
         else:
-            result = analyze_bag(inp, cfg)
+            result = analyze_bag(inp, cfg, wav_path=args.wav)
     except (ParameterError, OSError) as exc:
         print(f'squeal-analyze: error: {exc}', file=sys.stderr)
         return 2
     out: Path = args.output
     out.mkdir(parents=True, exist_ok=True)
     write_events(result, out)
+    write_summary_csv(result, out / 'summary.csv')
+    if args.csv is not None:
+        write_summary_csv(result, args.csv)
     write_result_bag(result, out / 'result_bag')
     plot_report(result, out / 'report.png', title=inp.name)
     for problem in result.problems[:20]:
@@ -73,9 +111,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f'{inp}: {result.duration_s:.1f} s analysed, {len(squeal)} tonal events '
           f'({sum(1 for e in squeal if e.matched_frequency_hz is not None)} matched), '
           f'{sum(1 for e in result.events if e.kind == "flanging")} flanging, {len(result.requests)} requests')
+    for s in result.summaries:
+        print(format_summary(s))
     if result.truth is not None:
         print(truth_table(compare_with_truth(result)))
-    print(f'written: {out / "events.json"}, {out / "events.csv"}, {out / "result_bag"}, {out / "report.png"}')
+    written = [out / 'events.json', out / 'events.csv', out / 'summary.csv', out / 'result_bag', out / 'report.png']
+    written += [p for p in (args.csv, args.wav) if p is not None]
+    print('written: ' + ', '.join(map(str, written)))
     return 0
 
 

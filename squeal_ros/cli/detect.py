@@ -30,7 +30,6 @@ import json
 import math
 import sys
 from collections.abc import Sequence
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -49,6 +48,7 @@ from squeal_ros.detection.wavio import (
     LevelCalibration,
     level_calibration,
 )
+from squeal_ros.runtime.recording import detector_config
 from squeal_ros.validation import ParameterError, check_real
 
 __all__ = ['CALIBRATED', 'UNCALIBRATED', 'DEFAULT_MIN_LEVEL', 'analyse', 'build_parser', 'format_table', 'main',
@@ -84,21 +84,6 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--plot', type=Path, metavar='FILE.png',
                    help='spectrogram with detected tones, predicted tones and request times')
     return p
-
-
-def detector_config(sample_rate_hz: float, cal: LevelCalibration, min_level_db: float | None = None,
-                    base: DetectorConfig | None = None) -> DetectorConfig:
-    """The detector configuration of a file: calibration, clipping threshold and level floor.
-
-    Shared by squeal-detect and squeal-analyze so that one file gives one result.
-    ``min_level_db`` None: :data:`DEFAULT_MIN_LEVEL` of the level reference.
-    """
-    min_level = DEFAULT_MIN_LEVEL[cal.level_reference] if min_level_db is None else check_real(
-        '--min-level', min_level_db, -300.0, 200.0, unit='dB')
-    base = base or DetectorConfig()
-    return replace(base, sample_rate_hz=sample_rate_hz, sensitivity_pa_per_unit=cal.sensitivity_pa_per_unit,
-                   full_scale=cal.clip_full_scale, tonal=replace(base.tonal, min_level_db=min_level),
-                   flanging=replace(base.flanging, min_level_db=min_level))
 
 
 def _config(args: argparse.Namespace, sample_rate_hz: float, cal: LevelCalibration) -> DetectorConfig:

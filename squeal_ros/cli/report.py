@@ -13,7 +13,8 @@ from typing import Any
 
 import numpy as np
 
-from squeal_ros.runtime.analysis import AnalysisResult, event_json
+from squeal_ros.detection.passby import summary_csv_rows
+from squeal_ros.runtime.analysis import EVENT_LEVEL_KEYS, AnalysisResult, event_json
 from squeal_ros.wire import (
     DETECTION_COLUMNS,
     DETECTIONS_TOPIC,
@@ -35,14 +36,23 @@ def write_events(result: AnalysisResult, outdir: Path) -> tuple[Path, Path]:
         data['ground_truth_comparison'] = compare_with_truth(result)
     js.write_text(json.dumps(data, indent=2) + '\n')
     cs = outdir / 'events.csv'
+    keys = list(EVENT_KEYS) + list(EVENT_LEVEL_KEYS)
+    levels = result.event_levels or [None] * len(result.events)
     with open(cs, 'w', newline='', encoding='utf-8') as fh:
         w = csv.writer(fh)
-        w.writerow(EVENT_KEYS)
-        for e in result.events:
-            d = event_json(e)
+        w.writerow(keys + ['level_reference'])
+        for e, lv in zip(result.events, levels):
+            d = event_json(e, lv)
             w.writerow([_cell(d[c]) if c != 'harmonics_hz' else ' '.join(f'{h:.1f}' for h in d[c])
-                        for c in EVENT_KEYS])
+                        for c in keys] + [result.level_reference])
     return js, cs
+
+
+def write_summary_csv(result: AnalysisResult, path: Path) -> Path:
+    """One row per pass-by summary (the recording, then each train): the squeal-detect --csv columns."""
+    with open(path, 'w', newline='', encoding='utf-8') as fh:
+        csv.writer(fh).writerows(summary_csv_rows(result.summaries))
+    return path
 
 
 def _cell(x: Any) -> str:
@@ -148,21 +158,34 @@ def truth_table(rows: Sequence[dict[str, Any]]) -> str:
     return '\n'.join(lines)
 
 
+#: Events listed in the report picture (the longest; the rest are in events.csv).
+REPORT_TABLE_ROWS = 12
+
+
 def plot_report(result: AnalysisResult, path: Path, title: str = '') -> Path:
-    """Spectrogram with predicted tone lines, detections and requests; speed and radius; event table."""
+    """Report picture: spectrogram with predicted and detected tones and requests (colour bar in the
+    level reference); speed and radius where the input has them; one-third-octave Leq spectrum of the
+    recording and its trains; the longest events ("and N more" in events.csv)."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
 
-    fig = plt.figure(figsize=(15, 10))
-    gs = fig.add_gridspec(3, 1, height_ratios=[3.0, 1.0, 1.6], hspace=0.35)
-    ax = fig.add_subplot(gs[0])
+    ref = result.level_reference
+    has_traces = bool(result.speed) or bool(result.radius)
+    fig = plt.figure(figsize=(15, 11 if has_traces else 9.5))
+    ratios = [3.0, 1.0, 1.9] if has_traces else [3.0, 1.9]
+    gs = fig.add_gridspec(len(ratios), 2, height_ratios=ratios, width_ratios=[1.0, 1.25], hspace=0.42,
+                          wspace=0.12, left=0.06, right=0.93, top=0.95, bottom=0.05)
+    ax = fig.add_subplot(gs[0, :])
     dur = max(result.duration_s, 1e-3)
+    f_top = min(10000.0, result.sample_rate_hz / 2.0)
     if result.spectrogram_db is not None:
         db = result.spectrogram_db
-        vmax = np.nanmax(db[np.isfinite(db)]) if np.isfinite(db).any() else 100.0
-        ax.pcolormesh(result.spectrogram_times_s, result.spectrogram_freqs_hz, db.T, shading='auto',
-                      cmap='Greys', vmin=vmax - 60.0, vmax=vmax)
+        vmax = float(np.max(db[np.isfinite(db)])) if np.isfinite(db).any() else 100.0
+        mesh = ax.pcolormesh(result.spectrogram_times_s, result.spectrogram_freqs_hz, db.T, shading='auto',
+                             cmap='Greys', vmin=vmax - 60.0, vmax=vmax)
+        fig.colorbar(mesh, ax=ax, pad=0.01, fraction=0.03, label=f'narrowband level (FFT bin) [{ref}]')
     col = {c: i for i, c in enumerate(PREDICTED_COLUMNS)}
     for k, (t, rows) in enumerate(result.predictions):
         t_end = result.predictions[k + 1][0] if k + 1 < len(result.predictions) else dur
@@ -175,47 +198,99 @@ def plot_report(result: AnalysisResult, path: Path, title: str = '') -> Path:
         ax.plot([e.start_s, e.end_s], [e.frequency_hz, e.frequency_hz], color=color, lw=3, alpha=0.8)
     for r in result.requests:
         ax.axvline(r.time_s, color='tab:green', lw=2)
-        ax.annotate('FM request', (r.time_s, 9000), color='tab:green', fontsize=8, rotation=90, va='top')
     ax.set_yscale('log')
-    ax.set_ylim(100, 10000)
+    ax.set_ylim(100, f_top)
     ax.set_xlim(0, dur)
     ax.set_ylabel('frequency [Hz]')
-    ax.set_title((title or result.source) + ': spectrogram (dB re 20 uPa per bin); dashed blue: predicted '
-                 'tones; red: matched squeal; purple: unmatched tone; orange: flanging; green: requests',
-                 fontsize=9)
-    ax2 = fig.add_subplot(gs[1], sharex=ax)
-    if result.speed:
-        t, v = zip(*result.speed)
-        ax2.step(t, v, where='post', color='tab:blue', label='speed [m/s]')
-    ax2.set_ylabel('speed [m/s]')
-    ax3 = ax2.twinx()
-    if result.radius:
-        t, r = zip(*result.radius)
-        rr = np.array(r, float)
-        ax3.step(t, np.where(np.isfinite(rr), rr, np.nan), where='post', color='tab:brown', label='radius [m]')
-    ax3.set_ylabel('curve radius [m]')
-    if result.radius and np.isfinite(np.array([r for _, r in result.radius], float)).any():
-        ax3.set_yscale('log')
-    ax2.set_xlabel('time [s]')
-    ax2.grid(True, alpha=0.3)
-    ax4 = fig.add_subplot(gs[2])
-    ax4.axis('off')
-    rows = []
-    for e in result.events:
-        if e.end_s - e.start_s < 0.5 and e.matched_frequency_hz is None:
-            continue  # fragments: in events.csv, not in the picture
-        rows.append([f'{e.start_s:.1f}', f'{e.end_s:.1f}', e.kind, f'{e.frequency_hz:.0f}', f'{e.level_db:.1f}',
-                     '' if e.matched_frequency_hz is None else f'{e.matched_frequency_hz:.0f}'])
-    rows = rows[:18]
-    if rows:
-        table = ax4.table(cellText=rows, colLabels=['start [s]', 'end [s]', 'kind', 'f [Hz]',
-                                                    f'level [{result.level_reference}]', 'matched [Hz]'],
-                          loc='upper center', cellLoc='center')
-        table.auto_set_font_size(False)
-        table.set_fontsize(7)
-        table.scale(1.0, 1.1)
-    ax4.set_title(f'events ({len(result.events)} in events.csv; fragments under 0.5 s left out here)',
-                  fontsize=9)
+    ax.set_xlabel('time [s]')
+    ax.legend(handles=[Line2D([], [], color='tab:blue', ls='--', label='predicted tone (dotted: harmonic)'),
+                       Line2D([], [], color='tab:red', lw=3, label='matched squeal'),
+                       Line2D([], [], color='tab:purple', lw=3, label='unmatched tone'),
+                       Line2D([], [], color='tab:orange', lw=3, label='flanging'),
+                       Line2D([], [], color='tab:green', lw=2, label='friction-modifier request')],
+              loc='upper center', bbox_to_anchor=(0.5, 1.075), ncol=5, fontsize=8, frameon=False)
+    ax.set_title(title or result.source, fontsize=10, loc='left', pad=22)
+    row = 1
+    if has_traces:
+        ax2 = fig.add_subplot(gs[1, :], sharex=ax)
+        if result.speed:
+            t, v = zip(*result.speed)
+            ax2.step(t, v, where='post', color='tab:blue')
+            ax2.set_ylabel('speed [m/s]', color='tab:blue')
+        else:
+            ax2.set_yticks([])
+        if result.radius:
+            ax3 = ax2.twinx()
+            t, r = zip(*result.radius)
+            rr = np.array(r, float)
+            ax3.step(t, np.where(np.isfinite(rr), rr, np.nan), where='post', color='tab:brown')
+            ax3.set_ylabel('curve radius [m]', color='tab:brown')
+            if np.isfinite(rr).any():
+                ax3.set_yscale('log')
+        ax2.set_xlabel('time [s]')
+        ax2.grid(True, alpha=0.3)
+        row = 2
+    _plot_bands(fig.add_subplot(gs[row, 0]), result)
+    _plot_event_table(fig.add_subplot(gs[row, 1]), result)
     fig.savefig(path, dpi=100)
     plt.close(fig)
     return path
+
+
+def _plot_bands(ax: Any, result: AnalysisResult) -> None:
+    """One-third-octave Leq (Z) of the recording (bars) and of up to four trains (steps)."""
+    ref = result.level_reference
+    if not result.summaries:
+        ax.axis('off')
+        return
+    s0 = result.summaries[0]
+    x = np.arange(len(s0.band_nominal_hz))
+    v = np.array([np.nan if b is None else b for b in s0.bands_leq_db], float)
+    ax.bar(x, v - np.nanmin(v) + 5.0, bottom=np.nanmin(v) - 5.0, color='0.65', label=s0.label)
+    for s in result.summaries[1:5]:
+        vt = np.array([np.nan if b is None else b for b in s.bands_leq_db], float)
+        ax.step(x, vt, where='mid', lw=1.2, label=s.label)
+    ax.set_xticks(x[::2], [f'{f:g}' for f in s0.band_nominal_hz[::2]], fontsize=7)
+    ax.set_xlabel('one-third-octave band [Hz]', fontsize=8)
+    ax.set_ylabel(f'Leq (Z) [{ref}]', fontsize=8)
+    ax.tick_params(axis='y', labelsize=7)
+    ax.grid(True, axis='y', alpha=0.3)
+    top = np.nanmax([np.nanmax(v)] + [np.nanmax(np.array([np.nan if b is None else b for b in s.bands_leq_db],
+                                                          float)) for s in result.summaries[1:5]])
+    ax.set_ylim(np.nanmin(v) - 5.0, top + 14.0)   # headroom for the legend above the spectrum
+    ax.legend(fontsize=7, loc='upper left', ncol=3, framealpha=0.8)
+
+    def f(v: float | None) -> str:
+        return '-' if v is None else f'{v:.1f}'
+    ax.set_title(f'{s0.label}: LAeq {f(s0.laeq_db)}, LAFmax {f(s0.lafmax_db)}, LCpeak {f(s0.lcpeak_db)} '
+                 f'[{ref}]; squeal {s0.squeal_duration_s:.1f} s ({100 * s0.squeal_share:.0f} %), '
+                 f'flanging {s0.flanging_duration_s:.1f} s', fontsize=8)
+
+
+def _plot_event_table(ax: Any, result: AnalysisResult) -> None:
+    """The longest events, in time order, with "and N more"; the table is fitted to its axes."""
+    ax.axis('off')
+    levels = result.event_levels or [None] * len(result.events)
+    ranked = sorted(range(len(result.events)), key=lambda i: -(result.events[i].end_s - result.events[i].start_s))
+    shown = sorted(ranked[:REPORT_TABLE_ROWS])
+    rows = []
+    for i in shown:
+        e, lv = result.events[i], levels[i] or {}
+
+        def f(v: Any, fmt: str = '.1f') -> str:
+            return '' if v is None else format(v, fmt)
+        rows.append([f'{e.start_s:.1f}', f'{e.end_s:.1f}', e.kind, f'{e.frequency_hz:.0f}', f'{e.level_db:.1f}',
+                     f(lv.get('lafmax_db')), f(lv.get('band_hz'), 'g'),
+                     '' if e.matched_frequency_hz is None else f'{e.matched_frequency_hz:.0f}'])
+    more = len(result.events) - len(shown)
+    ax.set_title(f'{len(result.events)} events: the {len(shown)} longest' + (f', and {more} more in events.csv'
+                                                                            if more else '')
+                 + f'; levels in {result.level_reference}', fontsize=9)
+    if not rows:
+        ax.text(0.5, 0.5, 'no squeal or flanging detected', ha='center', va='center', fontsize=10)
+        return
+    table = ax.table(cellText=rows, colLabels=['start [s]', 'end [s]', 'kind', 'f [Hz]', 'tone level',
+                                               'LAFmax', 'band [Hz]', 'matched [Hz]'],
+                     cellLoc='center', bbox=[0.0, 0.0, 1.0, 1.0])
+    table.auto_set_font_size(False)
+    table.set_fontsize(7.5)

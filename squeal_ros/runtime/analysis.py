@@ -25,11 +25,13 @@ from numpy.typing import NDArray
 
 from squeal_ros.detection.detector import DetectorConfig
 from squeal_ros.detection.matching import tones_from_rows
-from squeal_ros.detection.wavio import read_wav
+from squeal_ros.detection.passby import PassByMeter, event_levels, summarise
+from squeal_ros.detection.wavio import CALIBRATED, AudioStream, LevelCalibration, WavWriter, level_calibration
 from squeal_ros.model.prediction import SquealPredictor
 from squeal_ros.model.scenario import load_scenario
 from squeal_ros.runtime.detector_core import CoreStep, DetectorCore
 from squeal_ros.runtime.predictor_core import PredictorCore
+from squeal_ros.runtime.recording import detector_config
 from squeal_ros.validation import MAX_SPEED_M_S, ParameterError, check_choice, check_real, check_speed
 from squeal_ros.wire import AUDIO_TOPIC, FM_STATE_TOPIC, IMU_TOPIC, PREDICTED_COLUMNS, RADIUS_TOPIC, SPEED_TOPIC
 
@@ -47,7 +49,12 @@ class AnalysisConfig:
         mounting: 'wayside' or 'onboard' (receiver distance, Doppler tolerance).
         sample_rate_hz: audio sample rate, Hz; None: from the bag (custom data or timing).
         speed_m_s, radius_m: fixed operating point (WAV input, or to override the bag's).
-        sensitivity_pa_per_unit: Pa per sample unit (1 for samples in Pa).
+        sensitivity_pa_per_unit: Pa per sample unit; None: a bag's samples are
+            Pa (dB re 20 uPa), a WAV file is uncalibrated (dBFS), as in squeal-detect.
+        full_scale: clipping threshold and dBFS reference, file units; None: the
+            integer format's, no clipping check for float files and bags.
+        min_level_db: detector level floor in the level reference, dB; None:
+            30 dB re 20 uPa or -100 dBFS (as squeal-detect).
         detector: detector parameters (its sample rate is set from the input).
     """
 
@@ -56,7 +63,9 @@ class AnalysisConfig:
     sample_rate_hz: float | None = None
     speed_m_s: float | None = None
     radius_m: float | None = None
-    sensitivity_pa_per_unit: float = 1.0
+    sensitivity_pa_per_unit: float | None = None
+    full_scale: float | None = None
+    min_level_db: float | None = None
     detector: DetectorConfig | None = None
 
     def __post_init__(self) -> None:
@@ -91,6 +100,8 @@ class AnalysisResult:
     truth: dict | None = None
     start_ns: int = 0
     problems: list = field(default_factory=list)
+    summaries: list = field(default_factory=list)     # PassBySummary: the whole recording, then each train
+    event_levels: list = field(default_factory=list)  # per event: LAFmax, band, band Leq (or None)
 
     def events_json(self) -> dict[str, Any]:
         """The JSON of ``squeal-detect`` plus the predicted tones used."""
@@ -99,7 +110,9 @@ class AnalysisResult:
             'level_reference': self.level_reference,
             'sample_rate_hz': self.sample_rate_hz,
             'duration_s': self.duration_s,
-            'events': [event_json(e) for e in self.events],
+            'summary': self.summaries[0].to_dict() if self.summaries else None,
+            'train_summaries': [t.to_dict() for t in self.summaries[1:]],
+            'events': [event_json(e, lv) for e, lv in zip(self.events, self.event_levels or [None] * len(self.events))],
             'requests': [r.to_dict() for r in self.requests],
             'request_changes': [{'time_s': c.time_s, 'requested': c.requested, 'reason': c.reason}
                                 for c in self.request_changes],
@@ -121,9 +134,18 @@ def _jsonable(x: Any) -> Any:
     return x
 
 
-def event_json(e: Any) -> dict[str, Any]:
-    """An event in the JSON form of squeal-detect (the keys of :data:`~squeal_ros.wire.EVENT_KEYS`)."""
-    return dict(e.to_dict())
+#: Per-event level keys added after :data:`~squeal_ros.wire.EVENT_KEYS` (see :func:`event_json`).
+EVENT_LEVEL_KEYS = ('lafmax_db', 'band_hz', 'band_leq_db')
+
+
+def event_json(e: Any, levels: dict[str, Any] | None = None) -> dict[str, Any]:
+    """An event in the JSON form of squeal-detect: the keys of :data:`~squeal_ros.wire.EVENT_KEYS`,
+    then its LAFmax and one-third-octave band (:data:`EVENT_LEVEL_KEYS`; None without levels)."""
+    d = dict(e.to_dict())
+    for k in EVENT_LEVEL_KEYS:
+        v = None if levels is None else levels.get(k)
+        d[k] = None if v is None else round(float(v), 2)
+    return d
 
 
 class ReportSpectrogram:
@@ -187,20 +209,22 @@ class ReportSpectrogram:
 class _Pipeline:
     """Predictor core + detector fed in bag-time order."""
 
-    def __init__(self, cfg: AnalysisConfig, sample_rate_hz: float, source: str, level_reference: str) -> None:
+    def __init__(self, cfg: AnalysisConfig, sample_rate_hz: float, source: str, cal: LevelCalibration) -> None:
         scenario = load_scenario(cfg.scenario)
         receiver = 'wayside' if cfg.mounting == 'wayside' else 'onboard'
         predictor = SquealPredictor(scenario, receiver=receiver)
         self.core = PredictorCore(lambda v, r, fm: predictor.compute(v, r, fm).rows())
         base = cfg.detector or DetectorConfig()
-        self.detector = DetectorCore(replace(base, sample_rate_hz=sample_rate_hz,
-                                             sensitivity_pa_per_unit=cfg.sensitivity_pa_per_unit,
-                                             matching=replace(base.matching, mounting=cfg.mounting)))
+        self.detector = DetectorCore(detector_config(sample_rate_hz, cal, cfg.min_level_db,
+                                                     replace(base, matching=replace(base.matching,
+                                                                                    mounting=cfg.mounting))))
+        self.cal = cal
+        self.meter = PassByMeter(sample_rate_hz)
         self.cfg = cfg
         self.speed = cfg.speed_m_s if cfg.speed_m_s is not None else 0.0
         self.radius = cfg.radius_m if cfg.radius_m is not None else math.inf
         self.fm = False
-        self.result = AnalysisResult(source, sample_rate_hz, 0.0, level_reference)
+        self.result = AnalysisResult(source, sample_rate_hz, 0.0, cal.level_reference)
         self.report_spectrogram = ReportSpectrogram(sample_rate_hz)
         self._predict(0.0)
 
@@ -243,7 +267,28 @@ class _Pipeline:
         self._collect(step)
         if step.rows is not None and (step.rows.size or (res.detections and res.detections[-1][1].size)):
             res.detections.append((u.frames[-1].time_s, step.rows))
-        self.report_spectrogram.push(samples * self.cfg.sensitivity_pa_per_unit)
+        p = samples * self.cal.sensitivity_pa_per_unit
+        if np.isfinite(p).all():   # a bad block is reported by the detector; levels skip it
+            self.report_spectrogram.push(p)
+            self.meter.push(p)
+
+    def _summarise(self) -> None:
+        """The pass-by summary of the recording and of every train the ground truth knows."""
+        meter, res = self.meter, self.result
+        meter.finish()
+        if meter.duration_s <= 0.0:
+            return
+        res.summaries.append(summarise(meter, res.events, res.level_reference, label=Path(res.source).name))
+        for t in (res.truth or {}).get('events', []):
+            if t.get('kind') not in ('squeal_train', 'quiet_train'):
+                continue
+            try:
+                res.summaries.append(summarise(meter, res.events, res.level_reference,
+                                               label=f'train {t.get("index", len(res.summaries))} ({t["kind"]})',
+                                               start_s=max(0.0, float(t['start_s'])), end_s=float(t['end_s'])))
+            except (ParameterError, KeyError, TypeError, ValueError) as exc:
+                res.problems.append(f'ground-truth train {t!r:.60} not summarised: {exc}')
+        res.event_levels = [event_levels(meter, e) for e in res.events]
 
     def _collect(self, step: CoreStep) -> None:
         res = self.result
@@ -255,8 +300,9 @@ class _Pipeline:
     def finish(self, duration_s: float) -> AnalysisResult:
         self._collect(self.detector.finish(duration_s))
         res = self.result
-        res.events.sort(key=lambda e: e.start_s)
+        res.events.sort(key=lambda e: (e.start_s, e.frequency_hz))
         res.duration_s = duration_s
+        self._summarise()
         sg = self.report_spectrogram
         res.spectrogram_times_s, res.spectrogram_freqs_hz, res.spectrogram_db = sg.result()
         return res
@@ -282,25 +328,56 @@ def _bag_sample_rate(reader, cfg: AnalysisConfig) -> float:
     return float(standard[np.argmin(np.abs(standard - rate))])
 
 
-def analyze_bag(path: str | Path, cfg: AnalysisConfig | None = None) -> AnalysisResult:
-    """Run the predictor and detector over a bag; see the module docstring."""
+def _check_audio_topic(path: str | Path, topics: dict) -> None:
+    if AUDIO_TOPIC not in topics:
+        raise ParameterError('bag', str(path), f'a bag with an audio topic {AUDIO_TOPIC} '
+                             f'(found: {", ".join(topics) or "none"})')
+    audio_type = topics[AUDIO_TOPIC].msgtype
+    if audio_type != 'std_msgs/msg/Float32MultiArray':
+        raise ParameterError(f'topic {AUDIO_TOPIC}', audio_type, 'std_msgs/msg/Float32MultiArray')
+
+
+def export_bag_wav(path: str | Path, wav_path: str | Path, cfg: AnalysisConfig | None = None) -> tuple[int, float]:
+    """Write a bag's audio to a 32-bit float WAV file, samples as they are in the bag (Pa).
+
+    The messages are concatenated in bag order, as the detector sees them (a
+    dropped message leaves no gap). Returns (frames written, sample rate Hz).
+    """
+    from squeal_ros.bags.reader import BagReader
+
+    cfg = cfg or AnalysisConfig()
+    with BagReader(path) as reader:
+        _check_audio_topic(path, reader.topics)
+        fs = _bag_sample_rate(reader, cfg)
+        with WavWriter(wav_path, fs) as out:
+            for m in reader.messages([AUDIO_TOPIC]):
+                msg: Any = m.message
+                out.write(np.nan_to_num(np.asarray(msg.data, dtype=np.float64)))
+            return out.n_frames, fs
+
+
+def analyze_bag(path: str | Path, cfg: AnalysisConfig | None = None,
+                wav_path: str | Path | None = None) -> AnalysisResult:
+    """Run the predictor and detector over a bag; see the module docstring.
+
+    ``wav_path``: also write the audio there as :func:`export_bag_wav` does.
+    Levels are dB re 20 uPa: bag audio is Pa (times ``sensitivity_pa_per_unit`` when given).
+    """
     from squeal_ros.bags.reader import BagReader
 
     cfg = cfg or AnalysisConfig()
     with BagReader(path) as reader:
         topics = reader.topics
-        if AUDIO_TOPIC not in topics:
-            raise ParameterError('bag', str(path), f'a bag with an audio topic {AUDIO_TOPIC} '
-                                 f'(found: {", ".join(topics) or "none"})')
-        audio_type = topics[AUDIO_TOPIC].msgtype
-        if audio_type != 'std_msgs/msg/Float32MultiArray':
-            raise ParameterError(f'topic {AUDIO_TOPIC}', audio_type, 'std_msgs/msg/Float32MultiArray')
+        _check_audio_topic(path, topics)
         custom = reader.custom_data
         mounting = custom.get('squeal_ros.mounting')
         if mounting in ('wayside', 'onboard') and cfg.mounting != mounting:
             cfg = replace(cfg, mounting=mounting)
         fs = _bag_sample_rate(reader, cfg)
-        pipe = _Pipeline(cfg, fs, str(path), 'dB re 20 uPa')
+        sens = 1.0 if cfg.sensitivity_pa_per_unit is None else check_real(
+            'sensitivity_pa_per_unit', cfg.sensitivity_pa_per_unit, 0.0, lo_open=True, unit='Pa per unit')
+        pipe = _Pipeline(cfg, fs, str(path), LevelCalibration(sens, cfg.full_scale, CALIBRATED))
+        wav_out = None if wav_path is None else WavWriter(wav_path, fs)
         pipe.result.start_ns = reader.start_ns
         truth = custom.get('squeal_ros.ground_truth')
         if truth is None and (Path(path) / 'ground_truth.json').is_file():
@@ -319,7 +396,10 @@ def analyze_bag(path: str | Path, cfg: AnalysisConfig | None = None) -> Analysis
             t_s = (m.timestamp_ns - t0) * 1e-9
             last_t = t_s
             if m.topic == AUDIO_TOPIC:
-                pipe.audio(t_s, np.asarray(m.message.data, dtype=np.float64))
+                samples = np.asarray(m.message.data, dtype=np.float64)
+                pipe.audio(t_s, samples)
+                if wav_out is not None:
+                    wav_out.write(np.nan_to_num(samples))
             elif m.topic == SPEED_TOPIC:
                 pipe.operating_point(t_s, speed=float(m.message.data))
             elif m.topic == RADIUS_TOPIC:
@@ -331,22 +411,29 @@ def analyze_bag(path: str | Path, cfg: AnalysisConfig | None = None) -> Analysis
                 if radius is not None:
                     pipe.operating_point(t_s, radius=radius)
         pipe.result.problems += list(getattr(reader, 'problems', []))
+        if wav_out is not None:
+            wav_out.close()
         return pipe.finish(last_t)
 
 
 def analyze_wav(path: str | Path, cfg: AnalysisConfig | None = None, channel: int = 0,
                 block_s: float = 1.0) -> AnalysisResult:
-    """Run the predictor (fixed speed and radius) and the detector over a WAV file."""
+    """Run the predictor (fixed speed and radius) and the detector over a WAV, RF64 or FLAC file, in blocks.
+
+    Calibration as squeal-detect (:func:`squeal_ros.detection.wavio.level_calibration`).
+    """
     cfg = cfg or AnalysisConfig()
-    wav = read_wav(path, channel=channel)
-    if wav.samples.size == 0:
-        raise ParameterError('wav', str(path), 'a WAV file with audio samples (this one has none)')
-    calibrated = cfg.sensitivity_pa_per_unit != 1.0 or wav.format == 'float'
-    cfg = replace(cfg, speed_m_s=cfg.speed_m_s if cfg.speed_m_s is not None else 0.0,
-                  radius_m=cfg.radius_m if cfg.radius_m is not None else math.inf)
-    pipe = _Pipeline(cfg, wav.sample_rate_hz, str(path), 'dB re 20 uPa' if calibrated else 'dBFS')
-    pipe.operating_point(0.0)
-    n = max(1, int(round(block_s * wav.sample_rate_hz)))
-    for k in range(0, wav.samples.size, n):
-        pipe.audio(k / wav.sample_rate_hz, wav.samples[k:k + n])
-    return pipe.finish(wav.samples.size / wav.sample_rate_hz)
+    with AudioStream(path, channel=channel) as stream:
+        info = stream.info
+        cal = level_calibration(info.format, info.bits, cfg.sensitivity_pa_per_unit, cfg.full_scale)
+        cfg = replace(cfg, speed_m_s=cfg.speed_m_s if cfg.speed_m_s is not None else 0.0,
+                      radius_m=cfg.radius_m if cfg.radius_m is not None else math.inf)
+        pipe = _Pipeline(cfg, info.sample_rate_hz, str(path), cal)
+        pipe.operating_point(0.0)
+        n = max(1, int(round(check_real('block_s', block_s, 0.0, 60.0, lo_open=True, unit='s')
+                             * info.sample_rate_hz)))
+        k = 0
+        for x in stream.blocks(n):
+            pipe.audio(k / info.sample_rate_hz, x)
+            k += x.size
+    return pipe.finish(info.n_frames / info.sample_rate_hz)
