@@ -160,6 +160,8 @@ def truth_table(rows: Sequence[dict[str, Any]]) -> str:
 
 #: Events listed in the report picture (the longest; the rest are in events.csv).
 REPORT_TABLE_ROWS = 12
+#: Spectrogram columns drawn in the report picture at most.
+REPORT_COLUMNS = 1200
 
 
 def plot_report(result: AnalysisResult, path: Path, title: str = '') -> Path:
@@ -180,10 +182,16 @@ def plot_report(result: AnalysisResult, path: Path, title: str = '') -> Path:
     ax = fig.add_subplot(gs[0, :])
     dur = max(result.duration_s, 1e-3)
     f_top = min(10000.0, result.sample_rate_hz / 2.0)
-    if result.spectrogram_db is not None:
-        db = result.spectrogram_db
+    if result.spectrogram_db is not None and result.spectrogram_times_s is not None:
+        db, times = result.spectrogram_db, result.spectrogram_times_s
+        # At most REPORT_COLUMNS columns (max over neighbours): a picture 1500 pixels wide shows no more,
+        # and matplotlib's memory grows with the quads drawn.
+        step = max(1, math.ceil(db.shape[0] / REPORT_COLUMNS))
+        if step > 1:
+            n = db.shape[0] // step * step
+            db, times = db[:n].reshape(-1, step, db.shape[1]).max(axis=1), times[:n:step]
         vmax = float(np.max(db[np.isfinite(db)])) if np.isfinite(db).any() else 100.0
-        mesh = ax.pcolormesh(result.spectrogram_times_s, result.spectrogram_freqs_hz, db.T, shading='auto',
+        mesh = ax.pcolormesh(times, result.spectrogram_freqs_hz, db.T, shading='auto',
                              cmap='Greys', vmin=vmax - 60.0, vmax=vmax)
         fig.colorbar(mesh, ax=ax, pad=0.01, fraction=0.03, label=f'narrowband level (FFT bin) [{ref}]')
     col = {c: i for i, c in enumerate(PREDICTED_COLUMNS)}
