@@ -13,11 +13,9 @@ from __future__ import annotations
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-import numpy as np  # noqa: E402
 from common import pin_one_core  # noqa: E402  (before numpy: one core, one BLAS thread)
 
 from squeal_ros.detection import synthetic
