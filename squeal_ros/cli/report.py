@@ -234,7 +234,9 @@ def plot_report(result: AnalysisResult, path: Path, title: str = '') -> Path:
             ax3.step(t, np.where(np.isfinite(rr), rr, np.nan), where='post', color='tab:brown')
             ax3.set_ylabel('curve radius [m]', color='tab:brown')
             if np.isfinite(rr).any():
+                from matplotlib.ticker import NullFormatter
                 ax3.set_yscale('log')
+                ax3.yaxis.set_minor_formatter(NullFormatter())   # minor labels of a log axis pile up
         ax2.set_xlabel('time [s]')
         ax2.grid(True, alpha=0.3)
         row = 2
@@ -291,14 +293,15 @@ def _plot_event_table(ax: Any, result: AnalysisResult) -> None:
                      f(lv.get('lafmax_db')), f(lv.get('band_hz'), 'g'),
                      '' if e.matched_frequency_hz is None else f'{e.matched_frequency_hz:.0f}'])
     more = len(result.events) - len(shown)
-    ax.set_title(f'{len(result.events)} events: the {len(shown)} longest' + (f', and {more} more in events.csv'
-                                                                            if more else '')
-                 + f'; levels in {result.level_reference}', fontsize=9)
+    head = (f'{len(result.events)} events: the {len(shown)} longest, and {more} more in events.csv' if more
+            else f'{len(result.events)} event' + ('s' if len(result.events) != 1 else ''))
+    ax.set_title(f'{head}; levels in {result.level_reference}', fontsize=9)
     if not rows:
         ax.text(0.5, 0.5, 'no squeal or flanging detected', ha='center', va='center', fontsize=10)
         return
+    h = min(1.0, (len(rows) + 1) / (REPORT_TABLE_ROWS + 1))   # rows of one height, from the top
     table = ax.table(cellText=rows, colLabels=['start [s]', 'end [s]', 'kind', 'f [Hz]', 'tone level',
                                                'LAFmax', 'band [Hz]', 'matched [Hz]'],
-                     cellLoc='center', bbox=[0.0, 0.0, 1.0, 1.0])
+                     cellLoc='center', bbox=[0.0, 1.0 - h, 1.0, h])
     table.auto_set_font_size(False)
     table.set_fontsize(7.5)

@@ -209,7 +209,8 @@ class ReportSpectrogram:
 class _Pipeline:
     """Predictor core + detector fed in bag-time order."""
 
-    def __init__(self, cfg: AnalysisConfig, sample_rate_hz: float, source: str, cal: LevelCalibration) -> None:
+    def __init__(self, cfg: AnalysisConfig, sample_rate_hz: float, source: str, cal: LevelCalibration,
+                 duration_s: float | None = None) -> None:
         scenario = load_scenario(cfg.scenario)
         receiver = 'wayside' if cfg.mounting == 'wayside' else 'onboard'
         predictor = SquealPredictor(scenario, receiver=receiver)
@@ -225,7 +226,9 @@ class _Pipeline:
         self.radius = cfg.radius_m if cfg.radius_m is not None else math.inf
         self.fm = False
         self.result = AnalysisResult(source, sample_rate_hz, 0.0, cal.level_reference)
-        self.report_spectrogram = ReportSpectrogram(sample_rate_hz)
+        # A file of known length gets about 1200 picture columns (a short one would show a few otherwise).
+        pool = SPECTROGRAM_POOL_S if duration_s is None else min(SPECTROGRAM_POOL_S, max(0.02, duration_s / 1200.0))
+        self.report_spectrogram = ReportSpectrogram(sample_rate_hz, pool_s=pool)
         self._predict(0.0)
 
     def _predict(self, t_s: float) -> None:
@@ -428,7 +431,7 @@ def analyze_wav(path: str | Path, cfg: AnalysisConfig | None = None, channel: in
         cal = level_calibration(info.format, info.bits, cfg.sensitivity_pa_per_unit, cfg.full_scale)
         cfg = replace(cfg, speed_m_s=cfg.speed_m_s if cfg.speed_m_s is not None else 0.0,
                       radius_m=cfg.radius_m if cfg.radius_m is not None else math.inf)
-        pipe = _Pipeline(cfg, info.sample_rate_hz, str(path), cal)
+        pipe = _Pipeline(cfg, info.sample_rate_hz, str(path), cal, duration_s=info.duration_s)
         pipe.operating_point(0.0)
         n = max(1, int(round(check_real('block_s', block_s, 0.0, 60.0, lo_open=True, unit='s')
                              * info.sample_rate_hz)))
