@@ -97,9 +97,20 @@ def _config(args: argparse.Namespace, sample_rate_hz: float, cal: LevelCalibrati
     return detector_config(sample_rate_hz, cal, args.min_level, base)
 
 
-def _predicted(path: Path | None) -> tuple[tuple[PredictedTone, ...], float | None]:
+def _growth_rates(data: Any) -> dict[float, float]:
+    """frequency -> growth rate, 1/s, of the predicted tones that give one (squeal-predict --json)."""
+    rows = data.get('tones', []) if isinstance(data, dict) else data
+    out = {}
+    for t in rows if isinstance(rows, list) else []:
+        g = t.get('growth_rate_per_s') if isinstance(t, dict) else None
+        if isinstance(g, (int, float)) and not isinstance(g, bool) and math.isfinite(g):
+            out[float(t['frequency_hz'])] = float(g)
+    return out
+
+
+def _predicted(path: Path | None) -> tuple[tuple[PredictedTone, ...], float | None, dict[float, float]]:
     if path is None:
-        return (), None
+        return (), None, {}
     tones = load_predicted_tones(path)
     data = json.loads(path.read_text())  # readable and valid: load_predicted_tones checked
     speed = None
@@ -107,7 +118,7 @@ def _predicted(path: Path | None) -> tuple[tuple[PredictedTone, ...], float | No
         v = data['operating_point'].get('speed_m_s')
         if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v >= 0:
             speed = float(v)
-    return tones, speed
+    return tones, speed, _growth_rates(data)
 
 
 def analyse(args: argparse.Namespace) -> dict[str, Any]:
@@ -120,7 +131,7 @@ def analyse(args: argparse.Namespace) -> dict[str, Any]:
         info = stream.info
         cal = level_calibration(info.format, info.bits, args.sensitivity, args.full_scale)
         cfg = _config(args, info.sample_rate_hz, cal)
-        tones, op_speed = _predicted(args.predicted)
+        tones, op_speed, growth = _predicted(args.predicted)
         speed = args.speed if args.speed is not None else (op_speed or 0.0)
         det = Detector(cfg)
         det.set_predicted(tones)
@@ -172,7 +183,8 @@ def analyse(args: argparse.Namespace) -> dict[str, Any]:
         'suppressed': [s.to_dict() for s in suppressed],
         'input_issues': issues,
         'predicted': [{'frequency_hz': t.frequency_hz, 'spl_db': t.spl_db, 'label': t.label,
-                       'harmonic_of_hz': t.harmonic_of_hz} for t in tones],
+                       'harmonic_of_hz': t.harmonic_of_hz, 'growth_rate_per_s': growth.get(t.frequency_hz)}
+                      for t in tones],
         '_frames': frames, '_summary': summary, '_config': cfg,
         '_picture': None if picture is None else picture.result(),
     }
@@ -233,7 +245,7 @@ def format_table(result: dict[str, Any]) -> str:
 
 
 #: Predicted tones labelled in the picture (the loudest fundamentals); the others are drawn unlabelled.
-PLOT_LABELLED_TONES = 4
+PLOT_LABELLED_TONES = 3
 
 
 def plot(result: dict[str, Any], path: Path) -> None:
@@ -270,8 +282,11 @@ def plot(result: dict[str, Any], path: Path) -> None:
             for h in e['harmonics_hz']:
                 ax.plot([e['start_s'], e['end_s']], [h] * 2, color='green', lw=1.0, ls=':')
     predicted = [t for t in result['predicted'] if t['frequency_hz'] <= f_top]
+    # The tones that matter: fundamentals with the largest growth rate (the instabilities that win the
+    # limit cycle), then the loudest where no growth rate is given.
     loudest = sorted((t for t in predicted if t['harmonic_of_hz'] is None),
-                     key=lambda t: -(t['spl_db'] if t['spl_db'] is not None else -math.inf))[:PLOT_LABELLED_TONES]
+                     key=lambda t: (-(t.get('growth_rate_per_s') or -math.inf),
+                                    -(t['spl_db'] if t['spl_db'] is not None else -math.inf)))[:PLOT_LABELLED_TONES]
     for t in predicted:
         labelled = t in loudest
         ax.axhline(t['frequency_hz'], color='magenta', ls='--', lw=1.1 if labelled else 0.5,
@@ -296,11 +311,12 @@ def plot(result: dict[str, Any], path: Path) -> None:
                Line2D([], [], color='red', label='friction-modifier request')]
     ax.legend(handles=handles, loc='upper center', bbox_to_anchor=(0.5, -0.09), fontsize=8, ncol=6,
               frameon=False)
-    s = result.get('summary') or {}
-    lv = ', '.join(f'{k} {s[key]:.1f}' for k, key in (('LAeq', 'laeq_db'), ('LAFmax', 'lafmax_db'),
-                                                         ('LCpeak', 'lcpeak_db')) if s.get(key) is not None)
-    ax.set_title(f'{Path(result["file"]).name}: {lv} {ref}; squeal {s.get("squeal_duration_s", 0):.1f} s, '
-                 f'flanging {s.get("flanging_duration_s", 0):.1f} s', fontsize=9)
+    sm = result.get('_summary')
+    if sm is not None:
+        lv = ', '.join(f'{k} {v:.1f}' for k, v in (('LAeq', sm.laeq_db), ('LAFmax', sm.lafmax_db),
+                                                   ('LCpeak', sm.lcpeak_db)) if v is not None)
+        ax.set_title(f'{Path(result["file"]).name}: {lv} {ref}; squeal {sm.squeal_duration_s:.1f} s, '
+                     f'flanging {sm.flanging_duration_s:.1f} s', fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

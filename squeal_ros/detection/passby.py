@@ -433,24 +433,25 @@ def summary_csv_rows(summaries: Sequence[PassBySummary]) -> list[list[Any]]:
 
 
 def format_summary(s: PassBySummary) -> str:
-    """The printed table of one summary (levels with their reference and weighting)."""
-    d = s.to_dict()
+    """The printed table of one summary (levels with their reference and weighting).
+
+    Values are formatted from the unrounded figures (no double rounding against the JSON).
+    """
     ref = s.level_reference
 
     def f(v: float | None) -> str:
         return '-' if v is None else f'{v:.1f}'
-    lines = [f'pass-by summary [{s.label}] {d["start_s"]:.2f}-{d["end_s"]:.2f} s, levels in {ref}:',
-             f'  LAeq {f(d["laeq_db"])}  LAFmax {f(d["lafmax_db"])}  LCpeak {f(d["lcpeak_db"])}  '
+    lines = [f'pass-by summary [{s.label}] {s.start_s:.2f}-{s.end_s:.2f} s, levels in {ref}:',
+             f'  LAeq {f(s.laeq_db)}  LAFmax {f(s.lafmax_db)}  LCpeak {f(s.lcpeak_db)}  '
              f'(A/C weighted, F = 125 ms)',
-             f'  squeal {d["squeal_duration_s"]:.2f} s ({100 * d["squeal_share"]:.1f} %), '
-             f'flanging {d["flanging_duration_s"]:.2f} s ({100 * d["flanging_share"]:.1f} %)']
-    if d['tones']:
+             f'  squeal {s.squeal_duration_s:.2f} s ({100 * s.squeal_share:.1f} %), '
+             f'flanging {s.flanging_duration_s:.2f} s ({100 * s.flanging_share:.1f} %)']
+    if s.tones:
         lines.append('  dominant squeal tones: ' + ', '.join(
-            f'{t["frequency_hz"]:.0f} Hz at {t["level_db"]:.1f} ({t["duration_s"]:.1f} s)' for t in d['tones']))
-    bands = d['third_octave_leq_db']
+            f'{t["frequency_hz"]:.0f} Hz at {t["level_db"]:.1f} ({t["duration_s"]:.1f} s)' for t in s.tones))
     lines.append(f'  one-third-octave Leq (Z) [{ref}]:')
-    items = list(bands.items())
+    items = list(zip(s.band_nominal_hz, s.bands_leq_db))
     for i in range(0, len(items), 7):
-        lines.append('   ' + ''.join(f'{k:>7}' for k, _ in items[i:i + 7]))
+        lines.append('   ' + ''.join(f'{k:>7g}' for k, _ in items[i:i + 7]))
         lines.append('   ' + ''.join(f'{f(v):>7}' for _, v in items[i:i + 7]))
     return '\n'.join(lines)
