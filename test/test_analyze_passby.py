@@ -127,3 +127,44 @@ def test_bag_audio_to_wav_round_trip(capsys, tmp_path):
     wav = read_wav(out)
     assert (wav.format, wav.bits, wav.sample_rate_hz) == ('float', 32, 24000.0)
     np.testing.assert_array_equal(wav.samples, x.astype(np.float64))
+
+
+def test_bag_summaries_per_train_and_report_panels(monkeypatch, tmp_path, recording):
+    """Wayside bag: one summary per train of the ground truth; the report has a speed panel for the bag
+    and none for a WAV without speed, and its events table stays inside its axes."""
+    import matplotlib
+    matplotlib.use('Agg')
+    from matplotlib.figure import Figure
+
+    from squeal_ros.cli.report import plot_report
+    from squeal_ros.runtime.analysis import AnalysisConfig, analyze_bag, analyze_wav
+
+    res = analyze_bag(BAGS / 'wayside_curve')
+    trains = [t for t in res.truth['events'] if t['kind'] in ('squeal_train', 'quiet_train')]
+    assert len(res.summaries) == 1 + len(trains) == 5
+    for s, t in zip(res.summaries[1:], trains):
+        assert s.start_s == pytest.approx(t['start_s'], abs=0.01) and s.level_reference == 'dB re 20 uPa'
+        if t['kind'] == 'squeal_train':
+            assert s.squeal_share > 0.5 and abs(s.tones[0]['frequency_hz'] - 2010) < 60
+        else:
+            assert s.squeal_duration_s == 0.0 and s.tones == ()
+    # LAeq of the file from the trains and the rest: energy adds up (independent of the summary code)
+    whole = res.summaries[0]
+    assert whole.laeq_db > max(s.laeq_db + 10 * math.log10(s.duration_s / whole.duration_s) for s in res.summaries[1:])
+    assert len(res.event_levels) == len(res.events)
+    figs = []
+    monkeypatch.setattr(Figure, 'savefig', lambda self, *a, **k: figs.append(self))
+    plot_report(res, tmp_path / 'bag.png')
+    wav_res = analyze_wav(recording[3], AnalysisConfig(sensitivity_pa_per_unit=recording[2]))
+    plot_report(wav_res, tmp_path / 'wav.png')
+    bag_fig, wav_fig = figs
+    labels = [[ax.get_ylabel() for ax in f.axes] for f in (bag_fig, wav_fig)]
+    assert 'speed [m/s]' in labels[0] and 'speed [m/s]' not in labels[1]
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    for f in figs:
+        canvas = FigureCanvasAgg(f)   # closed figures lose their canvas
+        canvas.draw()
+        for ax in f.axes:
+            for tb in ax.tables:
+                box = tb.get_window_extent(canvas.get_renderer())
+                assert box.x0 >= 0 and box.y0 >= 0 and box.x1 <= f.bbox.x1 and box.y1 <= f.bbox.y1
