@@ -45,6 +45,7 @@ from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy import fft as sp_fft
 
 from squeal_ros.acoustics import P_REF_PA, nominal_third_octave_hz, third_octave_centres_hz, third_octave_edges_hz
 from squeal_ros.detection.levels import TimeWeightedLevel, WeightingFilter
@@ -102,6 +103,7 @@ class PassByMeter:
         self.nfft = _frame_length(fs)
         self.hop = self.nfft // 2
         self.window = np.sin(np.pi * np.arange(self.nfft) / self.nfft)  # squared: periodic Hann
+        self._window32 = self.window.astype(np.float32)
         self._window_cum = np.concatenate(([0.0], np.cumsum(self.window**2)))
         centres = third_octave_centres_hz(*BAND_RANGE_HZ)
         lo, hi = third_octave_edges_hz(centres)
@@ -116,7 +118,13 @@ class PassByMeter:
         self._bins = slice(k_lo, k_hi + 1)
         # Parseval of the one-sided rfft: energy of bin k is c_k |X_k|^2 / N, c = 2 but 1 at DC and Nyquist.
         c = np.where((f == 0.0) | (np.arange(k_lo, k_hi + 1) == self.nfft // 2), 1.0, 2.0)
-        self._weights = band_weights(f, df, lo, hi) * (c / self.nfft)[:, None]
+        self._bin_scale = (c / self.nfft).astype(np.float32)
+        # Band sums by the cumulative power (as band_weights, without a dense product): in u = f / df
+        # + 1/2 - k_lo, local bin j spans [j, j + 1); C(u) = sum_{j < floor u} P_j + frac(u) P_floor(u).
+        n_bins = k_hi + 1 - k_lo
+        u = np.clip(np.concatenate((lo, hi[-1:])) / df + 0.5 - k_lo, 0.0, float(n_bins))
+        self._edge_floor = np.minimum(np.floor(u).astype(np.intp), n_bins - 1)
+        self._edge_frac = u - self._edge_floor
         self._slots = np.zeros((3, 1024))   # rows: sum pA^2, max LAF mean square, max |pC|
         self._n_slots = 0
         self._first_slot = 0
@@ -188,11 +196,16 @@ class PassByMeter:
         buf = np.concatenate((self._buf, x))
         n_new = (buf.size - self.nfft) // self.hop + 1 if buf.size >= self.nfft else 0
         if n_new > 0:
-            idx = np.arange(n_new)[:, None] * self.hop + np.arange(self.nfft)[None, :]
-            for k in range(0, n_new, 64):   # bounded temporary memory for long blocks
-                seg = buf[idx[k:k + 64]] * self.window
-                spec = np.fft.rfft(seg, axis=1)[:, self._bins]
-                self._store_frames((spec.real**2 + spec.imag**2) @ self._weights)
+            frames = np.lib.stride_tricks.sliding_window_view(buf, self.nfft)[::self.hop][:n_new]
+            for k in range(0, n_new, 32):   # bounded temporary memory for long blocks
+                # Single precision: its rounding noise lies some 140 dB under the frame's level.
+                seg = np.multiply(frames[k:k + 32], self._window32, dtype=np.float32)
+                spec = sp_fft.rfft(seg, axis=1)[:, self._bins]
+                power = ((spec.real**2 + spec.imag**2) * self._bin_scale).astype(np.float64)
+                cum = np.cumsum(power, axis=1)
+                below = np.concatenate((np.zeros((power.shape[0], 1)), cum), axis=1)[:, self._edge_floor]
+                c_edge = below + self._edge_frac * power[:, self._edge_floor]
+                self._store_frames(np.diff(c_edge, axis=1))
         self._buf = buf[n_new * self.hop:]
 
     def _store_frames(self, rows: NDArray) -> None:
