@@ -15,7 +15,8 @@ does not apply. Zero rows when nothing is predicted or detected.
 from __future__ import annotations
 
 __all__ = [
-    'AUDIO_TOPIC', 'DETECTIONS_TOPIC', 'DETECTION_COLUMNS', 'EVENT_KEYS', 'FM_APPLY_SERVICE', 'FM_STATE_TOPIC',
+    'AUDIO_TOPIC', 'DETECTIONS_TOPIC', 'DETECTION_COLUMNS', 'EVENT_KEYS', 'EVENT_LEVEL_KEYS', 'FM_APPLY_SERVICE',
+    'FM_STATE_TOPIC',
     'IMU_TOPIC', 'PREDICTED_COLUMNS', 'RADIUS_TOPIC', 'REQUEST_TOPIC', 'ROW_LABEL', 'SPEED_TOPIC', 'TONES_TOPIC',
     'column_label',
 ]
@@ -59,7 +60,12 @@ def column_label(columns: tuple[str, ...]) -> str:
 # --- events ------------------------------------------------------------------------------------
 #: Keys of one event in the JSON of squeal-detect and squeal-analyze and in the CSV, in this order:
 #: s, s, 'squeal' or 'flanging', Hz, dB, dB, [Hz], Hz or null, label or null, harmonic number or null,
-#: Hz or null, dB or null, s, Hz, Hz, frames.
+#: Hz or null, dB or null, s, Hz, Hz, frames; then :data:`EVENT_LEVEL_KEYS`.
 EVENT_KEYS = ('start_s', 'end_s', 'kind', 'frequency_hz', 'level_db', 'prominence_db', 'harmonics_hz',
               'matched_frequency_hz', 'matched_label', 'matched_harmonic', 'frequency_error_hz',
-              'level_difference_db', 'duration_s', 'frequency_min_hz', 'frequency_max_hz', 'n_frames')
+              'level_difference_db', 'duration_s', 'frequency_min_hz', 'frequency_max_hz', 'n_frames',
+              'lafmax_db', 'band_hz', 'band_leq_db', 'level_reference')
+#: The last keys of an event, from the pass-by meter rather than the detector's event: LAFmax over
+#: the event (dB), the one-third-octave band holding its frequency (nominal Hz) and that band's Leq
+#: over the event (dB), and the reference of every level of the record ('dB re 20 uPa' or 'dBFS').
+EVENT_LEVEL_KEYS = EVENT_KEYS[-4:]

@@ -48,7 +48,7 @@ from squeal_ros.detection.wavio import (
     LevelCalibration,
     level_calibration,
 )
-from squeal_ros.runtime.recording import detector_config
+from squeal_ros.runtime.recording import detector_config, event_json
 from squeal_ros.validation import ParameterError, check_real
 
 __all__ = ['CALIBRATED', 'UNCALIBRATED', 'DEFAULT_MIN_LEVEL', 'analyse', 'build_parser', 'format_table', 'main',
@@ -165,13 +165,7 @@ def analyse(args: argparse.Namespace) -> dict[str, Any]:
     suppressed += u.suppressed
     events.sort(key=lambda e: (e.start_s, e.frequency_hz))
     summary = summarise(meter, events, cal.level_reference, label=Path(args.audio).name)
-    event_dicts = []
-    for e in events:
-        d = e.to_dict()
-        lv = event_levels(meter, e)
-        d.update({k: (None if lv is None or lv[k] is None else round(lv[k], 2))
-                  for k in ('lafmax_db', 'band_hz', 'band_leq_db')})
-        event_dicts.append(d)
+    event_dicts = [event_json(e, event_levels(meter, e), cal.level_reference) for e in events]
     return {
         'file': str(args.audio), 'channel': args.channel, 'sample_rate_hz': info.sample_rate_hz,
         'duration_s': round(info.duration_s, 4), 'level_reference': cal.level_reference,
@@ -200,14 +194,12 @@ def write_csv(path: Path, summaries: Sequence[PassBySummary], events: Sequence[d
     with open(path, 'w', newline='', encoding='utf-8') as fh:
         csv.writer(fh).writerows(summary_csv_rows(summaries))
     ev_path = path.with_name(path.stem + '_events.csv')
-    ref = summaries[0].level_reference if summaries else ''
-    keys = list(EVENT_KEYS) + ['lafmax_db', 'band_hz', 'band_leq_db']
     with open(ev_path, 'w', newline='', encoding='utf-8') as fh:
         w = csv.writer(fh)
-        w.writerow(keys + ['level_reference'])
+        w.writerow(EVENT_KEYS)
         for e in events:
             w.writerow([' '.join(f'{h:.1f}' for h in e[k]) if k == 'harmonics_hz' else ('' if e.get(k) is None
-                        else e[k]) for k in keys] + [ref])
+                        else e[k]) for k in EVENT_KEYS])
     return path, ev_path
 
 

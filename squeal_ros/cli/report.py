@@ -14,7 +14,8 @@ from typing import Any
 import numpy as np
 
 from squeal_ros.detection.passby import summary_csv_rows
-from squeal_ros.runtime.analysis import EVENT_LEVEL_KEYS, AnalysisResult, event_json
+from squeal_ros.runtime.analysis import AnalysisResult
+from squeal_ros.runtime.recording import event_json
 from squeal_ros.wire import (
     DETECTION_COLUMNS,
     DETECTIONS_TOPIC,
@@ -36,15 +37,14 @@ def write_events(result: AnalysisResult, outdir: Path) -> tuple[Path, Path]:
         data['ground_truth_comparison'] = compare_with_truth(result)
     js.write_text(json.dumps(data, indent=2) + '\n')
     cs = outdir / 'events.csv'
-    keys = list(EVENT_KEYS) + list(EVENT_LEVEL_KEYS)
     levels = result.event_levels or [None] * len(result.events)
     with open(cs, 'w', newline='', encoding='utf-8') as fh:
         w = csv.writer(fh)
-        w.writerow(keys + ['level_reference'])
+        w.writerow(EVENT_KEYS)
         for e, lv in zip(result.events, levels):
-            d = event_json(e, lv)
+            d = event_json(e, lv, result.level_reference)
             w.writerow([_cell(d[c]) if c != 'harmonics_hz' else ' '.join(f'{h:.1f}' for h in d[c])
-                        for c in keys] + [result.level_reference])
+                        for c in EVENT_KEYS])
     return js, cs
 
 
@@ -182,7 +182,8 @@ def plot_report(result: AnalysisResult, path: Path, title: str = '') -> Path:
     ax = fig.add_subplot(gs[0, :])
     dur = max(result.duration_s, 1e-3)
     f_top = min(10000.0, result.sample_rate_hz / 2.0)
-    if result.spectrogram_db is not None and result.spectrogram_times_s is not None:
+    if (result.spectrogram_db is not None and result.spectrogram_times_s is not None
+            and result.spectrogram_freqs_hz is not None):
         db, times = result.spectrogram_db, result.spectrogram_times_s
         # At most REPORT_COLUMNS columns (max over neighbours): a picture 1500 pixels wide shows no more,
         # and matplotlib's memory grows with the quads drawn.
@@ -229,9 +230,9 @@ def plot_report(result: AnalysisResult, path: Path, title: str = '') -> Path:
             ax2.set_yticks([])
         if result.radius:
             ax3 = ax2.twinx()
-            t, r = zip(*result.radius)
-            rr = np.array(r, float)
-            ax3.step(t, np.where(np.isfinite(rr), rr, np.nan), where='post', color='tab:brown')
+            tr, radii = zip(*result.radius)
+            rr = np.array(radii, float)
+            ax3.step(tr, np.where(np.isfinite(rr), rr, np.nan), where='post', color='tab:brown')
             ax3.set_ylabel('curve radius [m]', color='tab:brown')
             if np.isfinite(rr).any():
                 from matplotlib.ticker import NullFormatter

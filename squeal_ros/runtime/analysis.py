@@ -31,7 +31,7 @@ from squeal_ros.model.prediction import SquealPredictor
 from squeal_ros.model.scenario import load_scenario
 from squeal_ros.runtime.detector_core import CoreStep, DetectorCore
 from squeal_ros.runtime.predictor_core import PredictorCore
-from squeal_ros.runtime.recording import detector_config
+from squeal_ros.runtime.recording import detector_config, event_json
 from squeal_ros.validation import MAX_SPEED_M_S, ParameterError, check_choice, check_real, check_speed
 from squeal_ros.wire import AUDIO_TOPIC, FM_STATE_TOPIC, IMU_TOPIC, PREDICTED_COLUMNS, RADIUS_TOPIC, SPEED_TOPIC
 
@@ -112,7 +112,8 @@ class AnalysisResult:
             'duration_s': self.duration_s,
             'summary': self.summaries[0].to_dict() if self.summaries else None,
             'train_summaries': [t.to_dict() for t in self.summaries[1:]],
-            'events': [event_json(e, lv) for e, lv in zip(self.events, self.event_levels or [None] * len(self.events))],
+            'events': [event_json(e, lv, self.level_reference)
+                       for e, lv in zip(self.events, self.event_levels or [None] * len(self.events))],
             'requests': [r.to_dict() for r in self.requests],
             'request_changes': [{'time_s': c.time_s, 'requested': c.requested, 'reason': c.reason}
                                 for c in self.request_changes],
@@ -134,18 +135,6 @@ def _jsonable(x: Any) -> Any:
     return x
 
 
-#: Per-event level keys added after :data:`~squeal_ros.wire.EVENT_KEYS` (see :func:`event_json`).
-EVENT_LEVEL_KEYS = ('lafmax_db', 'band_hz', 'band_leq_db')
-
-
-def event_json(e: Any, levels: dict[str, Any] | None = None) -> dict[str, Any]:
-    """An event in the JSON form of squeal-detect: the keys of :data:`~squeal_ros.wire.EVENT_KEYS`,
-    then its LAFmax and one-third-octave band (:data:`EVENT_LEVEL_KEYS`; None without levels)."""
-    d = dict(e.to_dict())
-    for k in EVENT_LEVEL_KEYS:
-        v = None if levels is None else levels.get(k)
-        d[k] = None if v is None else round(float(v), 2)
-    return d
 
 
 class ReportSpectrogram:
@@ -354,8 +343,8 @@ def export_bag_wav(path: str | Path, wav_path: str | Path, cfg: AnalysisConfig |
         fs = _bag_sample_rate(reader, cfg)
         with WavWriter(wav_path, fs) as out:
             for m in reader.messages([AUDIO_TOPIC]):
-                msg: Any = m.message
-                out.write(np.nan_to_num(np.asarray(msg.data, dtype=np.float64)))
+                audio: Any = m.message
+                out.write(np.nan_to_num(np.asarray(audio.data, dtype=np.float64)))
             return out.n_frames, fs
 
 
@@ -398,19 +387,20 @@ def analyze_bag(path: str | Path, cfg: AnalysisConfig | None = None,
         for m in reader.messages(wanted):
             t_s = (m.timestamp_ns - t0) * 1e-9
             last_t = t_s
+            msg: Any = m.message   # the rosbags message class of the topic's type
             if m.topic == AUDIO_TOPIC:
-                samples = np.asarray(m.message.data, dtype=np.float64)
+                samples = np.asarray(msg.data, dtype=np.float64)
                 pipe.audio(t_s, samples)
                 if wav_out is not None:
                     wav_out.write(np.nan_to_num(samples))
             elif m.topic == SPEED_TOPIC:
-                pipe.operating_point(t_s, speed=float(m.message.data))
+                pipe.operating_point(t_s, speed=float(msg.data))
             elif m.topic == RADIUS_TOPIC:
-                pipe.operating_point(t_s, radius=float(m.message.data))
+                pipe.operating_point(t_s, radius=float(msg.data))
             elif m.topic == FM_STATE_TOPIC:
-                pipe.operating_point(t_s, fm=bool(m.message.data))
+                pipe.operating_point(t_s, fm=bool(msg.data))
             elif m.topic == IMU_TOPIC:
-                radius = curv.update(t_s, float(m.message.angular_velocity.z), pipe.speed)
+                radius = curv.update(t_s, float(msg.angular_velocity.z), pipe.speed)
                 if radius is not None:
                     pipe.operating_point(t_s, radius=radius)
         pipe.result.problems += list(getattr(reader, 'problems', []))
