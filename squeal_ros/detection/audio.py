@@ -28,7 +28,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.signal import butter, lfilter, lfilter_zi
 
 from squeal_ros.acoustics import P_REF_PA
 from squeal_ros.detection.spectrum import SAMPLE_RATE_RANGE_HZ
@@ -154,6 +153,7 @@ class AudioConditioner:
         self.config = config
         self._hp: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
         if config.highpass_hz > 0.0:
+            from scipy.signal import butter, lfilter_zi  # where used: scipy.signal is slow to import
             b, a = butter(1, config.highpass_hz, btype='highpass', fs=config.sample_rate_hz)
             self._hp = (b, a)
             self._zi_unit = lfilter_zi(b, a)
@@ -273,6 +273,7 @@ class AudioConditioner:
         if self._hp is not None:
             if self._zi is None:
                 self._zi = self._zi_unit * pressure[0]
+            from scipy.signal import lfilter
             pressure, self._zi = lfilter(self._hp[0], self._hp[1], pressure, zi=self._zi)
         return pressure, BlockReport(start, n, tuple(issues))
 

@@ -29,7 +29,6 @@ from functools import lru_cache
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy import signal
 
 from squeal_ros.acoustics import P_REF_PA, a_weighting_db, c_weighting_db
 from squeal_ros.detection.spectrum import SAMPLE_RATE_RANGE_HZ
@@ -64,6 +63,8 @@ def _target_db(weighting: str, f: NDArray[np.float64]) -> NDArray[np.float64]:
 
 @lru_cache(maxsize=32)
 def _weighting_sos(weighting: str, fs: float) -> NDArray[np.float64]:
+    from scipy import signal  # imported where used: scipy.signal costs about 1 s at import
+
     z, p = _analogue_zpk(weighting)
     zd, pd, kd = signal.bilinear_zpk(z, p, 1.0, fs)
     # Least-squares linear-phase equaliser h(w) = sum_m c_m cos(m w), fitted on
@@ -121,7 +122,8 @@ class WeightingFilter:
         x = _as_pressure(pressure_pa)
         if self._sos is None or x.size == 0:
             return x.copy()
-        y, self._zi = signal.sosfilt(self._sos, x, zi=self._zi)
+        from scipy.signal import sosfilt
+        y, self._zi = sosfilt(self._sos, x, zi=self._zi)
         return y
 
 
@@ -160,7 +162,8 @@ class TimeWeightedLevel:
         if pw.size == 0:
             return pw, pw
         e = pw * pw
-        y, self._y = signal.lfilter([1.0 - self._a], [1.0, -self._a], e, zi=self._y)
+        from scipy.signal import lfilter
+        y, self._y = lfilter([1.0 - self._a], [1.0, -self._a], e, zi=self._y)
         self.max_db = max(self.max_db, _level(float(np.max(y))))
         return e, y
 

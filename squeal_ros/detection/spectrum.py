@@ -37,7 +37,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import fft as sp_fft
-from scipy.signal import get_window
 
 from squeal_ros.acoustics import (
     P_REF_PA,
@@ -46,6 +45,13 @@ from squeal_ros.acoustics import (
     third_octave_edges_hz,
 )
 from squeal_ros.validation import ParameterError, check_choice, check_int, check_real
+
+
+def _get_window(window: str, n: int, fftbins: bool = True) -> NDArray[np.float64]:
+    """scipy.signal.get_window, imported where used (scipy.signal costs about 1 s at import)."""
+    from scipy.signal import get_window
+    return np.asarray(get_window(window, n, fftbins=fftbins), dtype=np.float64)
+
 
 #: Windows accepted by :class:`SpectrumConfig` (scipy.signal.get_window names).
 WINDOWS = ('hann', 'hamming', 'blackman', 'blackmanharris', 'flattop')
@@ -144,7 +150,7 @@ def _window_kernel(window: str) -> NDArray[np.float64]:
     the kernel in bins hardly depends on N for N >= 1024.
     """
     n = 4096
-    w = get_window(window, n, fftbins=True)
+    w = _get_window(window, n, fftbins=True)
     spec = np.abs(np.fft.rfft(w, n * _KERNEL_OVERSAMPLING)[: 2 * _KERNEL_OVERSAMPLING + 1])
     out = spec / spec[0]
     out.flags.writeable = False
@@ -154,7 +160,7 @@ def _window_kernel(window: str) -> NDArray[np.float64]:
 @lru_cache(maxsize=16)
 def window_enbw_bins(window: str, n: int = 4096) -> float:
     """Equivalent noise bandwidth of a periodic window, bins: N sum w^2 / (sum w)^2."""
-    w = get_window(check_choice('window', window, WINDOWS), n, fftbins=True)
+    w = _get_window(check_choice('window', window, WINDOWS), n, fftbins=True)
     return float(n * np.sum(w * w) / np.sum(w) ** 2)
 
 
@@ -281,7 +287,7 @@ class StreamingSpectrum:
         self.bin_spacing_hz = df = fs / n
         self.frame_duration_s = n / fs
         self._dtype: type[np.floating[Any]] = np.float32 if config.precision == 'single' else np.float64
-        window = get_window(config.window, n, fftbins=True)
+        window = _get_window(config.window, n, fftbins=True)
         sum_w2 = float(np.sum(window**2))
         self.window_enbw_bins = float(n * sum_w2 / np.sum(window) ** 2)
 

@@ -40,7 +40,6 @@ from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.signal import butter, sosfilt
 
 from squeal_ros.acoustics import P_REF_PA, SPEED_OF_SOUND_M_S
 from squeal_ros.detection.tonal import critical_band_edges_hz
@@ -286,6 +285,7 @@ def rail_joint_impacts(duration_s: float, sample_rate_hz: float, times_s: Sequen
         out[i0:i0 + m] += rms * env[:m] * rng.standard_normal(m)
     if corner_hz is not None:
         fc = check_real('corner_hz', corner_hz, 10.0, sample_rate_hz / 2.0, hi_open=True, unit='Hz')
+        from scipy.signal import butter, sosfilt  # where used: scipy.signal is slow to import
         out = sosfilt(butter(2, fc, fs=sample_rate_hz, output='sos'), out)
     return out
 
