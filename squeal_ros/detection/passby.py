@@ -41,13 +41,20 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import fft as sp_fft
 
-from squeal_ros.acoustics import P_REF_PA, nominal_third_octave_hz, third_octave_centres_hz, third_octave_edges_hz
+from squeal_ros.acoustics import (
+    P_REF_PA,
+    a_weighting_db,
+    nominal_third_octave_hz,
+    third_octave_centres_hz,
+    third_octave_edges_hz,
+)
 from squeal_ros.detection.levels import TimeWeightedLevel, WeightingFilter
 from squeal_ros.validation import ParameterError, check_real
 
@@ -61,11 +68,46 @@ SLOT_S = 0.01
 TONE_GROUP_FRACTION = 0.02
 
 _DB_P_REF = 10.0 * math.log10(P_REF_PA**2)
+#: IEC 61672-1 Annex E pole frequencies f2 and f3, Hz (the two poles A has beyond C).
+_F2, _F3 = 107.65265, 737.86223
+#: Lowest sample rate at which A is taken from the C cascade (:func:`a_from_c_sos`), Hz.
+SHARED_CASCADE_MIN_FS_HZ = 32000.0
 
 
 def _db(mean_square: float) -> float | None:
     """dB of a mean square (Pa^2), None for no energy (JSON has no -inf)."""
     return 10.0 * math.log10(mean_square) - _DB_P_REF if mean_square > 0.0 else None
+
+
+@lru_cache(maxsize=16)
+def _a_from_c_sos_cached(fs: float) -> NDArray[np.float64]:
+    from scipy import signal
+
+    w2, w3 = 2.0 * math.pi * _F2, 2.0 * math.pi * _F3
+    z, p, k = signal.bilinear_zpk([0.0, 0.0], [-w2, -w3], 1.0, fs)
+    sos = signal.zpk2sos(z, p, k)
+    c = WeightingFilter(fs, 'C')._sos
+    assert c is not None
+    _, h = signal.sosfreqz(np.vstack((c, sos)), worN=[1000.0], fs=fs)
+    sos[0, :3] *= 10.0 ** (float(a_weighting_db(1000.0)) / 20.0) / abs(h[0])
+    sos.flags.writeable = False
+    return sos
+
+
+def a_from_c_sos(sample_rate_hz: float) -> NDArray[np.float64]:
+    """The second-order section that turns C-weighted pressure into A-weighted pressure.
+
+    IEC 61672-1 Annex E: A(s) = C(s) s^2 / ((s + w2)(s + w3)) up to a gain, w2 and w3 the poles
+    at 107.7 Hz and 737.9 Hz. Mapped by the bilinear transform, scaled so that the C cascade of
+    :func:`~squeal_ros.detection.levels.a_weighting_filter` followed by it reads A(1 kHz) = 0 dB.
+    Above a few kHz the section is flat to within 0.03 dB, so the frequency warping of the
+    bilinear transform costs it little: the cascade follows IEC 61672-1 A within 0.02 dB from
+    10 Hz to fs/3 at 32 kHz and above (0.04 dB at 16 kHz, 0.16 dB at 8 kHz, where fs/3 comes
+    near f3; :class:`PassByMeter` uses it from :data:`SHARED_CASCADE_MIN_FS_HZ` up). The C
+    cascade's own equaliser handles the warping of C. One cascade for LCpeak and LAF saves
+    the eight sections of a separate A filter.
+    """
+    return _a_from_c_sos_cached(float(sample_rate_hz)).copy()
 
 
 def _frame_length(sample_rate_hz: float) -> int:
@@ -93,9 +135,14 @@ class PassByMeter:
     """
 
     def __init__(self, sample_rate_hz: float, history_s: float | None = None) -> None:
-        self.laf = TimeWeightedLevel(sample_rate_hz, 'A', 'F')
-        self.sample_rate_hz = fs = self.laf.filter.sample_rate_hz
-        self.c_filter = WeightingFilter(fs, 'C')
+        # One cascade for both weightings: C, then the section that turns C into A (see a_from_c_sos);
+        # the F average is fed the A-weighted pressure (its own weighting 'Z').
+        self.c_filter = WeightingFilter(sample_rate_hz, 'C')
+        self.sample_rate_hz = fs = self.c_filter.sample_rate_hz
+        shared = fs >= SHARED_CASCADE_MIN_FS_HZ
+        self.laf = TimeWeightedLevel(fs, 'Z' if shared else 'A', 'F')
+        self._a_sos = a_from_c_sos(fs) if shared else None
+        self._a_zi = None if self._a_sos is None else np.zeros((self._a_sos.shape[0], 2))
         if history_s is not None:
             check_real('history_s', history_s, 1.0, None, unit='s')
         self.history_s = history_s
@@ -136,27 +183,57 @@ class PassByMeter:
         # the first sample so the first hop gets its second window copy too.
         self._buf = np.zeros(self.hop)
         self._n = 0
+        self._pending: list[NDArray[np.float64]] = []
+        self._pending_n = 0
+        self._flush_samples = int(fs)   # about 1 s
         self._finished = False
 
     @property
     def duration_s(self) -> float:
         """Stream time pushed so far, s."""
-        return self._n / self.sample_rate_hz
+        return (self._n + self._pending_n) / self.sample_rate_hz
 
     def push(self, pressure_pa: ArrayLike) -> None:
-        """Append a block of pressure samples, Pa (any length, including 0)."""
+        """Append a block of pressure samples, Pa (any length, including 0).
+
+        Short blocks are gathered to about a second before they are processed (the filters'
+        per-call cost would dominate at 100 ms); every query processes what is pending first, so
+        results do not depend on the block size.
+        """
         if self._finished:
             raise ParameterError('pass-by meter', 'finished', 'push() before finish()')
-        e, y = self.laf.push_squares(pressure_pa)
-        if e.size == 0:
+        x = np.array(pressure_pa, dtype=np.float64)   # a copy: the caller may reuse its buffer
+        if x.ndim != 1:
+            raise ParameterError('pressure_pa.shape', x.shape, 'a 1-D array')
+        if not np.isfinite(x).all():
+            raise ParameterError('pressure_pa', 'non-finite samples', 'finite values (condition the input first)')
+        if x.size == 0:
             return
-        c = np.abs(self.c_filter.push(pressure_pa))
-        self._push_slots(e, y, c)
-        self._push_frames(np.asarray(pressure_pa, dtype=np.float64))
+        self._pending.append(x)
+        self._pending_n += x.size
+        if self._pending_n >= self._flush_samples:
+            self._process_pending()
+
+    def _process_pending(self) -> None:
+        if not self._pending:
+            return
+        x = self._pending[0] if len(self._pending) == 1 else np.concatenate(self._pending)
+        self._pending, self._pending_n = [], 0
+        from scipy.signal import sosfilt
+
+        pc = self.c_filter.push(x)
+        if self._a_sos is not None:
+            pa, self._a_zi = sosfilt(self._a_sos, pc, zi=self._a_zi)
+        else:
+            pa = x   # the meter's own A filter
+        e, y = self.laf.push_squares(pa)
+        self._push_slots(e, y, np.abs(pc))
+        self._push_frames(x)
         self._n += e.size
 
     def finish(self) -> None:
         """Flush the last band frames (the stream is taken as silent afterwards)."""
+        self._process_pending()
         if not self._finished and self._n:
             self._push_frames(np.zeros(self.nfft))
         self._finished = True
@@ -225,6 +302,7 @@ class PassByMeter:
         self._n_frames = need
 
     def _span(self, start_s: float, end_s: float | None) -> tuple[int, int]:
+        self._process_pending()
         fs = self.sample_rate_hz
         lo = max(self._first_slot * self.slot_samples, round(check_real('start_s', start_s, 0.0, unit='s') * fs))
         hi = self._n if end_s is None else min(self._n, round(check_real('end_s', end_s, unit='s') * fs))

@@ -180,3 +180,22 @@ def test_durations_shares_tones_and_event_levels():
     text = format_summary(s)
     assert 'dB re 20 uPa' in text and 'LAFmax' in text and '2000' in text
     assert dominant_tones(events, 0.0, 10.0, n=1)[0]['level_db'] == 85.0
+
+
+@pytest.mark.parametrize('fs', [8000.0, 16000.0, 32768.0, 44100.0, 48000.0, 96000.0])
+def test_meter_a_weighting_follows_iec_61672(fs):
+    """The meter's A weighting (C cascade + a_from_c_sos from 32 kHz up) against a_weighting_db."""
+    from scipy import signal
+
+    from squeal_ros.detection.levels import a_weighting_filter
+    from squeal_ros.detection.passby import SHARED_CASCADE_MIN_FS_HZ, a_from_c_sos
+    sos = (np.vstack((a_weighting_filter(fs, 'C'), a_from_c_sos(fs))) if fs >= SHARED_CASCADE_MIN_FS_HZ
+           else a_weighting_filter(fs, 'A'))
+    f = np.geomspace(10.0, fs / 3.0, 300)
+    _, h = signal.sosfreqz(sos, worN=f, fs=fs)
+    assert np.max(np.abs(20 * np.log10(np.abs(h)) - a_weighting_db(f))) < 0.02
+    # and the meter reads a 1 kHz / 4 kHz tone's LAeq as 20 lg(p_rms / 20 uPa) + A(f)
+    for f0 in (1000.0, min(4000.0, fs / 3)):
+        lv = meter_of(sine(f0, 0.2, 2.0, fs), fs).levels(0.3, 1.7)
+        assert lv['laeq_db'] == pytest.approx(20 * math.log10(0.2 / math.sqrt(2) / P_REF_PA)
+                                              + float(a_weighting_db(f0)), abs=0.03)
