@@ -46,7 +46,6 @@ from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy import fft as sp_fft
 
 from squeal_ros.acoustics import (
     P_REF_PA,
@@ -77,6 +76,13 @@ SHARED_CASCADE_MIN_FS_HZ = 32000.0
 def _db(mean_square: float) -> float | None:
     """dB of a mean square (Pa^2), None for no energy (JSON has no -inf)."""
     return 10.0 * math.log10(mean_square) - _DB_P_REF if mean_square > 0.0 else None
+
+
+@lru_cache(maxsize=1)
+def _rfft() -> Any:
+    """scipy.fft.rfft, imported at first use (scipy.fft costs about 0.25 s at start-up)."""
+    from scipy import fft
+    return fft.rfft
 
 
 @lru_cache(maxsize=16)
@@ -277,7 +283,7 @@ class PassByMeter:
             for k in range(0, n_new, 32):   # bounded temporary memory for long blocks
                 # Single precision: its rounding noise lies some 140 dB under the frame's level.
                 seg = np.multiply(frames[k:k + 32], self._window32, dtype=np.float32)
-                spec = sp_fft.rfft(seg, axis=1)[:, self._bins]
+                spec = _rfft()(seg, axis=1)[:, self._bins]
                 power = ((spec.real**2 + spec.imag**2) * self._bin_scale).astype(np.float64)
                 cum = np.cumsum(power, axis=1)
                 below = np.concatenate((np.zeros((power.shape[0], 1)), cum), axis=1)[:, self._edge_floor]

@@ -36,7 +36,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy import fft as sp_fft
 
 from squeal_ros.acoustics import (
     P_REF_PA,
@@ -45,6 +44,13 @@ from squeal_ros.acoustics import (
     third_octave_edges_hz,
 )
 from squeal_ros.validation import ParameterError, check_choice, check_int, check_real
+
+
+@lru_cache(maxsize=1)
+def _rfft() -> Any:
+    """scipy.fft.rfft, imported at first use (scipy.fft costs about 0.25 s at start-up)."""
+    from scipy import fft
+    return fft.rfft
 
 
 def _get_window(window: str, n: int, fftbins: bool = True) -> NDArray[np.float64]:
@@ -403,7 +409,7 @@ class StreamingSpectrum:
         fs, half = self.sample_rate_hz, self.nfft / 2.0
         for c0 in range(0, n_frames, self._chunk):
             c1 = min(n_frames, c0 + self._chunk)
-            spec = sp_fft.rfft(view[c0:c1] * self._window, axis=1, overwrite_x=True)
+            spec = _rfft()(view[c0:c1] * self._window, axis=1, overwrite_x=True)
             power = np.abs(spec)
             power *= power
             power[:, 0] *= 0.5

@@ -27,8 +27,6 @@ from squeal_ros.detection.detector import DetectorConfig
 from squeal_ros.detection.matching import tones_from_rows
 from squeal_ros.detection.passby import PassByMeter, event_levels, summarise
 from squeal_ros.detection.wavio import CALIBRATED, AudioStream, LevelCalibration, WavWriter, level_calibration
-from squeal_ros.model.prediction import SquealPredictor
-from squeal_ros.model.scenario import load_scenario
 from squeal_ros.runtime.detector_core import CoreStep, DetectorCore
 from squeal_ros.runtime.predictor_core import PredictorCore
 from squeal_ros.runtime.recording import detector_config, event_json
@@ -200,6 +198,10 @@ class _Pipeline:
 
     def __init__(self, cfg: AnalysisConfig, sample_rate_hz: float, source: str, cal: LevelCalibration,
                  duration_s: float | None = None) -> None:
+        # The model is imported where used (scipy.interpolate and scipy.optimize: 0.3 s at start-up).
+        from squeal_ros.model.prediction import SquealPredictor
+        from squeal_ros.model.scenario import load_scenario
+
         scenario = load_scenario(cfg.scenario)
         receiver = 'wayside' if cfg.mounting == 'wayside' else 'onboard'
         predictor = SquealPredictor(scenario, receiver=receiver)
