@@ -327,8 +327,12 @@ class PassByMeter:
         """
         lo, hi = self._span(start_s, end_s)
         m = self.slot_samples
-        store = np.hstack((self._slots[:, :self._n_slots], np.array(self._part)[:, None]))
-        j = np.arange(self._first_slot, self._first_slot + store.shape[1])
+        # Only the slots and frames that touch [lo, hi): an event's levels cost O(its length).
+        a = max(0, lo // m - self._first_slot)
+        b = min(self._n_slots + 1, -(-hi // m) - self._first_slot)
+        store = np.hstack((self._slots[:, :self._n_slots], np.array(self._part)[:, None]))[:, a:b] \
+            if b > self._n_slots else self._slots[:, a:b]
+        j = np.arange(self._first_slot + a, self._first_slot + a + store.shape[1])
         s_lo = j * m
         s_hi = np.minimum(s_lo + m, self._n)
         width = np.maximum(s_hi - s_lo, 1)
@@ -341,7 +345,9 @@ class PassByMeter:
         # fraction of its window energy inside [lo, hi) among its window energy inside the stream
         # (outside the stream it saw zeros): exact for the whole stream, and for an interval exact
         # to the extent the sound is steady over one frame (about 170 ms).
-        s_j = (np.arange(self._n_frames) + self._first_frame - 1) * self.hop
+        fa = max(0, lo // self.hop - 1 - self._first_frame)
+        fb = min(self._n_frames, hi // self.hop + 2 - self._first_frame)
+        s_j = (np.arange(fa, max(fa, fb)) + self._first_frame - 1) * self.hop
         cum = self._window_cum
 
         def w(a: NDArray, b: NDArray) -> NDArray:
@@ -349,7 +355,7 @@ class PassByMeter:
         inside = w(np.full_like(s_j, lo), np.full_like(s_j, hi))
         whole = w(np.zeros_like(s_j), np.full_like(s_j, self._n))
         frac = np.divide(inside, whole, out=np.zeros_like(inside), where=whole > 0)
-        band_ms = frac @ self._frames[:self._n_frames] / (hi - lo)
+        band_ms = frac @ self._frames[fa:max(fa, fb)] / (hi - lo)
         return {
             'start_s': lo / self.sample_rate_hz, 'end_s': hi / self.sample_rate_hz,
             'laeq_db': _db(energy / (hi - lo)), 'lafmax_db': _db(lafmax),

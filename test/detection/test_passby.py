@@ -199,3 +199,27 @@ def test_meter_a_weighting_follows_iec_61672(fs):
         lv = meter_of(sine(f0, 0.2, 2.0, fs), fs).levels(0.3, 1.7)
         assert lv['laeq_db'] == pytest.approx(20 * math.log10(0.2 / math.sqrt(2) / P_REF_PA)
                                               + float(a_weighting_db(f0)), abs=0.03)
+
+
+def test_interval_levels_equal_a_direct_computation_over_the_whole_store():
+    """Sliced interval queries against the same sums over every slot and frame (written out here)."""
+    x = syn.rolling_noise(12.0, FS, 70.0, 8) + syn.tone(12.0, FS, 1000.0, 80.0, start_s=3.0, end_s=7.0)
+    m = meter_of(x, block=3000)
+    for a, b in ((0.0, None), (2.995, 7.013), (5.0, 5.004), (11.9, 12.0)):
+        lv = m.levels(a, b)
+        lo, hi = round(a * FS), (m._n if b is None else round(b * FS))
+        j = np.arange(m._n_slots + 1)
+        s_lo = j * m.slot_samples
+        s_hi = np.minimum(s_lo + m.slot_samples, m._n)
+        ov = np.clip(np.minimum(s_hi, hi) - np.maximum(s_lo, lo), 0, None)
+        store = np.hstack((m._slots[:, :m._n_slots], np.array(m._part)[:, None]))
+        e = np.sum(store[0] * ov / np.maximum(s_hi - s_lo, 1)) / (hi - lo)
+        assert lv['laeq_db'] == pytest.approx(10 * math.log10(e / P_REF_PA**2), abs=1e-9)
+        assert lv['lafmax_db'] == pytest.approx(10 * math.log10(store[1, ov > 0].max() / P_REF_PA**2), abs=1e-9)
+        # frames: fraction of each window's energy inside the interval, over all frames
+        s_j = (np.arange(m._n_frames) - 1) * m.hop
+        cum = m._window_cum
+        inside = cum[np.clip(hi - s_j, 0, m.nfft)] - cum[np.clip(lo - s_j, 0, m.nfft)]
+        whole = cum[np.clip(m._n - s_j, 0, m.nfft)] - cum[np.clip(-s_j, 0, m.nfft)]
+        bands = (inside / whole) @ m._frames[:m._n_frames] / (hi - lo)
+        assert np.allclose(lv['bands_leq_db'], 10 * np.log10(bands / P_REF_PA**2), atol=1e-9)
