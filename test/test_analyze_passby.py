@@ -127,6 +127,16 @@ def test_bag_audio_to_wav_round_trip(capsys, tmp_path):
     wav = read_wav(out)
     assert (wav.format, wav.bits, wav.sample_rate_hz) == ('float', 32, 24000.0)
     np.testing.assert_array_equal(wav.samples, x.astype(np.float64))
+    # with -o the analysis writes the same file while it runs, and the WAV analysed again gives the
+    # bag's levels (bag audio is Pa: --sensitivity 1)
+    out2 = tmp_path / 'during.wav'
+    assert analyze.main([str(bag), '-o', str(tmp_path / 'res'), '--wav', str(out2)]) == 0
+    capsys.readouterr()
+    assert out2.read_bytes() == out.read_bytes()
+    from_bag = json.loads((tmp_path / 'res' / 'events.json').read_text())['summary']
+    from_wav = detect_json(capsys, [str(out2), '--sensitivity', '1'])['summary']
+    for key in ('laeq_db', 'lafmax_db', 'lcpeak_db', 'third_octave_leq_db'):
+        assert from_bag[key] == from_wav[key], key
 
 
 def test_bag_summaries_per_train_and_report_panels(monkeypatch, tmp_path, recording):
