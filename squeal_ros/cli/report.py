@@ -177,7 +177,8 @@ def plot_report(result: AnalysisResult, path: Path, title: str = '') -> Path:
     has_traces = bool(result.speed) or bool(result.radius)
     fig = plt.figure(figsize=(15, 11 if has_traces else 9.5))
     ratios = [3.0, 1.0, 1.9] if has_traces else [3.0, 1.9]
-    gs = fig.add_gridspec(len(ratios), 2, height_ratios=ratios, width_ratios=[1.0, 1.25], hspace=0.42,
+    gs = fig.add_gridspec(len(ratios), 2, height_ratios=ratios, width_ratios=[1.0, 1.25],
+                          hspace=0.42 if has_traces else 0.3,
                           wspace=0.12, left=0.06, right=0.93, top=0.95, bottom=0.05)
     ax = fig.add_subplot(gs[0, :])
     dur = max(result.duration_s, 1e-3)
