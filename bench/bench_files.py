@@ -71,10 +71,10 @@ def main() -> int:
         ok = True
         for tool in tools:
             extra = ['-o', str(Path(tmp) / 'out')] if tool == 'analyze' else ['--json']
-            base = None
+            base = -1.0
             for label, f in (('2 s', short), (f'{minutes:g} min', long_)):
                 rss, wall = run(tool, [str(f), '--sensitivity', str(SENS)] + extra)
-                base = rss if base is None else base
+                base = rss if base < 0 else base
                 print(f'squeal-{tool:8s} {label:>7}: peak {rss:7.1f} MB, {wall:6.2f} s wall, '
                       f'+{rss - base:6.1f} MB over 2 s')
             ok &= rss - base <= TARGET_EXTRA_MB
