@@ -3,7 +3,8 @@
 - :mod:`.audio`: block checks, calibration (Pa per unit), DC removal.
 - :mod:`.spectrum`: streaming calibrated narrowband and one-third-octave spectra.
 - :mod:`.levels`: A/C-weighting filters, LAeq, LAF(t), LAFmax, interval levels.
-- :mod:`.wavio`: WAV reading and writing (integer PCM and float).
+- :mod:`.passby`: pass-by summary (LAeq, LAFmax, LCpeak, one-third-octave Leq, squeal shares).
+- :mod:`.wavio`: WAV reading in blocks and writing (integer PCM and float; RF64 and FLAC read).
 """
 from squeal_ros.detection.audio import (
     AudioConditioner,
