@@ -223,3 +223,21 @@ def test_interval_levels_equal_a_direct_computation_over_the_whole_store():
         whole = cum[np.clip(m._n - s_j, 0, m.nfft)] - cum[np.clip(-s_j, 0, m.nfft)]
         bands = (inside / whole) @ m._frames[:m._n_frames] / (hi - lo)
         assert np.allclose(lv['bands_leq_db'], 10 * np.log10(bands / P_REF_PA**2), atol=1e-9)
+
+
+@pytest.mark.parametrize('fs', [8000.0, 16000.0, 32768.0, 48000.0, 96000.0])
+def test_band_sums_equal_the_fractional_bin_weights(fs):
+    """The meter's cumulative band sums against the dense product with band_weights (bin k stands
+    for [f - df/2, f + df/2]; each band takes the fraction inside its IEC 61260-1 edges)."""
+    from squeal_ros.detection.passby import band_weights
+    m = PassByMeter(fs)
+    df = fs / m.nfft
+    k = np.arange(m._bins.start, m._bins.stop)
+    lo, hi = third_octave_edges_hz(m.band_centres_hz)
+    weights = band_weights(k * df, df, lo, hi) * m._bin_scale[:, None]
+    power = np.random.default_rng(1).random((3, k.size))
+    scaled = power * m._bin_scale
+    below = np.concatenate((np.zeros((3, 1)), np.cumsum(scaled, axis=1)), axis=1)[:, m._edge_floor]
+    ours = np.diff(below + m._edge_frac * scaled[:, m._edge_floor], axis=1)
+    ref = power @ weights
+    assert np.allclose(ours[:, m.band_valid], ref[:, m.band_valid], rtol=1e-12)
