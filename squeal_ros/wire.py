@@ -6,7 +6,7 @@ result bag and the command-line tools cannot drift apart. Imports nothing
 of the package: the model, the detection library, the runtime cores and the
 nodes all read it.
 
-Tables (``/squeal/predicted_tones``, ``/squeal/detections``) are
+Tables (``squeal/predicted_tones``, ``squeal/detections``) are
 ``std_msgs/Float64MultiArray`` with a 2-D row-major layout: ``dim[0]``
 labelled :data:`ROW_LABEL` (size n rows), ``dim[1]`` labelled with the
 comma-joined column names (size m), ``data_offset`` 0, NaN where a value
@@ -17,28 +17,37 @@ from __future__ import annotations
 __all__ = [
     'AUDIO_TOPIC', 'DETECTIONS_TOPIC', 'DETECTION_COLUMNS', 'EVENT_KEYS', 'FM_APPLY_SERVICE', 'FM_STATE_TOPIC',
     'IMU_TOPIC', 'PREDICTED_COLUMNS', 'RADIUS_TOPIC', 'REQUEST_TOPIC', 'ROW_LABEL', 'SPEED_TOPIC', 'TONES_TOPIC',
-    'column_label',
+    'absolute', 'column_label',
 ]
 
 # --- topics and services ---------------------------------------------------------------------
+# Names are relative, so that a node started in a namespace (``-r __ns:=/site1``) keeps every topic in
+# it (``/site1/mic/audio``); in the root namespace they resolve to ``/mic/audio`` and so on. Bags store
+# resolved (absolute) names: compare a bag's names with :func:`absolute` of these.
 #: Microphone audio, std_msgs/Float32MultiArray, one mono block per message.
-AUDIO_TOPIC = '/mic/audio'
+AUDIO_TOPIC = 'mic/audio'
 #: Train speed, std_msgs/Float64, m/s.
-SPEED_TOPIC = '/train/speed'
+SPEED_TOPIC = 'train/speed'
 #: Curve radius, std_msgs/Float64, m (+inf: tangent track).
-RADIUS_TOPIC = '/track/curve_radius'
+RADIUS_TOPIC = 'track/curve_radius'
 #: Onboard yaw rate for the curvature estimator, sensor_msgs/Imu.
-IMU_TOPIC = '/imu'
+IMU_TOPIC = 'imu'
 #: Friction modifier on the rail, std_msgs/Bool.
-FM_STATE_TOPIC = '/friction_modifier/state'
+FM_STATE_TOPIC = 'friction_modifier/state'
 #: Predicted squeal tones, std_msgs/Float64MultiArray table (:data:`PREDICTED_COLUMNS`).
-TONES_TOPIC = '/squeal/predicted_tones'
+TONES_TOPIC = 'squeal/predicted_tones'
 #: Detected tones, std_msgs/Float64MultiArray table (:data:`DETECTION_COLUMNS`).
-DETECTIONS_TOPIC = '/squeal/detections'
+DETECTIONS_TOPIC = 'squeal/detections'
 #: Friction-modifier request, std_msgs/Bool: True while requested, False on release or withdrawal.
-REQUEST_TOPIC = '/friction_modifier/request'
+REQUEST_TOPIC = 'friction_modifier/request'
 #: Service a lubrication controller offers, std_srvs/Trigger.
-FM_APPLY_SERVICE = '/friction_modifier/apply'
+FM_APPLY_SERVICE = 'friction_modifier/apply'
+
+
+def absolute(name: str) -> str:
+    """``name`` resolved in the root namespace: ``'mic/audio'`` and ``'/mic/audio'`` both give ``'/mic/audio'``."""
+    return '/' + name.lstrip('/')
+
 
 # --- tables ------------------------------------------------------------------------------------
 #: Label of the row dimension of the tables.

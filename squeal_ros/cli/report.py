@@ -22,6 +22,7 @@ from squeal_ros.wire import (
     REQUEST_TOPIC,
     ROW_LABEL,
     TONES_TOPIC,
+    absolute,
     column_label,
 )
 
@@ -59,22 +60,24 @@ def write_result_bag(result: AnalysisResult, path: Path, storage: str = 'mcap') 
     from squeal_ros.bags.qos import make_qos
     from squeal_ros.bags.writer import BagWriter
 
+    # bags store resolved names, as ros2 bag record does
+    tones_topic, detections_topic, request_topic = map(absolute, (TONES_TOPIC, DETECTIONS_TOPIC, REQUEST_TOPIC))
     start = result.start_ns
     with BagWriter(path, storage=storage, overwrite=True,
                    custom_data={'squeal_ros.source': result.source, 'squeal_ros.analysis': 'squeal-analyze'}) as bag:
-        bag.add_topic(TONES_TOPIC, 'std_msgs/msg/Float64MultiArray', qos=[make_qos(transient_local=True, depth=1)])
-        bag.add_topic(DETECTIONS_TOPIC, 'std_msgs/msg/Float64MultiArray')
-        bag.add_topic(REQUEST_TOPIC, 'std_msgs/msg/Bool', qos=[make_qos(transient_local=True, depth=1)])
+        bag.add_topic(tones_topic, 'std_msgs/msg/Float64MultiArray', qos=[make_qos(transient_local=True, depth=1)])
+        bag.add_topic(detections_topic, 'std_msgs/msg/Float64MultiArray')
+        bag.add_topic(request_topic, 'std_msgs/msg/Bool', qos=[make_qos(transient_local=True, depth=1)])
         items = []
         for t, rows in result.predictions:
-            items.append((t, 0, TONES_TOPIC, messages.float64_multi_array(
+            items.append((t, 0, tones_topic, messages.float64_multi_array(
                 np.asarray(rows).reshape(-1, len(PREDICTED_COLUMNS)), (ROW_LABEL, column_label(PREDICTED_COLUMNS)))))
         for t, rows in result.detections:
-            items.append((t, 1, DETECTIONS_TOPIC, messages.float64_multi_array(
+            items.append((t, 1, detections_topic, messages.float64_multi_array(
                 np.asarray(rows).reshape(-1, len(DETECTION_COLUMNS)), (ROW_LABEL, column_label(DETECTION_COLUMNS)))))
-        items.append((0.0, 2, REQUEST_TOPIC, messages.boolean(False)))
+        items.append((0.0, 2, request_topic, messages.boolean(False)))
         for c in result.request_changes:   # the latch as the detector node publishes it: requests and releases
-            items.append((c.time_s, 2, REQUEST_TOPIC, messages.boolean(c.requested)))
+            items.append((c.time_s, 2, request_topic, messages.boolean(c.requested)))
         items.sort(key=lambda x: (x[0], x[1]))
         for t, _, topic, msg in items:
             bag.write_message(topic, start + int(round(max(t, 0.0) * 1e9)), msg)

@@ -31,7 +31,7 @@ from squeal_ros.model.scenario import load_scenario
 from squeal_ros.runtime.detector_core import CoreStep, DetectorCore
 from squeal_ros.runtime.predictor_core import PredictorCore
 from squeal_ros.validation import MAX_SPEED_M_S, ParameterError, check_choice, check_real, check_speed
-from squeal_ros.wire import AUDIO_TOPIC, FM_STATE_TOPIC, IMU_TOPIC, PREDICTED_COLUMNS, RADIUS_TOPIC, SPEED_TOPIC
+from squeal_ros.wire import AUDIO_TOPIC, FM_STATE_TOPIC, IMU_TOPIC, PREDICTED_COLUMNS, RADIUS_TOPIC, SPEED_TOPIC, absolute
 
 #: Spectrogram of the report: frames pooled (max) over this time, s, on log-spaced frequency bins.
 SPECTROGRAM_POOL_S = 0.25
@@ -252,6 +252,11 @@ class _Pipeline:
         return res
 
 
+def _bag_topics(reader) -> dict[str, str]:
+    """The bag's topic names by their absolute form (bags store '/mic/audio'; 'mic/audio' is accepted too)."""
+    return {absolute(t): t for t in reader.topics}
+
+
 def _bag_sample_rate(reader, cfg: AnalysisConfig) -> float:
     if cfg.sample_rate_hz is not None:
         return check_real('sample_rate_hz', cfg.sample_rate_hz, 8000.0, 96000.0, unit='Hz')
@@ -260,7 +265,7 @@ def _bag_sample_rate(reader, cfg: AnalysisConfig) -> float:
         return float(custom['squeal_ros.sample_rate_hz'])
     # Estimate from the audio message sizes and their timing (samples per second of bag time).
     times, sizes = [], []
-    for m in reader.messages([AUDIO_TOPIC]):
+    for m in reader.messages([_bag_topics(reader)[absolute(AUDIO_TOPIC)]]):
         times.append(m.timestamp_ns)
         sizes.append(len(m.message.data))
         if len(times) >= 50:
@@ -278,13 +283,14 @@ def analyze_bag(path: str | Path, cfg: AnalysisConfig | None = None) -> Analysis
 
     cfg = cfg or AnalysisConfig()
     with BagReader(path) as reader:
-        topics = reader.topics
-        if AUDIO_TOPIC not in topics:
-            raise ParameterError('bag', str(path), f'a bag with an audio topic {AUDIO_TOPIC} '
-                                 f'(found: {", ".join(topics) or "none"})')
-        audio_type = topics[AUDIO_TOPIC].msgtype
+        names = _bag_topics(reader)
+        audio = absolute(AUDIO_TOPIC)
+        if audio not in names:
+            raise ParameterError('bag', str(path), f'a bag with an audio topic {audio} '
+                                 f'(found: {", ".join(reader.topics) or "none"})')
+        audio_type = reader.topics[names[audio]].msgtype
         if audio_type != 'std_msgs/msg/Float32MultiArray':
-            raise ParameterError(f'topic {AUDIO_TOPIC}', audio_type, 'std_msgs/msg/Float32MultiArray')
+            raise ParameterError(f'topic {audio}', audio_type, 'std_msgs/msg/Float32MultiArray')
         custom = reader.custom_data
         mounting = custom.get('squeal_ros.mounting')
         if mounting in ('wayside', 'onboard') and cfg.mounting != mounting:
@@ -302,21 +308,23 @@ def analyze_bag(path: str | Path, cfg: AnalysisConfig | None = None) -> Analysis
                 pipe.result.problems.append('ground truth is not valid JSON')
         from squeal_ros.runtime.curvature import CurvatureEstimator
         curv = CurvatureEstimator()
-        wanted = [t for t in (AUDIO_TOPIC, SPEED_TOPIC, RADIUS_TOPIC, IMU_TOPIC, FM_STATE_TOPIC) if t in topics]
+        speed, radius_topic, fm_state, imu = map(absolute, (SPEED_TOPIC, RADIUS_TOPIC, FM_STATE_TOPIC, IMU_TOPIC))
+        wanted = [names[t] for t in (audio, speed, radius_topic, imu, fm_state) if t in names]
         t0 = reader.start_ns
         last_t = 0.0
         for m in reader.messages(wanted):
             t_s = (m.timestamp_ns - t0) * 1e-9
             last_t = t_s
-            if m.topic == AUDIO_TOPIC:
+            topic = absolute(m.topic)
+            if topic == audio:
                 pipe.audio(t_s, np.asarray(m.message.data, dtype=np.float64))
-            elif m.topic == SPEED_TOPIC:
+            elif topic == speed:
                 pipe.operating_point(t_s, speed=float(m.message.data))
-            elif m.topic == RADIUS_TOPIC:
+            elif topic == radius_topic:
                 pipe.operating_point(t_s, radius=float(m.message.data))
-            elif m.topic == FM_STATE_TOPIC:
+            elif topic == fm_state:
                 pipe.operating_point(t_s, fm=bool(m.message.data))
-            elif m.topic == IMU_TOPIC:
+            elif topic == imu:
                 radius = curv.update(t_s, float(m.message.angular_velocity.z), pipe.speed)
                 if radius is not None:
                     pipe.operating_point(t_s, radius=radius)
