@@ -7,6 +7,7 @@ package checks is defined here once. Imports nothing of the package, and no ROS.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Iterable, Mapping
 from typing import Any
@@ -195,3 +196,71 @@ def check_speed(value: Any, field: str = 'speed_m_s') -> float:
 def check_radius(value: Any, field: str = 'radius_m') -> float:
     """Curve radius in m, > 0, ``inf`` for tangent track; :class:`ParameterError` otherwise."""
     return check_real(field, value, 0.0, None, lo_open=True, allow_inf=True, unit='m')
+
+
+# --- declared ranges of dataclass fields ----------------------------------------------------------
+#: Key of a :class:`FieldSpec` in a dataclass field's metadata.
+SPEC = 'squeal_ros.spec'
+
+
+@dataclasses.dataclass(frozen=True)
+class FieldSpec:
+    """What a parameter is and which values it takes: the one declaration its check and its docs read.
+
+    Attributes:
+        description: what it does (one line, no unit).
+        unit: SI unit ('' for a ratio or a count).
+        lo, hi: bounds of a number (None: unbounded).
+        lo_open, hi_open: the bound is excluded.
+        allow_inf: +-inf is accepted (e.g. a radius of tangent track).
+        choices: allowed strings.
+    """
+
+    description: str
+    unit: str = ''
+    lo: float | None = None
+    hi: float | None = None
+    lo_open: bool = False
+    hi_open: bool = False
+    allow_inf: bool = False
+    choices: tuple[str, ...] = ()
+
+    def check(self, field: str, value: Any, kind: type) -> Any:
+        """``value`` checked (and converted) as a ``kind`` (bool, int, float or str); :class:`ParameterError`."""
+        if kind is bool:
+            if not isinstance(value, bool):
+                raise ParameterError(field, value, 'true or false')
+            return value
+        if kind is float:
+            return check_real(field, value, self.lo, self.hi, lo_open=self.lo_open, hi_open=self.hi_open,
+                              allow_inf=self.allow_inf, unit=self.unit)
+        if kind is int:
+            return check_int(field, value, None if self.lo is None else int(self.lo),
+                             None if self.hi is None else int(self.hi))
+        if not isinstance(value, str):
+            raise ParameterError(field, value, 'a string')
+        return check_choice(field, value, self.choices) if self.choices else value
+
+
+def spec(default: Any, description: str, unit: str = '', lo: float | None = None, hi: float | None = None, *,
+         lo_open: bool = False, hi_open: bool = False, allow_inf: bool = False,
+         choices: Iterable[str] = ()) -> Any:
+    """A dataclass field with its default and its :class:`FieldSpec` (checked by :func:`check_fields`)."""
+    meta = FieldSpec(description, unit, lo, hi, lo_open, hi_open, allow_inf, tuple(choices))
+    return dataclasses.field(default=default, metadata={SPEC: meta})
+
+
+def field_spec(cls: type, name: str) -> tuple[Any, FieldSpec]:
+    """(default, spec) of field ``name`` of dataclass ``cls``; :class:`ParameterError` when it has none."""
+    for f in dataclasses.fields(cls):
+        if f.name == name and SPEC in f.metadata:
+            return f.default, f.metadata[SPEC]
+    raise ParameterError(f'{cls.__name__}.{name}', None, 'a field declared with spec()')
+
+
+def check_fields(obj: Any, prefix: str) -> None:
+    """Check every field of dataclass ``obj`` declared with :func:`spec`; errors name ``prefix.field``."""
+    for f in dataclasses.fields(obj):
+        meta = f.metadata.get(SPEC)
+        if meta is not None:
+            meta.check(f'{prefix}.{f.name}', getattr(obj, f.name), type(f.default))

@@ -24,4 +24,5 @@ detector:
     gap_tolerance_s: 0.25          # s, lateness that counts as a gap in the audio
     max_block_s: 10.0              # s, longer blocks are refused
     use_apply_service: true        # call /friction_modifier/apply (std_srvs/Trigger) when offered
+    autostart: true                # configure and activate at start-up (false: wait for a lifecycle manager)
     hardware_id: ''

@@ -5,4 +5,5 @@ lubricator_sim:
     apply_duration_s: 30.0         # s the friction modifier stays on the rail
     lockout_s: 10.0                # s from the end of one application to the next
     max_per_hour: 20
+    autostart: true                # configure and activate at start-up
     hardware_id: ''

@@ -32,7 +32,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from squeal_ros.validation import ParameterError, check_choice, check_int, check_real
+from squeal_ros.validation import ParameterError, check_fields, check_int, spec
 
 __all__ = ['POLICIES', 'SEGMENTATIONS', 'DecisionConfig', 'FrictionModifierDecision', 'Request', 'Suppression']
 
@@ -64,35 +64,26 @@ class DecisionConfig:
         stale_after_s: input older than this (clock minus stream time) is stale, s.
     """
 
-    policy: str = 'matched'
-    use_duration: bool = True
-    min_duration_s: float = 2.0
-    bridge_gap_s: float = 0.5
-    release_s: float = 5.0
-    use_recurrence: bool = True
-    recurrence_n: int = 3
-    recurrence_m: int = 5
-    segmentation: str = 'activity'
-    train_gap_s: float = 10.0
-    min_interval_s: float = 120.0
-    max_per_hour: int = 10
-    stale_after_s: float = 2.0
+    policy: str = spec('matched', 'which squeal asks for friction modifier: matched or any_tonal', choices=POLICIES)
+    use_duration: bool = spec(True, 'request when the squeal lasts min_duration_s')
+    min_duration_s: float = spec(2.0, 'squeal duration that requests an application', 's', 0.0, 3600.0)
+    bridge_gap_s: float = spec(0.5, 'absences up to this long do not end a squeal run', 's', 0.0, 60.0)
+    release_s: float = spec(5.0, 'squeal absence that re-arms the request (hysteresis)', 's', 0.0, 3600.0)
+    use_recurrence: bool = spec(True, 'also request when squeal recurs on recurrence_n of the last recurrence_m '
+                                      'trains')
+    recurrence_n: int = spec(3, 'N of the N-of-M-trains rule (<= recurrence_m)', '', 1, 100)
+    recurrence_m: int = spec(5, 'M of the N-of-M-trains rule', '', 1, 100)
+    segmentation: str = spec('activity', 'how trains are delimited: activity (quiet gaps) or explicit',
+                             choices=SEGMENTATIONS)
+    train_gap_s: float = spec(10.0, 'quiet time that ends a train', 's', 0.0, 3600.0, lo_open=True)
+    min_interval_s: float = spec(120.0, 'minimum time between two requests', 's', 0.0, 86400.0)
+    max_per_hour: int = spec(10, 'most requests in any 3600 s', '', 1, 3600)
+    stale_after_s: float = spec(2.0, 'audio that waited longer than this in the queue cannot cause a request', 's',
+                                0.0, 3600.0, lo_open=True)
 
     def __post_init__(self) -> None:
-        check_choice('decision.policy', self.policy, POLICIES)
-        check_choice('decision.segmentation', self.segmentation, SEGMENTATIONS)
-        for name in ('use_duration', 'use_recurrence'):
-            if not isinstance(getattr(self, name), bool):
-                raise ParameterError(f'decision.{name}', getattr(self, name), 'true or false')
-        check_real('decision.min_duration_s', self.min_duration_s, 0.0, 3600.0, unit='s')
-        check_real('decision.bridge_gap_s', self.bridge_gap_s, 0.0, 60.0, unit='s')
-        check_real('decision.release_s', self.release_s, 0.0, 3600.0, unit='s')
-        m = check_int('decision.recurrence_m', self.recurrence_m, 1, 100)
-        check_int('decision.recurrence_n', self.recurrence_n, 1, m)
-        check_real('decision.train_gap_s', self.train_gap_s, 0.0, 3600.0, lo_open=True, unit='s')
-        check_real('decision.min_interval_s', self.min_interval_s, 0.0, 86400.0, unit='s')
-        check_int('decision.max_per_hour', self.max_per_hour, 1, 3600)
-        check_real('decision.stale_after_s', self.stale_after_s, 0.0, 3600.0, lo_open=True, unit='s')
+        check_fields(self, 'decision')
+        check_int('decision.recurrence_n', self.recurrence_n, 1, self.recurrence_m)
 
 
 @dataclass(frozen=True)

@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from squeal_ros.acoustics import SPEED_OF_SOUND_M_S
-from squeal_ros.validation import ParameterError, check_choice, check_int, check_real, join
+from squeal_ros.validation import ParameterError, check_choice, check_fields, check_real, join, spec
 
 __all__ = [
     'MOUNTINGS', 'Match', 'MatchingConfig', 'PredictedTone', 'doppler_band_hz', 'load_predicted_tones',
@@ -157,14 +157,15 @@ class MatchingConfig:
             fundamental are matched too (1: none).
     """
 
-    relative_uncertainty: float = 0.03
-    mounting: str = 'wayside'
-    max_harmonic: int = 3
+    relative_uncertainty: float = spec(0.03, 'relative frequency uncertainty of the predicted tones', '', 0.0, 0.5,
+                                       hi_open=True)
+    mounting: str = spec('wayside', 'microphone mounting: wayside (Doppler tolerance applies) or onboard',
+                         choices=MOUNTINGS)
+    max_harmonic: int = spec(3, 'harmonics 2..max_harmonic of each predicted fundamental are matched too', '',
+                             1, 20)
 
     def __post_init__(self) -> None:
-        check_real('matching.relative_uncertainty', self.relative_uncertainty, 0.0, 0.5, hi_open=True)
-        check_choice('matching.mounting', self.mounting, MOUNTINGS)
-        check_int('matching.max_harmonic', self.max_harmonic, 1, 20)
+        check_fields(self, 'matching')
 
 
 def doppler_band_hz(frequency_hz: float, speed_m_s: float, relative_uncertainty: float,

@@ -1,44 +1,132 @@
-"""Common base of the squeal nodes: parameters, clock, diagnostics."""
+"""Common base of the squeal nodes: parameters, endpoints, clock, diagnostics, lifecycle.
+
+Each node class states what it is once, as class attributes that both the
+running node and its ``--help`` read:
+
+- ``COMMAND``: the console script, ``SUMMARY``: one line;
+- ``PARAMS``: its :class:`~squeal_ros.nodes.params.Param` specs
+  (``hardware_id`` is added; managed nodes add ``autostart``);
+- ``ENDPOINTS``: its topics and services
+  (:class:`~squeal_ros.nodes.qos.Endpoint`; ``/diagnostics`` is added).
+
+:meth:`SquealNode.make_publisher` and :meth:`SquealNode.make_subscription`
+create an endpoint of that table with its QoS, overridable from parameters
+(:func:`~squeal_ros.nodes.qos.overriding`).
+"""
 from __future__ import annotations
 
+import socket
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any
+from typing import Any, ClassVar
 
+from rclpy.lifecycle import LifecycleNodeMixin, LifecycleState, TransitionCallbackReturn
 from rclpy.node import Node
 
 from squeal_ros.nodes.diagnostics import Diagnostics, Health
-from squeal_ros.nodes.params import Param, declare, on_set_callback
+from squeal_ros.nodes.params import (
+    Param,
+    declare,
+    format_params,
+    on_set_callback,
+    pre_set_callback,
+    unknown_overrides,
+)
+from squeal_ros.nodes.qos import EVENTS, Endpoint, format_endpoints, overriding
 from squeal_ros.runtime.monitor import InputMonitor
 from squeal_ros.validation import ParameterError
 
-__all__ = ['HARDWARE_ID', 'SquealNode']
+__all__ = ['AUTOSTART', 'DIAGNOSTICS', 'HARDWARE_ID', 'ManagedSquealNode', 'SquealNode', 'node_help']
 
 #: Parameter every node has.
 HARDWARE_ID = Param('hardware_id', '', 'hardware_id of the diagnostic status (empty: the host name)')
+#: Parameter of the managed nodes.
+AUTOSTART = Param('autostart', True, 'configure and activate at start-up (false: wait unconfigured for a '
+                                     'lifecycle manager)', read_only=True)
+#: Endpoint every node has.
+DIAGNOSTICS = Endpoint('publisher', '/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', EVENTS,
+                       'one DiagnosticStatus of this node at 1 Hz (absolute name: one aggregator for all)')
+
+
+def _type_name(msg_type: type) -> str:
+    module = msg_type.__module__.split('.')
+    return f'{module[0]}/{module[1]}/{msg_type.__name__}'
 
 
 class SquealNode(Node):
-    """A node with declared, validated parameters and a 1 Hz diagnostic status.
+    """A node with declared, validated parameters, a table of endpoints and a 1 Hz diagnostic status.
 
-    Subclasses give their parameter specs, implement :meth:`health` and
-    :meth:`apply_params` (called with the complete checked value dict at
-    start-up and on every accepted change), and optionally :meth:`check_params`.
+    Subclasses set the class attributes of the module docstring, implement
+    :meth:`health` and :meth:`apply_params` (called with the complete checked
+    value dict on every accepted change), and optionally :meth:`check_params`.
 
     Args:
         name: default node name (remappable with ``-r __node:=NAME``).
-        specs: the parameters (``hardware_id`` is added).
+        specs: the parameters (default: ``PARAMS``; ``hardware_id`` is added).
     """
 
-    def __init__(self, name: str, specs: Sequence[Param], **kwargs: Any) -> None:
+    COMMAND: ClassVar[str] = ''
+    SUMMARY: ClassVar[str] = ''
+    NODE_NAME: ClassVar[str] = ''
+    PARAMS: ClassVar[tuple[Param, ...]] = ()
+    ENDPOINTS: ClassVar[tuple[Endpoint, ...]] = ()
+
+    @classmethod
+    def all_params(cls) -> tuple[Param, ...]:
+        return tuple(cls.PARAMS) + (HARDWARE_ID,)
+
+    @classmethod
+    def all_endpoints(cls) -> tuple[Endpoint, ...]:
+        return tuple(cls.ENDPOINTS) + (DIAGNOSTICS,)
+
+    def __init__(self, name: str, specs: Sequence[Param] | None = None, **kwargs: Any) -> None:
         super().__init__(name, **kwargs)
-        self.param_specs = tuple(specs) + (HARDWARE_ID,)
+        self.param_specs = (tuple(specs) + (HARDWARE_ID,)) if specs is not None else self.all_params()
         self.params: dict[str, Any] = declare(self, self.param_specs, self.check_params)
+        self.add_pre_set_parameters_callback(pre_set_callback(self.param_specs))
         self.add_on_set_parameters_callback(
             on_set_callback(self.param_specs, lambda: self.params, self._apply, self.check_params))
+        self.diagnostics: Diagnostics | None = None
 
+    # --- endpoints ----------------------------------------------------------------------
+    def _endpoint(self, kind: str, name: str, msg_type: type) -> Endpoint:
+        for e in self.all_endpoints():
+            if e.kind == kind and e.name == name:
+                if e.type_name != _type_name(msg_type):
+                    raise TypeError(f'{kind} {name}: {_type_name(msg_type)} but the table says {e.type_name}')
+                return e
+        raise KeyError(f'{kind} {name} is not in {type(self).__name__}.ENDPOINTS')
+
+    def make_publisher(self, msg_type: type, name: str, qos: Any = None, **kwargs: Any) -> Any:
+        """A publisher of ``ENDPOINTS`` with its QoS (or ``qos``), overridable from parameters."""
+        e = self._endpoint('publisher', name, msg_type)
+        return self.create_publisher(msg_type, name, qos or e.qos, qos_overriding_options=overriding(), **kwargs)
+
+    def make_subscription(self, msg_type: type, name: str, callback: Callable[..., None], qos: Any = None,
+                          **kwargs: Any) -> Any:
+        """A subscription of ``ENDPOINTS`` with its QoS (or ``qos``), overridable from parameters."""
+        e = self._endpoint('subscription', name, msg_type)
+        return self.create_subscription(msg_type, name, callback, qos or e.qos,
+                                        qos_overriding_options=overriding(), **kwargs)
+
+    # --- start-up ----------------------------------------------------------------------------
     def start_diagnostics(self, callback_group=None) -> None:
         """Start publishing :meth:`health` on /diagnostics at 1 Hz."""
         self.diagnostics = Diagnostics(self, self.params['hardware_id'], self.health, callback_group=callback_group)
+
+    def override_warnings(self) -> list[str]:
+        """Start-up overrides (``-p``, params-file keys that apply to this node) naming no declared parameter."""
+        overrides = getattr(self, '_parameter_overrides', {})
+        return unknown_overrides(overrides, sorted(self._parameters))
+
+    def ready_line(self) -> str:
+        """The start-up INFO line."""
+        names = sorted({self.resolve_topic_name(e.name) for e in self.all_endpoints()
+                        if e.kind in ('publisher', 'subscription')})
+        return f'{self.get_fully_qualified_name()} ready ({self.lifecycle_state()}): topics {", ".join(names)}'
+
+    def lifecycle_state(self) -> str:
+        """'active' for a plain node; the lifecycle state of a managed one."""
+        return 'active'
 
     def _apply(self, values: dict[str, Any]) -> None:
         old = self.params
@@ -48,6 +136,8 @@ class SquealNode(Node):
         except Exception:
             self.params = old
             raise
+        if self.diagnostics is not None:
+            self.diagnostics.hardware_id = values['hardware_id'] or socket.gethostname()
 
     def take(self, monitor: InputMonitor, check: Callable[[Any], Any], value: Any) -> None:
         """Accept ``check(value)`` into ``monitor``, or reject it with the ParameterError's reason."""
@@ -77,6 +167,82 @@ class SquealNode(Node):
     def health(self) -> Health:
         """Current status for /diagnostics."""
         return Health()
+
+
+class ManagedSquealNode(LifecycleNodeMixin, SquealNode):
+    """A :class:`SquealNode` that is also a managed (lifecycle) node.
+
+    The lifecycle services (``<node>/change_state``, ``<node>/get_state``, ...)
+    are offered; with ``autostart`` true (the default) the node configures and
+    activates itself at the end of its construction, so that plain use is
+    unchanged. Subclasses implement :meth:`on_lifecycle` (called with
+    'unconfigured', 'inactive' or 'active' on every change) and call
+    :meth:`start_lifecycle` last in their ``__init__``.
+    """
+
+    @classmethod
+    def all_params(cls) -> tuple[Param, ...]:
+        return tuple(cls.PARAMS) + (AUTOSTART, HARDWARE_ID)
+
+    def __init__(self, name: str, **kwargs: Any) -> None:
+        SquealNode.__init__(self, name, None, **kwargs)
+        LifecycleNodeMixin.__init__(self, enable_communication_interface=True)
+        self._lifecycle = 'unconfigured'
+
+    def start_lifecycle(self) -> None:
+        self.on_lifecycle('unconfigured')
+        if self.params['autostart']:
+            self.trigger_configure()
+            self.trigger_activate()
+
+    def lifecycle_state(self) -> str:
+        return self._lifecycle
+
+    def _to(self, state: str) -> TransitionCallbackReturn:
+        try:
+            self.on_lifecycle(state)
+        except Exception as exc:  # a failed transition is reported by the state machine, not fatal
+            self.get_logger().error(f'transition to {state} failed: {type(exc).__name__}: {exc}')
+            return TransitionCallbackReturn.FAILURE
+        self._lifecycle = state
+        self.get_logger().info(f'lifecycle: {state}')
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
+        return self._to('inactive')
+
+    def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        return self._to('active')
+
+    def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        return self._to('inactive')
+
+    def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
+        return self._to('unconfigured')
+
+    def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
+        return self._to('finalized')
+
+    def on_lifecycle(self, state: str) -> None:
+        """Take the lifecycle state into use (``'unconfigured'``, ``'inactive'``, ``'active'``, ``'finalized'``)."""
+
+
+def node_help(cls: type[SquealNode]) -> str:
+    """The ``--help`` text of a node command: parameters with ranges and units, topics with types and QoS."""
+    lines = [f'usage: {cls.COMMAND} [-h|--help] [--ros-args ...]', '', f'{cls.COMMAND}: {cls.SUMMARY}', '',
+             f"Parameters of node '{cls.NODE_NAME}' (-p NAME:=VALUE or --params-file FILE with a section "
+             f"'/**:' or '/<namespace>/{cls.NODE_NAME}:'; a remapped node name needs its own section):"]
+    lines += format_params(cls.all_params())
+    lines += ['', 'Topics and services (relative names resolve in the node namespace, -r __ns:=/site1; '
+                  'remap with -r NAME:=NEW):']
+    lines += format_endpoints(cls.all_endpoints())
+    lines += ['', 'QoS of every topic can be overridden at start-up, e.g. '
+                  '-p qos_overrides./mic/audio.subscription.reliability:=reliable '
+                  '(policies history, depth, reliability, durability; the resolved topic name).']
+    if issubclass(cls, ManagedSquealNode):
+        lines += ['', 'Managed (lifecycle) node: unconfigured -> inactive -> active through '
+                      f'{cls.NODE_NAME}/change_state; autostart:=false waits unconfigured.']
+    return '\n'.join(lines) + '\n'
 
 
 def callback_or_log(node: Node, fn: Callable[..., None]) -> Callable[..., None]:

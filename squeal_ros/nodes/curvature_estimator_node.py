@@ -1,11 +1,12 @@
 """``curvature_estimator``: curve radius from an IMU yaw rate and the speed (onboard use).
 
-Topics (names remappable):
+Topics (relative names: resolved in the node's namespace; remappable; QoS overridable with
+``qos_overrides.<topic>.<publisher|subscription>.<policy>``):
 
-- subscribes ``/imu`` sensor_msgs/Imu (best effort; ``angular_velocity.z``
-  in rad/s, z up as REP-103 base_link) and ``/train/speed`` std_msgs/Float64
-  (best effort, m/s);
-- publishes ``/track/curve_radius`` std_msgs/Float64 (reliable, volatile,
+- subscribes ``imu`` sensor_msgs/Imu (``angular_velocity.z`` in rad/s, z up
+  as REP-103 base_link) and ``train/speed`` std_msgs/Float64 (m/s), both best
+  effort, volatile (they match default-QoS and sensor-QoS publishers);
+- publishes ``track/curve_radius`` std_msgs/Float64 (reliable, volatile,
   depth 10; m, +inf on tangent track) at ``publish_rate_hz`` while both
   inputs are fresh; nothing while either is stale, so that the predictor
   sees the radius go stale instead of a frozen value;
@@ -28,40 +29,53 @@ from std_msgs.msg import Float64
 from squeal_ros.nodes.base import SquealNode, callback_or_log
 from squeal_ros.nodes.diagnostics import ERROR, OK, STALE, WARN, Health
 from squeal_ros.nodes.params import Param
-from squeal_ros.nodes.qos import EVENTS, SENSOR
+from squeal_ros.nodes.qos import EVENTS, SENSOR, Endpoint
 from squeal_ros.nodes.runner import spin_node
 from squeal_ros.runtime.curvature import CurvatureConfig, CurvatureEstimator
 from squeal_ros.runtime.monitor import InputMonitor
 from squeal_ros.validation import ParameterError, check_speed
+from squeal_ros.wire import IMU_TOPIC, RADIUS_TOPIC, SPEED_TOPIC
 
 __all__ = ['CurvatureEstimatorNode', 'PARAMS', 'main']
 
+_C = CurvatureConfig
 PARAMS = (
-    Param('time_constant_s', 1.0, 'low-pass time constant on curvature 1/R', 's', 0.0, 60.0, lo_open=True),
-    Param('min_speed_m_s', 2.0, 'below this speed the radius is held (yaw rate / V ill conditioned)', 'm/s',
-          0.1, 50.0),
-    Param('max_radius_m', 3000.0, 'radii above this are tangent track (published as +inf)', 'm', 10.0, 1.0e6),
-    Param('hysteresis', 0.8, 'a curve returns to tangent below hysteresis / max_radius_m', '', 0.0, 1.0,
-          lo_open=True),
-    Param('max_yaw_rate_rad_s', 1.0, 'larger |yaw rate| is rejected as a fault', 'rad/s', 0.0, 10.0, lo_open=True),
-    Param('publish_rate_hz', 10.0, 'rate of /track/curve_radius', 'Hz', 0.1, 1000.0),
+    Param.from_field(_C, 'time_constant_s'),
+    Param.from_field(_C, 'min_speed_m_s'),
+    Param.from_field(_C, 'max_radius_m'),
+    Param.from_field(_C, 'hysteresis'),
+    Param.from_field(_C, 'max_yaw_rate_rad_s'),
+    Param('publish_rate_hz', 10.0, 'rate of track/curve_radius', 'Hz', 0.1, 1000.0),
     Param('input_timeout_s', 1.0, 'IMU or speed older than this is stale (no radius published)', 's',
           0.0, 3600.0, lo_open=True),
+)
+
+ENDPOINTS = (
+    Endpoint('subscription', IMU_TOPIC, 'sensor_msgs/msg/Imu', SENSOR, 'yaw rate angular_velocity.z, rad/s, z up'),
+    Endpoint('subscription', SPEED_TOPIC, 'std_msgs/msg/Float64', SENSOR, 'train speed, m/s'),
+    Endpoint('publisher', RADIUS_TOPIC, 'std_msgs/msg/Float64', EVENTS,
+             'curve radius estimate, m (+inf: tangent), at publish_rate_hz while the inputs are fresh'),
 )
 
 
 class CurvatureEstimatorNode(SquealNode):
     """The onboard curve-radius estimator."""
 
+    COMMAND = 'squeal-curvature'
+    SUMMARY = 'curve radius from an IMU yaw rate and the speed (onboard use)'
+    NODE_NAME = 'curvature_estimator'
+    PARAMS = PARAMS
+    ENDPOINTS = ENDPOINTS
+
     def __init__(self, **kwargs: Any) -> None:
-        super().__init__('curvature_estimator', PARAMS, **kwargs)
+        super().__init__('curvature_estimator', **kwargs)
         self.last_error = ''
         self.estimator = CurvatureEstimator(self._config(self.params))
         self.imu_in = InputMonitor('imu', self.params['input_timeout_s'])
         self.speed_in = InputMonitor('speed', self.params['input_timeout_s'])
-        self.create_subscription(Imu, '/imu', callback_or_log(self, self._on_imu), SENSOR)
-        self.create_subscription(Float64, '/train/speed', callback_or_log(self, self._on_speed), SENSOR)
-        self._pub = self.create_publisher(Float64, '/track/curve_radius', EVENTS)
+        self.make_subscription(Imu, IMU_TOPIC, callback_or_log(self, self._on_imu))
+        self.make_subscription(Float64, SPEED_TOPIC, callback_or_log(self, self._on_speed))
+        self._pub = self.make_publisher(Float64, RADIUS_TOPIC)
         self._timer = self.create_timer(1.0 / self.params['publish_rate_hz'], self._publish)
         self.published = 0
         self.start_diagnostics()

@@ -1,27 +1,31 @@
 """``detector``: microphone audio and predicted tones in; detections and the friction-modifier request out.
 
-Topics and services (names remappable):
+Topics and services (relative names: resolved in the node's namespace; remappable; QoS of each in
+:data:`DetectorNode.ENDPOINTS`, overridable with ``qos_overrides.<topic>.<publisher|subscription>.<policy>``):
 
-- subscribes ``/mic/audio`` std_msgs/Float32MultiArray, one mono block per
+- subscribes ``mic/audio`` std_msgs/Float32MultiArray, one mono block per
   message, samples in input units (Pa after ``sensitivity_pa_per_unit``),
-  rate ``sample_rate_hz``. QoS best effort, keep last ``queue_blocks``: a
-  best-effort subscription matches reliable *and* best-effort publishers.
-- subscribes ``/squeal/predicted_tones`` std_msgs/Float64MultiArray
-  (reliable, transient-local, depth 1: the current prediction arrives at
-  once on start-up) and ``/train/speed`` std_msgs/Float64 (best effort, m/s;
-  Doppler tolerance of a wayside microphone).
-- publishes ``/squeal/detections`` std_msgs/Float64MultiArray (reliable,
-  volatile, depth 10) after every block that completed analysis frames:
-  one row per confirmed tone seen in the latest frame, columns
+  rate ``sample_rate_hz``; ``squeal/predicted_tones`` (the predictor's table)
+  and ``train/speed`` std_msgs/Float64 (m/s; Doppler tolerance of a wayside
+  microphone). All best effort, volatile: they match default-QoS and
+  sensor-QoS publishers alike (see :mod:`squeal_ros.nodes.qos`).
+- publishes ``squeal/detections`` std_msgs/Float64MultiArray after every
+  block that completed analysis frames: one row per confirmed tone seen in
+  the latest frame, columns
   ``frequency_hz,level_db,prominence_db,matched_frequency_hz,start_time_s``
   (Hz, dB re 20 uPa, dB, Hz or NaN, s on the node clock).
-- publishes ``/friction_modifier/request`` std_msgs/Bool (reliable,
+- publishes ``friction_modifier/request`` std_msgs/Bool (reliable,
   transient-local, depth 1): True from a request of the decision logic until
-  the squeal has been absent for ``release_s``; False at start-up and when
-  the audio goes stale. The reason of every request is logged.
-- calls ``/friction_modifier/apply`` std_srvs/Trigger on every request when
+  the squeal has been absent for ``release_s``; False at start-up, when the
+  audio goes stale and on deactivation. The reason of every request is logged.
+- calls ``friction_modifier/apply`` std_srvs/Trigger on every request when
   ``use_apply_service`` is true and a controller offers the service.
 - ``/diagnostics`` at 1 Hz.
+
+Managed node (lifecycle): unconfigured (audio ignored), inactive (audio
+analysed and detections published, never a request: a lubrication
+controller holds it there during maintenance), active (requests). It starts
+active unless ``autostart`` is false; deactivation withdraws a standing request.
 
 Threading: the audio callback only decodes the block and puts it in a
 bounded :class:`~squeal_ros.runtime.AudioIntake` (oldest dropped and
@@ -47,40 +51,46 @@ from std_srvs.srv import Trigger
 
 from squeal_ros.detection.decision import DecisionConfig
 from squeal_ros.detection.detector import DetectorConfig
-from squeal_ros.detection.matching import MOUNTINGS, MatchingConfig, PredictedTone, tones_from_rows
-from squeal_ros.nodes.base import SquealNode, callback_or_log
+from squeal_ros.detection.matching import MatchingConfig, PredictedTone, tones_from_rows
+from squeal_ros.nodes.base import ManagedSquealNode, callback_or_log
 from squeal_ros.nodes.diagnostics import ERROR, OK, STALE, WARN, Health
 from squeal_ros.nodes.messages import decode_audio, decode_table, encode_table
 from squeal_ros.nodes.params import Param
-from squeal_ros.nodes.qos import EVENTS, LATCHED, SENSOR, sensor
+from squeal_ros.nodes.qos import EVENTS, LATCHED, SENSOR, Endpoint, sensor
 from squeal_ros.nodes.runner import spin_node
 from squeal_ros.runtime.detector_core import DetectorCore, RequestChange
 from squeal_ros.runtime.intake import AudioBlock, AudioIntake
 from squeal_ros.runtime.monitor import InputMonitor
 from squeal_ros.validation import ParameterError, check_speed
-from squeal_ros.wire import DETECTION_COLUMNS
+from squeal_ros.wire import (
+    AUDIO_TOPIC,
+    DETECTION_COLUMNS,
+    DETECTIONS_TOPIC,
+    FM_APPLY_SERVICE,
+    REQUEST_TOPIC,
+    SPEED_TOPIC,
+    TONES_TOPIC,
+)
 
 __all__ = ['DetectorNode', 'PARAMS', 'main', 'tones_from_rows']
 
+_D, _M = DecisionConfig, MatchingConfig
 PARAMS = (
-    Param('sample_rate_hz', 48000.0, 'sample rate of /mic/audio', 'Hz', 8000.0, 96000.0),
+    Param('sample_rate_hz', 48000.0, 'sample rate of mic/audio', 'Hz', 8000.0, 96000.0),
     Param('sensitivity_pa_per_unit', 1.0, 'Pa per input unit (1 for samples in Pa)', 'Pa/unit', 0.0, 1.0e6,
           lo_open=True),
     Param('full_scale', 0.0, 'clipping threshold in input units (0: no clipping check)', 'unit', 0.0, 1.0e9),
-    Param('mounting', 'wayside', 'microphone mounting: wayside (Doppler tolerance applies) or onboard',
-          choices=MOUNTINGS),
-    Param('relative_uncertainty', 0.03, 'relative frequency uncertainty of the predicted tones', '', 0.0, 0.49),
-    Param('policy', 'matched', 'which squeal asks for friction modifier: matched or any_tonal',
-          choices=('matched', 'any_tonal')),
-    Param('min_duration_s', 2.0, 'squeal duration that requests an application', 's', 0.0, 3600.0),
-    Param('release_s', 5.0, 'squeal absence that re-arms the request (hysteresis)', 's', 0.0, 3600.0),
-    Param('use_recurrence', True, 'also request when squeal recurs on recurrence_n of the last recurrence_m trains'),
-    Param('recurrence_n', 3, 'N of the N-of-M-trains rule', '', 1, 100),
-    Param('recurrence_m', 5, 'M of the N-of-M-trains rule', '', 1, 100),
-    Param('min_interval_s', 120.0, 'minimum time between two requests', 's', 0.0, 86400.0),
-    Param('max_per_hour', 10, 'most requests in any 3600 s', '', 1, 3600),
-    Param('stale_after_s', 2.0, 'audio that waited longer than this in the queue cannot cause a request', 's',
-          0.0, 3600.0, lo_open=True),
+    Param.from_field(_M, 'mounting'),
+    Param.from_field(_M, 'relative_uncertainty'),
+    Param.from_field(_D, 'policy'),
+    Param.from_field(_D, 'min_duration_s'),
+    Param.from_field(_D, 'release_s'),
+    Param.from_field(_D, 'use_recurrence'),
+    Param.from_field(_D, 'recurrence_n'),
+    Param.from_field(_D, 'recurrence_m'),
+    Param.from_field(_D, 'min_interval_s'),
+    Param.from_field(_D, 'max_per_hour'),
+    Param.from_field(_D, 'stale_after_s'),
     Param('audio_timeout_s', 1.0, 'no audio for this long: STALE, request withdrawn', 's', 0.0, 3600.0,
           lo_open=True),
     Param('predicted_timeout_s', 5.0, 'predicted tones older than this are dropped (no matched squeal)', 's',
@@ -91,17 +101,37 @@ PARAMS = (
     Param('gap_tolerance_s', 0.25, 'an audio block later than the samples received explain by this is a gap', 's',
           0.0, 60.0, lo_open=True),
     Param('max_block_s', 10.0, 'longer audio blocks are refused', 's', 0.0, 60.0, lo_open=True),
-    Param('use_apply_service', True, 'call /friction_modifier/apply (std_srvs/Trigger) on a request when offered'),
+    Param('use_apply_service', True, 'call friction_modifier/apply (std_srvs/Trigger) on a request when offered'),
+)
+
+ENDPOINTS = (
+    Endpoint('subscription', AUDIO_TOPIC, 'std_msgs/msg/Float32MultiArray', sensor(32),
+             'microphone audio, one mono block per message, input units', depth_param='queue_blocks'),
+    Endpoint('subscription', TONES_TOPIC, 'std_msgs/msg/Float64MultiArray', SENSOR,
+             'predicted tones table of the predictor'),
+    Endpoint('subscription', SPEED_TOPIC, 'std_msgs/msg/Float64', SENSOR, 'train speed, m/s (Doppler tolerance)'),
+    Endpoint('publisher', DETECTIONS_TOPIC, 'std_msgs/msg/Float64MultiArray', EVENTS,
+             'confirmed tones of the latest frame: ' + ','.join(DETECTION_COLUMNS)),
+    Endpoint('publisher', REQUEST_TOPIC, 'std_msgs/msg/Bool', LATCHED,
+             'friction-modifier request: true while requested, false on release, stale audio, deactivation'),
+    Endpoint('client', FM_APPLY_SERVICE, 'std_srvs/srv/Trigger', None,
+             'called on every request when use_apply_service and a controller offers it'),
 )
 
 _RECENT_S = 5.0
 
 
-class DetectorNode(SquealNode):
+class DetectorNode(ManagedSquealNode):
     """The squeal detector node."""
 
+    COMMAND = 'squeal-detector'
+    SUMMARY = 'microphone audio and predicted tones in; detections and the friction-modifier request out'
+    NODE_NAME = 'detector'
+    PARAMS = PARAMS
+    ENDPOINTS = ENDPOINTS
+
     def __init__(self, **kwargs: Any) -> None:
-        super().__init__('detector', PARAMS, **kwargs)
+        super().__init__('detector', **kwargs)
         p = self.params
         self.last_error = ''
         self._lock = threading.Lock()
@@ -129,19 +159,29 @@ class DetectorNode(SquealNode):
         # arrival of the first audio block and the first published detection, s.
         self._first_audio_s: float | None = None
         self._first_detection_s: float | None = None
-        self._pub_det = self.create_publisher(Float64MultiArray, '/squeal/detections', EVENTS)
-        self._pub_req = self.create_publisher(Bool, '/friction_modifier/request', LATCHED)
-        self._apply_client = self.create_client(Trigger, '/friction_modifier/apply')
-        self._audio_sub = self.create_subscription(Float32MultiArray, '/mic/audio',
-                                                   callback_or_log(self, self._on_audio), sensor(p['queue_blocks']))
-        self.create_subscription(Float64MultiArray, '/squeal/predicted_tones', callback_or_log(self, self._on_tones),
-                                 LATCHED)
-        self.create_subscription(Float64, '/train/speed', callback_or_log(self, self._on_speed), SENSOR)
+        self._pub_det = self.make_publisher(Float64MultiArray, DETECTIONS_TOPIC)
+        self._pub_req = self.make_publisher(Bool, REQUEST_TOPIC)
+        self._apply_client = self.create_client(Trigger, FM_APPLY_SERVICE)
+        self._audio_sub = self.make_subscription(Float32MultiArray, AUDIO_TOPIC, callback_or_log(self, self._on_audio),
+                                                 sensor(p['queue_blocks']))
+        self.make_subscription(Float64MultiArray, TONES_TOPIC, callback_or_log(self, self._on_tones))
+        self.make_subscription(Float64, SPEED_TOPIC, callback_or_log(self, self._on_speed))
         self.create_timer(0.1, self._watch)
         self._pub_req.publish(Bool(data=False))
         self._worker = threading.Thread(target=self._work, name='detector-worker', daemon=True)
         self._worker.start()
         self.start_diagnostics()
+        self.start_lifecycle()
+
+    # --- lifecycle --------------------------------------------------------------------
+    def on_lifecycle(self, state: str) -> None:
+        now = self.now_s()
+        if state == 'unconfigured':
+            with self._lock:   # forget queued audio: analysis restarts on configuration
+                p = self.params
+                self.intake = AudioIntake(p['sample_rate_hz'], p['queue_blocks'], p['gap_tolerance_s'])
+                self._rebuild = True
+        self._publish_changes(self.core.set_active(now, state == 'active', f'lifecycle: {state}'))
 
     # --- parameters -------------------------------------------------------------------
     @staticmethod
@@ -169,6 +209,8 @@ class DetectorNode(SquealNode):
 
     # --- callbacks (executor threads) ---------------------------------------------------
     def _on_audio(self, msg: Float32MultiArray) -> None:
+        if self.lifecycle_state() not in ('inactive', 'active'):
+            return   # unconfigured: no analysis
         now = self.now_s()
         try:
             samples = decode_audio(msg)
@@ -292,7 +334,7 @@ class DetectorNode(SquealNode):
             except Exception as exc:  # a failed call is diagnosed, never fatal
                 self.last_error = f'apply service: {exc}'
                 return
-            self.get_logger().info(f'/friction_modifier/apply: success={res.success} ({res.message})')
+            self.get_logger().info(f'{FM_APPLY_SERVICE}: success={res.success} ({res.message})')
 
         future.add_done_callback(done)
 
@@ -306,6 +348,10 @@ class DetectorNode(SquealNode):
         now = self.now_s()
         p = self.params
         h = Health(OK, 'listening')
+        state = self.lifecycle_state()
+        if state != 'active':
+            h.raise_to(WARN, f'lifecycle {state}: ' + ('analysing, no requests' if state == 'inactive'
+                                                        else 'audio ignored'))
         for monitor in (self.audio_in, self.tones_in, self.speed_in):
             h.values.update(monitor.summary(now))
         if not self.audio_in.fresh(now):
@@ -345,6 +391,7 @@ class DetectorNode(SquealNode):
             'processing CPU total [s]': f'{self.proc_total_s:.3f}',
             'predicted tones in use': str(len(self._active_tones)),
             'decision state': core.state,
+            'lifecycle state': state,
             'request': str(core.requested).lower(),
             'requests': str(core.requests),
             'last request': core.last_request,

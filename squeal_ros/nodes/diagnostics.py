@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 
-from squeal_ros.nodes.qos import EVENTS
+from squeal_ros.nodes.qos import EVENTS, overriding
 
 __all__ = ['ERROR', 'LEVEL_NAMES', 'OK', 'STALE', 'WARN', 'Diagnostics', 'Health', 'worst']
 
@@ -61,7 +61,7 @@ class Diagnostics:
         self._node = node
         self.hardware_id = hardware_id or socket.gethostname()
         self._health = health
-        self._pub = node.create_publisher(DiagnosticArray, '/diagnostics', EVENTS)
+        self._pub = node.create_publisher(DiagnosticArray, '/diagnostics', EVENTS, qos_overriding_options=overriding())
         self._timer = node.create_timer(period_s, self.publish, callback_group=callback_group)
 
     def status(self) -> DiagnosticStatus:

@@ -1,13 +1,14 @@
 """``predictor``: speed, curve radius and friction-modifier state in; predicted squeal tones out.
 
-Topics (names remappable):
+Topics (relative names: resolved in the node's namespace; remappable; QoS overridable with
+``qos_overrides.<topic>.<publisher|subscription>.<policy>``):
 
-- subscribes ``/train/speed`` std_msgs/Float64 (m/s) and
-  ``/track/curve_radius`` std_msgs/Float64 (m, +inf for tangent track),
-  both best effort (matches reliable and best-effort publishers), and
-  ``/friction_modifier/state`` std_msgs/Bool (reliable, transient-local):
-  True switches the model to the friction-modifier law.
-- publishes ``/squeal/predicted_tones`` std_msgs/Float64MultiArray,
+- subscribes ``train/speed`` std_msgs/Float64 (m/s),
+  ``track/curve_radius`` std_msgs/Float64 (m, +inf for tangent track) and
+  ``friction_modifier/state`` std_msgs/Bool (True switches the model to the
+  friction-modifier law); all best effort, volatile: they match default-QoS
+  and sensor-QoS publishers alike.
+- publishes ``squeal/predicted_tones`` std_msgs/Float64MultiArray,
   reliable, transient-local, depth 1, columns
   ``frequency_hz,spl_db,spl_dba,lw_db,slip_velocity_m_s,loop_gain,harmonic_of_hz``
   (Hz, dB re 20 uPa, dB(A) re 20 uPa, dB re 1 pW, m/s, -, Hz or NaN for a
@@ -41,12 +42,12 @@ from squeal_ros.nodes.base import SquealNode, callback_or_log
 from squeal_ros.nodes.diagnostics import ERROR, OK, STALE, WARN, Health
 from squeal_ros.nodes.messages import encode_table
 from squeal_ros.nodes.params import Param
-from squeal_ros.nodes.qos import LATCHED, SENSOR
+from squeal_ros.nodes.qos import LATCHED, SENSOR, Endpoint
 from squeal_ros.nodes.runner import spin_node
 from squeal_ros.runtime.monitor import InputMonitor
 from squeal_ros.runtime.predictor_core import PredictorCore
 from squeal_ros.validation import check_radius, check_speed
-from squeal_ros.wire import PREDICTED_COLUMNS
+from squeal_ros.wire import FM_STATE_TOPIC, PREDICTED_COLUMNS, RADIUS_TOPIC, SPEED_TOPIC, TONES_TOPIC
 
 __all__ = ['PARAMS', 'PredictorNode', 'main']
 
@@ -54,7 +55,7 @@ PARAMS = (
     Param('scenario', 'metro_wheel', 'scenario: preset name in config/scenarios or a YAML path'),
     Param('mounting', 'wayside', 'microphone mounting: wayside (receiver preset at 7.5 m) or onboard (0.3 m)',
           choices=('wayside', 'onboard')),
-    Param('radius_source', 'topic', 'curve radius from the /track/curve_radius topic or the curve_radius_m parameter',
+    Param('radius_source', 'topic', 'curve radius from the track/curve_radius topic or the curve_radius_m parameter',
           choices=('topic', 'parameter')),
     Param('curve_radius_m', 150.0, 'curve radius of a fixed wayside site (radius_source = parameter), inf: tangent',
           'm', 0.0, None, lo_open=True, allow_inf=True),
@@ -69,14 +70,30 @@ PARAMS = (
     Param('cache_size', 64, 'operating points whose predictions are kept', '', 1, 100000),
 )
 
+ENDPOINTS = (
+    Endpoint('subscription', SPEED_TOPIC, 'std_msgs/msg/Float64', SENSOR, 'train speed, m/s'),
+    Endpoint('subscription', RADIUS_TOPIC, 'std_msgs/msg/Float64', SENSOR,
+             'curve radius, m (+inf: tangent track; radius_source = topic)'),
+    Endpoint('subscription', FM_STATE_TOPIC, 'std_msgs/msg/Bool', SENSOR,
+             'friction modifier on the rail (true: friction-modifier law)'),
+    Endpoint('publisher', TONES_TOPIC, 'std_msgs/msg/Float64MultiArray', LATCHED,
+             'predicted tones: ' + ','.join(PREDICTED_COLUMNS) + '; republished at publish_rate_hz'),
+)
+
 _RECENT_S = 5.0
 
 
 class PredictorNode(SquealNode):
     """The squeal predictor node."""
 
+    COMMAND = 'squeal-predictor'
+    SUMMARY = 'speed, curve radius and friction-modifier state in; predicted squeal tones out'
+    NODE_NAME = 'predictor'
+    PARAMS = PARAMS
+    ENDPOINTS = ENDPOINTS
+
     def __init__(self, **kwargs: Any) -> None:
-        super().__init__('predictor', PARAMS, **kwargs)
+        super().__init__('predictor', **kwargs)
         self.last_error = ''
         self._prediction_error = ''
         self.speed_in = InputMonitor('speed', self.params['input_timeout_s'])
@@ -84,10 +101,10 @@ class PredictorNode(SquealNode):
         self.fm_in = InputMonitor('friction_modifier_state', 3600.0)
         self.fm_in.value = False
         self._build(self.params)
-        self._pub = self.create_publisher(Float64MultiArray, '/squeal/predicted_tones', LATCHED)
-        self.create_subscription(Float64, '/train/speed', callback_or_log(self, self._on_speed), SENSOR)
-        self.create_subscription(Float64, '/track/curve_radius', callback_or_log(self, self._on_radius), SENSOR)
-        self.create_subscription(Bool, '/friction_modifier/state', callback_or_log(self, self._on_fm), LATCHED)
+        self._pub = self.make_publisher(Float64MultiArray, TONES_TOPIC)
+        self.make_subscription(Float64, SPEED_TOPIC, callback_or_log(self, self._on_speed))
+        self.make_subscription(Float64, RADIUS_TOPIC, callback_or_log(self, self._on_radius))
+        self.make_subscription(Bool, FM_STATE_TOPIC, callback_or_log(self, self._on_fm))
         self._last_pub_s = -math.inf
         self._published: str | None = None  # 'rows' or 'empty'
         self.published = 0

@@ -36,7 +36,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from squeal_ros.validation import ParameterError, check_real, check_speed
+from squeal_ros.validation import ParameterError, check_fields, check_real, check_speed, spec
 
 __all__ = ['CurvatureConfig', 'CurvatureEstimator']
 
@@ -53,18 +53,17 @@ class CurvatureConfig:
         max_yaw_rate_rad_s: larger |yaw rate| is rejected as a fault, rad/s.
     """
 
-    time_constant_s: float = 1.0
-    min_speed_m_s: float = 2.0
-    max_radius_m: float = 3000.0
-    hysteresis: float = 0.8
-    max_yaw_rate_rad_s: float = 1.0
+    time_constant_s: float = spec(1.0, 'low-pass time constant on curvature 1/R', 's', 0.0, 60.0, lo_open=True)
+    min_speed_m_s: float = spec(2.0, 'below this speed the radius is held (yaw rate / V ill conditioned)', 'm/s',
+                                0.1, 50.0)
+    max_radius_m: float = spec(3000.0, 'radii above this are tangent track (published as +inf)', 'm', 10.0, 1.0e6)
+    hysteresis: float = spec(0.8, 'a curve returns to tangent below hysteresis / max_radius_m', '', 0.0, 1.0,
+                             lo_open=True)
+    max_yaw_rate_rad_s: float = spec(1.0, 'larger |yaw rate| is rejected as a fault', 'rad/s', 0.0, 10.0,
+                                     lo_open=True)
 
     def __post_init__(self) -> None:
-        check_real('curvature.time_constant_s', self.time_constant_s, 0.0, 60.0, lo_open=True, unit='s')
-        check_real('curvature.min_speed_m_s', self.min_speed_m_s, 0.1, 50.0, unit='m/s')
-        check_real('curvature.max_radius_m', self.max_radius_m, 10.0, 1.0e6, unit='m')
-        check_real('curvature.hysteresis', self.hysteresis, 0.0, 1.0, lo_open=True)
-        check_real('curvature.max_yaw_rate_rad_s', self.max_yaw_rate_rad_s, 0.0, 10.0, lo_open=True, unit='rad/s')
+        check_fields(self, 'curvature')
 
 
 class CurvatureEstimator:

@@ -20,7 +20,7 @@ from __future__ import annotations
 from collections import deque
 from dataclasses import dataclass
 
-from squeal_ros.validation import ParameterError, check_int, check_real
+from squeal_ros.validation import ParameterError, check_fields, check_real, spec
 
 __all__ = ['Application', 'Lubricator', 'LubricatorConfig']
 
@@ -37,14 +37,13 @@ class LubricatorConfig:
         max_per_hour: most applications started in any 3600 s.
     """
 
-    apply_duration_s: float = 30.0
-    lockout_s: float = 10.0
-    max_per_hour: int = 20
+    apply_duration_s: float = spec(30.0, 'time the friction modifier stays on the rail after a request', 's',
+                                   0.0, 3600.0, lo_open=True)
+    lockout_s: float = spec(10.0, 'minimum time from the end of an application to the next', 's', 0.0, 3600.0)
+    max_per_hour: int = spec(20, 'most applications in any 3600 s', '', 1, 3600)
 
     def __post_init__(self) -> None:
-        check_real('lubricator.apply_duration_s', self.apply_duration_s, 0.0, 3600.0, lo_open=True, unit='s')
-        check_real('lubricator.lockout_s', self.lockout_s, 0.0, 3600.0, unit='s')
-        check_int('lubricator.max_per_hour', self.max_per_hour, 1, 3600)
+        check_fields(self, 'lubricator')
 
 
 @dataclass(frozen=True)
