@@ -24,8 +24,10 @@ Topics and services (relative names: resolved in the node's namespace; remappabl
 
 Managed node (lifecycle): unconfigured (audio ignored), inactive (audio
 analysed and detections published, never a request: a lubrication
-controller holds it there during maintenance), active (requests). It starts
-active unless ``autostart`` is false; deactivation withdraws a standing request.
+controller holds it there during maintenance), active (requests; the decision restarts on activation, so a squeal that
+goes on is requested once it has lasted ``min_duration_s`` from then). It
+starts active unless ``autostart`` is false; deactivation withdraws a
+standing request.
 
 Threading: the audio callback only decodes the block and puts it in a
 bounded :class:`~squeal_ros.runtime.AudioIntake` (oldest dropped and
@@ -148,6 +150,7 @@ class DetectorNode(ManagedSquealNode):
         self._active_tones: tuple[PredictedTone, ...] = ()
         self._speed_used = 0.0
         self._now_stream = 0.0
+        self._stream_base: int | None = None
         self._now_arrival = 0.0
         self.samples_in = 0
         self._samples_window: deque[tuple[float, int]] = deque(maxlen=100000)
@@ -180,6 +183,11 @@ class DetectorNode(ManagedSquealNode):
             with self._lock:   # forget queued audio: analysis restarts on configuration
                 p = self.params
                 self.intake = AudioIntake(p['sample_rate_hz'], p['queue_blocks'], p['gap_tolerance_s'])
+                self._rebuild = True
+        elif state == 'active':
+            # The decision starts afresh: a squeal it saw while inactive (its request swallowed, its rule in
+            # hysteresis) is requested once it has lasted min_duration_s after activation.
+            with self._lock:
                 self._rebuild = True
         self._publish_changes(self.core.set_active(now, state == 'active', f'lifecycle: {state}'))
 
@@ -276,6 +284,7 @@ class DetectorNode(ManagedSquealNode):
                     block = self.intake.take(self.now_s())
                     if self._rebuild:
                         self.core.rebuild(self._config(self.params), clock=self._stream_clock)
+                        self._stream_base = None
                         self._rebuild = False
                         self._tones_dirty = True
                     if self._tones_dirty:
@@ -298,7 +307,10 @@ class DetectorNode(ManagedSquealNode):
             self.core.set_speed(speed)
             self._speed_used = speed
         fs = self.core.sample_rate_hz
-        self._now_stream = (block.first_sample + block.samples.shape[0]) / fs
+        if self._stream_base is None:
+            # A (re)built detector counts stream time from its first block: so does its staleness clock.
+            self._stream_base = block.first_sample
+        self._now_stream = (block.first_sample - self._stream_base + block.samples.shape[0]) / fs
         self._now_arrival = block.arrival_s
         t0 = time.thread_time()
         step = self.core.push(block.samples, now, first_sample=block.first_sample,

@@ -206,6 +206,7 @@ class PredictorNode(SquealNode):
         p = self.params
         h = Health(OK, 'predicting')
         monitors = [self.speed_in] + ([self.radius_in] if p['radius_source'] == 'topic' else [])
+        h.values.update(self.fm_in.summary(now))
         for m in monitors:
             h.values.update(m.summary(now))
             if not m.fresh(now):

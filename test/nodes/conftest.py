@@ -39,10 +39,11 @@ class NodeProcesses:
         self.tmp = tmp
         self.procs: list[tuple[subprocess.Popen, Path]] = []
 
-    def start(self, module: str, *ros_args: str) -> subprocess.Popen:
+    def start(self, module: str, *ros_args: str, args: tuple[str, ...] = ()) -> subprocess.Popen:
+        """Start ``squeal_ros.nodes.<module> [args] [--ros-args ros_args]``."""
         env = dict(os.environ, ROS_DOMAIN_ID=str(self.domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
                    PYTHONUNBUFFERED='1')
-        cmd = [sys.executable, '-m', f'squeal_ros.nodes.{module}']
+        cmd = [sys.executable, '-m', f'squeal_ros.nodes.{module}', *args]
         if ros_args:
             cmd += ['--ros-args', *ros_args]
         log = self.tmp / f'{module}-{len(self.procs)}.log'
