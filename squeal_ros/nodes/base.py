@@ -21,6 +21,7 @@ from typing import Any, ClassVar
 
 from rclpy.lifecycle import LifecycleNodeMixin, LifecycleState, TransitionCallbackReturn
 from rclpy.node import Node
+from rclpy.qos import QoSProfile
 
 from squeal_ros.nodes.diagnostics import Diagnostics, Health
 from squeal_ros.nodes.params import (
@@ -99,14 +100,16 @@ class SquealNode(Node):
     def make_publisher(self, msg_type: type, name: str, qos: Any = None, **kwargs: Any) -> Any:
         """A publisher of ``ENDPOINTS`` with its QoS (or ``qos``), overridable from parameters."""
         e = self._endpoint('publisher', name, msg_type)
-        return self.create_publisher(msg_type, name, qos or e.qos, qos_overriding_options=overriding(), **kwargs)
+        profile: QoSProfile = qos or e.qos or EVENTS
+        return self.create_publisher(msg_type, name, profile, qos_overriding_options=overriding(), **kwargs)
 
     def make_subscription(self, msg_type: type, name: str, callback: Callable[..., None], qos: Any = None,
                           **kwargs: Any) -> Any:
         """A subscription of ``ENDPOINTS`` with its QoS (or ``qos``), overridable from parameters."""
         e = self._endpoint('subscription', name, msg_type)
-        return self.create_subscription(msg_type, name, callback, qos or e.qos,
-                                        qos_overriding_options=overriding(), **kwargs)
+        profile: QoSProfile = qos or e.qos or EVENTS
+        return self.create_subscription(msg_type, name, callback, profile, qos_overriding_options=overriding(),
+                                        **kwargs)
 
     # --- start-up ----------------------------------------------------------------------------
     def start_diagnostics(self, callback_group=None) -> None:

@@ -87,7 +87,7 @@ def load_site(path: str | Path) -> list[Callable[[], Any]]:
     nodes = data['nodes']
     if not isinstance(nodes, Mapping) or not nodes:
         raise ParameterError('site.nodes', nodes, 'a mapping of node name to {kind, remap, parameters}')
-    factories = []
+    factories: list[Callable[[], Any]] = []
     for name, spec in nodes.items():
         field = f'site.nodes.{name}'
         check_keys(field, spec, ('kind',), ('remap', 'parameters'))
