@@ -140,14 +140,17 @@ def squeal(duration_s, seed):
     return (sy.tone(duration_s, FS, F0, LEVEL) + sy.rolling_noise(duration_s, FS, 70.0, seed)).astype(np.float32)
 
 
-def test_lifecycle_qos_override_and_parameter_changes(nodes, ros, probe, spin):
+def test_lifecycle_qos_override_and_parameter_changes(nodes, ros, probe, spin, tmp_path):
     from rclpy.parameter_client import AsyncParameterClient
     ctx, node = ros
+    params_file = tmp_path / 'p.yaml'
+    params_file.write_text('/**/detector:\n  ros__parameters:\n    relase_s: 1.0\n'
+                           'mic2_detector:\n  ros__parameters:\n    release_s: 1.0\n')
     det = nodes.start('detector_node', '-p', 'autostart:=false', '-p', 'policy:=any_tonal',
                       '-p', 'min_duration_s:=0.5', '-p', 'use_recurrence:=false', '-p', 'min_interval_s:=0', '-p', 'release_s:=3',
                       '-p', 'qos_overrides./mic/audio.subscription.reliability:=reliable',
                       '-p', 'qos_overrides./squeal/detections.publisher.durability:=transient_local', '-p', 'min_duratoin_s:=1.0',
-                      '-p', 'use_apply_service:=false')
+                      '-p', 'use_apply_service:=false', '--params-file', str(params_file))
     lub = nodes.start('lubricator_sim_node', '-r', 'friction_modifier/request:=unused/request')   # on its own
     req = probe.record(Bool, '/friction_modifier/request', LATCHED)
     detections = probe.record(Float64MultiArray, '/squeal/detections', EVENTS)
@@ -163,7 +166,9 @@ def test_lifecycle_qos_override_and_parameter_changes(nodes, ros, probe, spin):
     assert pub[0].qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL   # depth is not in the graph
     # The misspelled key is reported with the declared name it resembles; the node says when it is ready.
     log = nodes.log(det)
-    assert "unknown parameter 'min_duratoin_s' ignored: did you mean 'min_duration_s'?" in log
+    assert "unknown parameter 'min_duratoin_s' ignored: did you mean 'min_duration_s'?" in log   # -p
+    assert "unknown parameter 'relase_s' ignored: did you mean 'release_s'?" in log   # params-file key
+    assert "section 'mic2_detector' applies to no node here (/detector)" in log
     assert '/detector ready (unconfigured)' in log
 
     get_state = {n: node.create_client(GetState, f'/{n}/get_state') for n in ('detector', 'lubricator_sim')}
