@@ -53,14 +53,12 @@ def _node_class(kind: str) -> Any:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    lines = []
-    for kind in KINDS:
-        cls = _node_class(kind)
-        lines.append(f'  {cls.COMMAND} ({kind}): {cls.SUMMARY}')
+    from squeal_ros.nodes.base import node_help
+    sections = [node_help(_node_class(kind)).split('\n', 2)[2].rstrip() for kind in KINDS]
     p = argparse.ArgumentParser(
         prog='squeal-run', description='Squeal nodes in one process.', formatter_class=argparse.RawDescriptionHelpFormatter,
-        epilog='Nodes (parameters, topics and QoS of each: `<command> --help`):\n' + '\n'.join(lines)
-        + '\n\nROS arguments go after --ros-args, e.g. --ros-args -r __ns:=/site1 --params-file FILE.')
+        epilog='ROS arguments go after --ros-args (e.g. --ros-args -r __ns:=/site1 --params-file FILE) and apply '
+        'to every node.\n\nThe nodes:\n\n' + '\n\n'.join(sections))
     p.add_argument('--site', metavar='FILE', help='site file: the nodes to start, with names, remaps, parameters')
     p.add_argument('--no-lubricator', action='store_true', help='do not start the lubricator simulator')
     p.add_argument('--with-curvature', action='store_true', help='also start the curvature estimator (onboard)')

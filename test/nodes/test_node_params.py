@@ -230,6 +230,9 @@ def test_squeal_run_help_lists_the_node_commands():
     res = _run('run_all', '--help')
     assert res.returncode == 0
     assert '--site FILE' in res.stdout and all(c in res.stdout for c in COMMANDS.values())
+    for cls in CLASSES.values():   # every node's parameters and topics, as in its own --help
+        assert all(f'  {p.name} ({p.type_name}, default ' in res.stdout for p in cls.all_params())
+        assert all(f' {e.name}  {e.type_name}' in res.stdout for e in cls.all_endpoints())
 
 
 @pytest.mark.parametrize('content', [None, 'detector: [1,\n', 'just text\n'])
