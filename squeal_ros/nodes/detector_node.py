@@ -24,10 +24,10 @@ Topics and services (relative names: resolved in the node's namespace; remappabl
 
 Managed node (lifecycle): unconfigured (audio ignored), inactive (audio
 analysed and detections published, never a request: a lubrication
-controller holds it there during maintenance), active (requests; the decision restarts on activation, so a squeal that
-goes on is requested once it has lasted ``min_duration_s`` from then). It
-starts active unless ``autostart`` is false; deactivation withdraws a
-standing request.
+controller holds it there during maintenance), active (requests; the
+decision restarts on activation, so a squeal that goes on is requested once
+it has lasted ``min_duration_s`` from then). It starts active unless
+``autostart`` is false; deactivation withdraws a standing request.
 
 Threading: the audio callback only decodes the block and puts it in a
 bounded :class:`~squeal_ros.runtime.AudioIntake` (oldest dropped and

@@ -10,9 +10,11 @@ Profiles:
   (best effort) is received alike. A transient-local subscription would not
   match a volatile publisher (the offered durability must be at least the
   requested one), and a reliable one would not match a best-effort one.
-  State-like inputs (predicted tones, friction-modifier state and request)
-  are republished or latched by their publishers, so a lost sample costs at
-  most one republication period.
+  Best effort costs little on the state-like inputs: the predicted tones are
+  republished every ``1 / publish_rate_hz``; the friction-modifier request is
+  doubled by the detector's call of the (reliable) ``friction_modifier/apply``
+  service; an integrator who wants a reliable subscription sets it with an
+  override (below), at the price of no longer matching best-effort publishers.
 - :data:`LATCHED`: state-like *outputs* (predicted tones, friction-modifier
   request and state). Reliable, transient-local, depth 1: a late-joining
   subscriber that asks for transient-local receives the current value at
