@@ -116,10 +116,14 @@ class SquealNode(Node):
         """Start publishing :meth:`health` on /diagnostics at 1 Hz."""
         self.diagnostics = Diagnostics(self, self.params['hardware_id'], self.health, callback_group=callback_group)
 
+    def override_keys(self) -> set[str]:
+        """Names of the start-up overrides that apply to this node (``-p``, params-file sections, site file)."""
+        # rclpy keeps them in this dict (declared or not); there is no public accessor.
+        return set(getattr(self, '_parameter_overrides', {}))
+
     def override_warnings(self) -> list[str]:
-        """Start-up overrides (``-p``, params-file keys that apply to this node) naming no declared parameter."""
-        overrides = getattr(self, '_parameter_overrides', {})
-        return unknown_overrides(overrides, sorted(self._parameters))
+        """Start-up overrides naming no declared parameter, with the nearest declared name."""
+        return unknown_overrides(self.override_keys(), sorted(self._parameters))
 
     def ready_line(self) -> str:
         """The start-up INFO line."""

@@ -135,6 +135,7 @@ def promote_overrides(node: Node, specs: Iterable[Param]) -> None:
     Without this, rclpy refuses ``-p release_s:=10`` for a double parameter, or (with dynamic typing)
     retypes the parameter to an integer.
     """
+    # rclpy keeps the start-up overrides of the node in this dict until declare_parameter reads them.
     overrides = getattr(node, '_parameter_overrides', {})
     for p in specs:
         o = overrides.get(p.name)

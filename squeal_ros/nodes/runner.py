@@ -14,7 +14,8 @@ params file, bad ``--ros-args``.
 Start-up warnings:
 
 - an override (``-p`` or a params-file key that applies to the node) that
-  names no declared parameter, with the nearest declared name;
+  names no parameter declared by this node or, in ``squeal-run``, by
+  another node of the process, with the nearest declared name;
 - a params-file section that applies to no node of the process. A section
   applies to a node when its key is the node's fully qualified name
   (``/site1/mic2_detector``; a key without a leading ``/`` counts from the
@@ -38,6 +39,7 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
 from rclpy.node import Node
 
+from squeal_ros.nodes.params import unknown_overrides
 from squeal_ros.validation import ParameterError
 
 __all__ = ['StartError', 'params_files', 'run_nodes', 'section_matches', 'spin_node', 'wants_help']
@@ -176,9 +178,18 @@ def _report_start(nodes: Sequence[Node], files: dict[str, dict[str, Any]]) -> No
                 nodes[0].get_logger().warning(
                     f"--params-file {path}: section '{key}' applies to no node here ({', '.join(names)}); "
                     "use the fully qualified (remapped) node name or a wildcard such as '/**/<name>:' or '/**:'")
+    # -p and '/**' sections reach every node of the process: a key is unknown when no node declares it.
+    declared = sorted(set().union(*(set(getattr(n, '_parameters', {})) for n in nodes)))
+    unknown: dict[str, list[str]] = {}
     for n in nodes:
-        for line in getattr(n, 'override_warnings', lambda: [])():
-            n.get_logger().warning(line)
+        for key in getattr(n, 'override_keys', set)():
+            if key not in declared:
+                unknown.setdefault(key, []).append(n.get_fully_qualified_name())
+    for key, where in unknown.items():
+        for line in unknown_overrides([key], declared):
+            nodes[0].get_logger().warning(line.replace(' ignored:', f' ignored by {", ".join(where)}:', 1)
+                                          if len(nodes) > 1 else line)
+    for n in nodes:
         ready = getattr(n, 'ready_line', None)
         n.get_logger().info(ready() if ready is not None else f'{n.get_fully_qualified_name()} ready')
 

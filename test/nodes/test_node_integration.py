@@ -92,10 +92,15 @@ def test_every_input_takes_default_and_sensor_qos_and_late_joiners_get_latched_o
     ctx, node = ros
     site = tmp_path / 'site.yaml'
     site.write_text(SITE_ISOLATED)
-    proc = nodes.start('run_all', args=('--site', str(site)))
+    # -p reaches every node of the process: a key one node declares is no news; a misspelled one is, once.
+    proc = nodes.start('run_all', '-p', 'release_s:=3', '-p', 'relese_s:=3', args=('--site', str(site)))
     names = ('/predictor', '/detector', '/lubricator_sim', '/curvature_estimator')
     assert spin(node, lambda: all(n in probe.status for n in names) or proc.poll() is not None, START_S)
     assert proc.poll() is None, nodes.log(proc)
+    log = nodes.log(proc)
+    assert log.count('unknown parameter') == 1, log
+    assert ("unknown parameter 'relese_s' ignored by /predictor, /detector, /lubricator_sim, /curvature_estimator: "
+            "did you mean 'release_s'?") in log
 
     # Every input subscription is best effort and volatile: it matches both kinds of publisher.
     for topic in INPUTS:
