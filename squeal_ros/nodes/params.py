@@ -185,8 +185,13 @@ def declare(node: Node, specs: Iterable[Param],
     """
     specs = tuple(specs)
     promote_overrides(node, specs)
+    overrides = getattr(node, '_parameter_overrides', {})
     values = {}
     for p in specs:
+        if p.name in overrides:
+            # Our check first, so that a bad start-up value is reported in the package's one form
+            # (name, value, allowed range with unit) rather than in rclpy's descriptor wording.
+            check_value(p, overrides[p.name].value)
         value = node.declare_parameter(p.name, p.default, p.descriptor()).value
         values[p.name] = check_value(p, value)
     if check_all is not None:

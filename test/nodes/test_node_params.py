@@ -251,3 +251,12 @@ def test_squeal_run_bad_site_exits_2(tmp_path):
     path.write_text('nodes:\n  mic1:\n    kind: detektor\n')
     res = _run('run_all', '--site', str(path))
     assert res.returncode == 2 and 'site.nodes.mic1.kind' in res.stderr and 'Traceback' not in res.stderr
+
+
+@pytest.mark.parametrize('arg,message', [
+    ('min_duration_s:=-1', 'min_duration_s = -1.0 is invalid: allowed [0, 3600] s'),
+    ('release_s:=abc', "release_s = 'abc' is invalid: allowed a real number in [0, 3600] s"),
+    ('recurrence_n:=7', 'decision.recurrence_n = 7 is invalid: allowed an integer in [1, 5]')])
+def test_bad_start_up_value_exits_2_naming_the_range(arg, message):
+    res = _run('detector_node', '--ros-args', '-p', arg)
+    assert res.returncode == 2 and res.stderr == f'error: {message}\n', res.stderr
