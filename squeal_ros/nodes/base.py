@@ -243,9 +243,11 @@ def node_help(cls: type[SquealNode]) -> str:
     lines += ['', 'Topics and services (relative names resolve in the node namespace, -r __ns:=/site1; '
                   'remap with -r NAME:=NEW):']
     lines += format_endpoints(cls.all_endpoints())
+    first = next(e for e in cls.all_endpoints() if e.kind in ('publisher', 'subscription'))
     lines += ['', 'QoS of every topic can be overridden at start-up, e.g. '
-                  '-p qos_overrides./mic/audio.subscription.reliability:=reliable '
-                  '(policies history, depth, reliability, durability; the resolved topic name).']
+                  f'-p qos_overrides./{first.name.lstrip("/")}.{first.kind}.reliability:=reliable '
+                  '(policies history, depth, reliability, durability; the topic name as resolved, '
+                  'namespace included).']
     if issubclass(cls, ManagedSquealNode):
         lines += ['', 'Managed (lifecycle) node: unconfigured -> inactive -> active through '
                       f'{cls.NODE_NAME}/change_state; autostart:=false waits unconfigured.']
