@@ -89,7 +89,9 @@ class Lubricator:
 
     def remaining_s(self, now_s: float) -> float:
         """Time left of the running application, s (0 when off)."""
-        return max(0.0, self._active_until - now_s) if self.active(now_s) else 0.0
+        if not self.active(now_s) or self._active_until is None:   # active() first: it ends an expired one
+            return 0.0
+        return max(0.0, self._active_until - now_s)
 
     def apply(self, now_s: float) -> Application:
         """Start an application at ``now_s`` unless busy, locked out or over the hourly limit."""
