@@ -90,9 +90,9 @@ def test_lubricator_topic_service_and_lockout(nodes, ros, probe, spin):
 
 def test_bad_start_up_parameter_exits_2_and_sigterm_is_clean(nodes):
     import signal
-    # Open bound refused by the node's own check, out of the descriptor range refused by rclpy.
+    # The open bound and a value outside the descriptor range alike, in the package's one form.
     for value, text in (('0.0', 'apply_duration_s = 0.0 is invalid: allowed (0, 3600] s'),
-                        ('-1.0', 'apply_duration_s out of range')):
+                        ('-1.0', 'apply_duration_s = -1.0 is invalid: allowed (0, 3600] s')):
         proc = nodes.start('lubricator_sim_node', '-p', f'apply_duration_s:={value}')
         assert proc.wait(START_S) == 2
         assert text in nodes.log(proc)
