@@ -11,7 +11,8 @@ with ``qos_overrides.<topic>.<publisher|subscription>.<policy>``):
   message says which and, on refusal, why (lockout, hourly limit, inactive);
 - publishes ``friction_modifier/state`` std_msgs/Bool (reliable,
   transient-local, depth 1): True while the modifier is on the rail,
-  i.e. for ``apply_duration_s`` after an accepted request;
+  i.e. for ``apply_duration_s`` after an accepted request; published on
+  every change and republished every 1 s;
 - ``/diagnostics`` at 1 Hz.
 
 Managed node (lifecycle): only an active controller starts applications;
@@ -22,6 +23,7 @@ The state machine is :class:`squeal_ros.runtime.lubrication.Lubricator`.
 """
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -48,10 +50,15 @@ PARAMS = (
 ENDPOINTS = (
     Endpoint('subscription', REQUEST_TOPIC, 'std_msgs/msg/Bool', SENSOR,
              "the detector's request; a rising edge asks for an application"),
-    Endpoint('publisher', FM_STATE_TOPIC, 'std_msgs/msg/Bool', LATCHED, 'true while the modifier is on the rail'),
+    Endpoint('publisher', FM_STATE_TOPIC, 'std_msgs/msg/Bool', LATCHED,
+             'true while the modifier is on the rail; on a change and every 1 s'),
     Endpoint('service', FM_APPLY_SERVICE, 'std_srvs/srv/Trigger', None,
              'asks for an application; the answer says whether one runs and why not'),
 )
+
+
+#: Republication period of an unchanged friction-modifier state, s.
+_REPUBLISH_S = 1.0
 
 
 class LubricatorSimNode(ManagedSquealNode):
@@ -72,6 +79,7 @@ class LubricatorSimNode(ManagedSquealNode):
         self.make_subscription(Bool, REQUEST_TOPIC, callback_or_log(self, self._on_request))
         self.create_service(Trigger, FM_APPLY_SERVICE, self._on_apply)
         self._state: bool | None = None
+        self._state_s = -math.inf
         self._last_outcome = 'none'
         self.create_timer(0.05, self._tick)
         self.start_diagnostics()
@@ -128,9 +136,13 @@ class LubricatorSimNode(ManagedSquealNode):
         self._publish_state()
 
     def _publish_state(self) -> None:
-        state = self.lubricator.active(self.now_s())
-        if state != self._state:
+        now = self.now_s()
+        state = self.lubricator.active(now)
+        # At once on a change, and every _REPUBLISH_S: the predictor subscribes volatile (so that it matches
+        # any controller), so a predictor started later learns the state from the next republication.
+        if state != self._state or now - self._state_s >= _REPUBLISH_S:
             self._state = state
+            self._state_s = now
             self._state_pub.publish(Bool(data=state))
 
     def health(self) -> Health:

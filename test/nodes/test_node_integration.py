@@ -138,6 +138,15 @@ def test_every_input_takes_default_and_sensor_qos_and_late_joiners_get_latched_o
         late_node.create_subscription(msg_type, topic, lambda m, t=topic: got.setdefault(t, m), LATCHED)
     assert spin(late_node, lambda: len(got) == 3, 10.0), sorted(got)
     assert got['/out/request'].data is False and got['/out/state'].data is False
+    # A late joiner that subscribes volatile (as our own inputs do) gets the tones and the state from their
+    # republication (1 Hz each).
+    vol = {}
+    for topic, msg_type in (('/out/predicted_tones', Float64MultiArray), ('/out/state', Bool)):
+        late_node.create_subscription(msg_type, topic, lambda m, t=topic: vol.setdefault(t, time.monotonic()),
+                                      SENSOR_QOS)
+    t0 = time.monotonic()
+    assert spin(late_node, lambda: len(vol) == 2, 10.0), sorted(vol)
+    assert max(vol.values()) - t0 < 2.5
     late_node.destroy_node()
 
 

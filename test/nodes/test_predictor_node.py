@@ -100,7 +100,10 @@ def test_predictor_chain_faults_and_staleness(nodes, ros, probe, spin, metro):
     assert pump(spin, node, lambda: rows_of(tones[-1]).shape[0] > 0, good, 10.0)
 
     # Friction modifier on the rail: the model switches to the friction-modifier law.
+    # A controller's latched state: the predictor's volatile subscription gets what is published once it
+    # has matched (a transient-local subscription would not match a volatile controller at all).
     fm = probe.publisher(Bool, '/friction_modifier/state', LATCHED)
+    assert spin(node, lambda: fm.get_subscription_count() > 0, 10.0)
     fm.publish(Bool(data=True))
     fm_expected = SquealPredictor(metro, receiver='wayside').compute(8.333, 150.0, True).rows(PREDICTED_COLUMNS)
     assert fm_expected.shape != expected.shape or not np.allclose(fm_expected, expected, equal_nan=True)
