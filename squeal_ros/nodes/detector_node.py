@@ -18,6 +18,10 @@ Topics and services (relative names: resolved in the node's namespace; remappabl
   transient-local, depth 1): True from a request of the decision logic until
   the squeal has been absent for ``release_s``; False at start-up, when the
   audio goes stale and on deactivation. The reason of every request is logged.
+  The state is republished every ``REQUEST_REPUBLISH_S`` (1 s): a best-effort
+  subscriber (as a controller's default sensor QoS is) that lost the change,
+  or joined late with a volatile subscription, learns it within a second;
+  a controller acts on the rising edge, so the repetition applies nothing twice.
 - calls ``friction_modifier/apply`` std_srvs/Trigger on every request when
   ``use_apply_service`` is true and a controller offers the service.
 - ``/diagnostics`` at 1 Hz.
@@ -121,6 +125,8 @@ ENDPOINTS = (
 )
 
 _RECENT_S = 5.0
+#: Period of the republication of the request state, s.
+REQUEST_REPUBLISH_S = 1.0
 
 
 class DetectorNode(ManagedSquealNode):
@@ -171,6 +177,7 @@ class DetectorNode(ManagedSquealNode):
         self.make_subscription(Float64, SPEED_TOPIC, callback_or_log(self, self._on_speed))
         self.create_timer(0.1, self._watch)
         self._pub_req.publish(Bool(data=False))
+        self._last_request_pub_s = self.now_s()
         self._worker = threading.Thread(target=self._work, name='detector-worker', daemon=True)
         self._worker.start()
         self.start_diagnostics()
@@ -262,13 +269,18 @@ class DetectorNode(ManagedSquealNode):
         self.take(self.speed_in, check_speed, msg.data)
 
     def _watch(self) -> None:
-        """Timer: stale inputs withdraw the request and the predictions."""
+        """Timer: stale inputs withdraw the request and the predictions; the latch is republished."""
         now = self.now_s()
         with self._lock:
             if not self.tones_in.fresh(now) and self._tones:
                 self._tones = ()
                 self._tones_dirty = True
         self._publish_changes(self.core.watch(now, self.audio_in.fresh(now)))
+        with self._req_lock:
+            # read and published under the lock of the changes, so a repetition never overtakes a change
+            if now - self._last_request_pub_s >= REQUEST_REPUBLISH_S:
+                self._pub_req.publish(Bool(data=self.core.requested))
+                self._last_request_pub_s = now
 
     # --- worker thread ----------------------------------------------------------------------
     def _stream_clock(self) -> float:
@@ -329,6 +341,7 @@ class DetectorNode(ManagedSquealNode):
         for change in changes:
             with self._req_lock:
                 self._pub_req.publish(Bool(data=change.requested))
+                self._last_request_pub_s = self.now_s()
             if change.requested:
                 self.get_logger().info(f'friction modifier requested: {change.reason}')
                 self._call_apply(change.reason)

@@ -230,7 +230,8 @@ def test_lifecycle_qos_override_and_parameter_changes(nodes, ros, probe, spin, t
     assert state('detector') == State.PRIMARY_STATE_INACTIVE
     n_req = len(req)
     t_off = time.monotonic()
-    assert not spin(node, stream(lambda: len(req) > n_req), 2.0, step_s=0.005)   # squeal goes on: no request
+    # squeal goes on: no request (the False state is republished every second; never a True)
+    assert not spin(node, stream(lambda: any(m.data for _, m in req[n_req:])), 2.0, step_s=0.005)
     assert any(t > t_off and decode_table(m)[1].shape[0] > 0 for t, m in detections)   # still analysed
     assert req[-1][0] > t_req
 
