@@ -17,6 +17,7 @@ import importlib
 import os
 import sys
 from pathlib import Path
+from typing import Any
 
 from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -81,7 +82,7 @@ def _qos_time(d: Duration) -> QosTime:
 
 def from_rclpy_qos(profile: QoSProfile) -> Qos:
     """rosbags ``Qos`` record (as stored in a bag) of an rclpy profile."""
-    def enum(cls: type, value: int, fallback: object) -> object:
+    def enum(cls: Any, value: int, fallback: Any) -> Any:
         try:
             return cls(int(value))
         except ValueError:

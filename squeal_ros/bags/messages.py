@@ -10,6 +10,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 from rosbags.typesys.store import Typestore
@@ -32,23 +33,23 @@ def _store(typestore: Typestore | None) -> Typestore:
     return typestore if typestore is not None else _jazzy_classes()
 
 
-def stamp(timestamp_ns: int, typestore: Typestore | None = None) -> object:
+def stamp(timestamp_ns: int, typestore: Typestore | None = None) -> Any:
     """builtin_interfaces/msg/Time of a time in ns since the Unix epoch."""
     ts = _store(typestore)
     sec, nanosec = divmod(int(timestamp_ns), 1_000_000_000)
     return ts.types['builtin_interfaces/msg/Time'](sec=sec, nanosec=nanosec)
 
 
-def header(timestamp_ns: int, frame_id: str = '', typestore: Typestore | None = None) -> object:
+def header(timestamp_ns: int, frame_id: str = '', typestore: Typestore | None = None) -> Any:
     """std_msgs/msg/Header with the stamp of ``timestamp_ns`` (ns since epoch)."""
     ts = _store(typestore)
     return ts.types['std_msgs/msg/Header'](stamp=stamp(timestamp_ns, ts), frame_id=frame_id)
 
 
 def _multi_array(msgtype: str, dtype: type, values: Sequence[float] | np.ndarray,
-                 labels: Sequence[str], typestore: Typestore | None) -> object:
+                 labels: Sequence[str], typestore: Typestore | None) -> Any:
     ts = _store(typestore)
-    data = np.ascontiguousarray(values, dtype=dtype)
+    data: np.ndarray = np.ascontiguousarray(values, dtype=dtype)
     shape = data.shape if data.ndim else (1,)
     if labels and len(labels) != len(shape):
         raise ParameterError('labels', list(labels), f'one label per array dimension ({len(shape)})')
@@ -62,7 +63,7 @@ def _multi_array(msgtype: str, dtype: type, values: Sequence[float] | np.ndarray
 
 
 def float32_multi_array(values: Sequence[float] | np.ndarray, labels: Sequence[str] = (),
-                        typestore: Typestore | None = None) -> object:
+                        typestore: Typestore | None = None) -> Any:
     """std_msgs/msg/Float32MultiArray of ``values`` (row-major when 2-D or more).
 
     A layout dimension per axis is stored when ``labels`` are given or the
@@ -72,17 +73,17 @@ def float32_multi_array(values: Sequence[float] | np.ndarray, labels: Sequence[s
 
 
 def float64_multi_array(values: Sequence[float] | np.ndarray, labels: Sequence[str] = (),
-                        typestore: Typestore | None = None) -> object:
+                        typestore: Typestore | None = None) -> Any:
     """std_msgs/msg/Float64MultiArray of ``values``; see :func:`float32_multi_array`."""
     return _multi_array('std_msgs/msg/Float64MultiArray', np.float64, values, labels, typestore)
 
 
-def float64(value: float, typestore: Typestore | None = None) -> object:
+def float64(value: float, typestore: Typestore | None = None) -> Any:
     """std_msgs/msg/Float64."""
     return _store(typestore).types['std_msgs/msg/Float64'](data=float(value))
 
 
-def boolean(value: bool, typestore: Typestore | None = None) -> object:
+def boolean(value: bool, typestore: Typestore | None = None) -> Any:
     """std_msgs/msg/Bool."""
     return _store(typestore).types['std_msgs/msg/Bool'](data=bool(value))
 
@@ -91,7 +92,7 @@ def imu(timestamp_ns: int, frame_id: str, angular_velocity: Sequence[float],
         linear_acceleration: Sequence[float], orientation: Sequence[float] | None = None,
         angular_velocity_covariance: Sequence[float] | None = None,
         linear_acceleration_covariance: Sequence[float] | None = None,
-        typestore: Typestore | None = None) -> object:
+        typestore: Typestore | None = None) -> Any:
     """sensor_msgs/msg/Imu.
 
     Args:
@@ -114,7 +115,7 @@ def imu(timestamp_ns: int, frame_id: str, angular_velocity: Sequence[float],
             raise ParameterError(name, list(np.ravel(out)), '9 values (3x3 row-major)')
         return out
 
-    def xyz(values: Sequence[float], name: str) -> object:
+    def xyz(values: Sequence[float], name: str) -> Any:
         if len(values) != 3:
             raise ParameterError(name, list(values), '3 values (x, y, z)')
         return vec(x=check_real(f'{name}[0]', float(values[0])), y=check_real(f'{name}[1]', float(values[1])),
@@ -157,7 +158,7 @@ class Status:
 
 
 def diagnostic_array(timestamp_ns: int, statuses: Sequence[Status],
-                     typestore: Typestore | None = None) -> object:
+                     typestore: Typestore | None = None) -> Any:
     """diagnostic_msgs/msg/DiagnosticArray of ``statuses`` stamped ``timestamp_ns``."""
     ts = _store(typestore)
     kv = ts.types['diagnostic_msgs/msg/KeyValue']

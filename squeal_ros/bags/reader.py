@@ -29,6 +29,7 @@ from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
+from typing import Any
 
 import yaml
 from rosbags.interfaces import Connection, MessageDefinitionFormat, Qos
@@ -105,7 +106,7 @@ class BagMessage:
     msgtype: str
     timestamp_ns: int
     rawdata: bytes
-    message: object | None = None
+    message: Any = None   # a rosbags message class of the topic's type
 
 
 def jazzy_typestore() -> Typestore:

@@ -34,6 +34,7 @@ import struct
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from types import TracebackType
+from typing import Any, Literal
 from zlib import crc32
 
 from rosbags.interfaces import Connection, Qos
@@ -46,7 +47,7 @@ from squeal_ros.validation import ParameterError, check_choice
 
 STORAGES = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
 #: Metadata version written by rosbag2 in ROS 2 Jazzy.
-METADATA_VERSION = 9
+METADATA_VERSION: Literal[8, 9] = 9
 #: Type hash stored when neither the typestore nor the caller knows the type
 #: (rosbag2 stores an empty hash; rosbags requires a non-empty one).
 UNKNOWN_HASH = 'RIHS01_' + '0' * 64
@@ -238,7 +239,7 @@ class BagWriter:
                                self.typestore.serialize_cdr(msg, META_TYPE))
         self._writer.write(conn, int(timestamp_ns), rawdata)
 
-    def write_message(self, topic: str, timestamp_ns: int, message: object) -> None:
+    def write_message(self, topic: str, timestamp_ns: int, message: Any) -> None:
         """Serialise a rosbags message object and write it; adds the topic on first use."""
         msgtype = message.__msgtype__
         if topic not in self._topics:
@@ -252,7 +253,7 @@ class BagWriter:
         flushes the file (without a footer the bag is then read by the
         salvage path of :class:`~squeal_ros.bags.reader.BagReader`).
         """
-        storage = self._writer.storage
+        storage: Any = self._writer.storage   # rosbags' storage writer classes keep their state untyped
         if storage is None:
             return
         # rosbags' storage writers keep their state in these attributes

@@ -27,6 +27,7 @@ import argparse
 import sys
 import time
 from collections.abc import Sequence
+from typing import Any
 
 from squeal_ros.bags.qos import TopicQos, topic_qos
 from squeal_ros.bags.writer import BagWriter
@@ -65,7 +66,7 @@ class Recorder:
         self.node = node
         self.writer = writer
         self.wanted = list(dict.fromkeys(topics))
-        self.subscriptions = {}
+        self.subscriptions: dict[str, Any] = {}
         self.counts: dict[str, int] = {}
         self.unusable: dict[str, str] = {}
         self.log = log

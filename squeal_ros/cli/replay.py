@@ -222,7 +222,8 @@ class Player:
     def _tick(self, bag_ns: int) -> None:
         msg = self._clock_cls()
         msg.clock.sec, msg.clock.nanosec = divmod(int(bag_ns), NS_PER_S)
-        self.clock_pub.publish(msg)
+        if self.clock_pub is not None:
+            self.clock_pub.publish(msg)
 
     def play_once(self, window: Window, stop: StopFlag, stats: PlayStats) -> bool:
         """Play ``window`` once; False if ``stop`` was set meanwhile."""
@@ -240,6 +241,7 @@ class Player:
                     return False
                 if not tick_first:
                     break
+                assert self.clock_period_ns is not None   # tick_first needs the clock publisher
                 self._tick(clock.bag_ns(next_tick))
                 stats.clock_ticks += 1
                 next_tick += self.clock_period_ns
