@@ -44,9 +44,10 @@ FM_APPLY_SERVICE = '/friction_modifier/apply'
 #: Label of the row dimension of the tables.
 ROW_LABEL = 'tone'
 #: Columns of /squeal/predicted_tones: Hz, dB re 20 uPa, dB(A) re 20 uPa, dB re 1 pW, m/s, -, Hz
-#: (NaN for a fundamental).
+#: (NaN for a fundamental), rank (1 = most likely heard; a harmonic carries its fundamental's),
+#: likelihood [0, 1], dominant (1.0 or 0.0), relative frequency uncertainty (half-width, -).
 PREDICTED_COLUMNS = ('frequency_hz', 'spl_db', 'spl_dba', 'lw_db', 'slip_velocity_m_s', 'loop_gain',
-                     'harmonic_of_hz')
+                     'harmonic_of_hz', 'rank', 'likelihood', 'dominant', 'relative_uncertainty')
 #: Columns of /squeal/detections: Hz, dB re 20 uPa (dBFS uncalibrated), dB, Hz or NaN, s on the node clock.
 DETECTION_COLUMNS = ('frequency_hz', 'level_db', 'prominence_db', 'matched_frequency_hz', 'start_time_s')
 

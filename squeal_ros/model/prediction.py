@@ -31,6 +31,7 @@ from squeal_ros.model.radiation import Receiver, WheelRadiator, load_receiver, r
 from squeal_ros.model.rail import load_rail
 from squeal_ros.model.scenario import Scenario, friction_for
 from squeal_ros.model.stability import OperatingPoint, StabilityResult, find_crossings
+from squeal_ros.model.wheel import DEFAULT_FREQUENCY_UNCERTAINTY
 from squeal_ros.validation import ParameterError, check_radius, check_real, check_speed
 from squeal_ros.wire import PREDICTED_COLUMNS
 
@@ -42,6 +43,14 @@ DEFAULT_FRICTION_MODIFIER = {'law': 'friction_modifier', 'level': 0.2, 'creep_st
 DEFAULT_ADDED_LOSS_FACTOR = 0.005
 #: Change of lateral contact offset of the offset what-if, m.
 DEFAULT_OFFSET_CHANGE_M = 0.005
+
+#: ln(A / a0): natural log of the ratio of a limit cycle's sliding-velocity amplitude to the
+#: perturbation it grows from. The mode-competition study (bench/bench_mode_competition.py)
+#: starts from a0 = 1e-3 alpha V and the cycles reach A ~ alpha V: ln 1e3.
+GROWTH_LOG_RATIO = math.log(1e3)
+#: A fundamental at least this fraction as likely as the most likely one is flagged dominant too
+#: (a wheel squeals at one or two of its unstable modes at a time, Thompson et al. 2016 sec. 4).
+DOMINANT_FRACTION = 0.5
 
 _RAD_FAMILY = {'axial': 'axial', 'radial': 'radial', 'circumferential': 'circumferential', 'rigid': 'axial'}
 
@@ -64,6 +73,16 @@ class Tone:
         spl_dba: the same, A-weighted (IEC 61672), dB(A) re 20 uPa.
         harmonic_of: frequency of the fundamental (Hz) for a harmonic, None for a fundamental.
         limit_cycle: 'stable cycle', or why there is none.
+        rank: 1 for the fundamental most likely heard, 2 for the next, ... (see
+            :func:`rank_fundamentals`); a harmonic carries its fundamental's rank.
+        likelihood: probability, in [0, 1], that this fundamental is the tone the
+            wheel settles on (likelihoods of one prediction's fundamentals sum to 1;
+            0 without a stable cycle); a harmonic carries its fundamental's.
+        dominant: the tone is among those most likely heard (rank 1, and any other
+            fundamental at least half as likely); harmonics follow their fundamental.
+        relative_uncertainty: relative half-width of the band in which the real
+            frequency is expected: the mode's ``frequency_uncertainty`` where the
+            modal data give one, else the default of the wheel model (2 %).
     """
 
     frequency_hz: float
@@ -78,6 +97,10 @@ class Tone:
     spl_dba: float = math.nan
     harmonic_of: float | None = None
     limit_cycle: str = ''
+    rank: int = 0
+    likelihood: float = math.nan
+    dominant: bool = False
+    relative_uncertainty: float = math.nan
 
     @property
     def harmonic_of_hz(self) -> float:
@@ -87,7 +110,8 @@ class Tone:
     def to_json(self) -> dict[str, Any]:
         out: dict[str, Any] = {}
         for key in ('frequency_hz', 'mode', 'order', 'loop_gain', 'growth_rate_per_s', 'slip_velocity_m_s',
-                    'contact_force_n', 'lw_db', 'spl_db', 'spl_dba', 'harmonic_of', 'limit_cycle'):
+                    'contact_force_n', 'lw_db', 'spl_db', 'spl_dba', 'harmonic_of', 'limit_cycle', 'rank',
+                    'likelihood', 'dominant', 'relative_uncertainty'):
             value = getattr(self, key)
             if isinstance(value, float) and not math.isfinite(value):
                 value = None
@@ -257,9 +281,71 @@ def predict(
                               contact_force_n=abs(h.force_t_n), lw_db=float(lw[i]), spl_db=float(spl[i]),
                               spl_dba=float(spla[i]), harmonic_of=cyc.frequency_hz,
                               limit_cycle='harmonic of a stable cycle'))
+    tones = rank_fundamentals(tones, _uncertainties(scenario, unstable))
     tones.sort(key=lambda t: (t.frequency_hz, t.order))
     return Prediction(scenario=scenario.name, operating_point=op, tones=tuple(tones), receiver=rec,
                       stability=result, cycles=tuple(cycles), friction_modifier_on=friction is not None)
+
+
+def _uncertainties(scenario: Scenario, crossings) -> dict[float, float]:
+    """Relative frequency uncertainty of each crossing's tone, by crossing frequency."""
+    out = {}
+    modes = scenario.wheel.modes
+    for c in crossings:
+        u = modes[c.mode_index].frequency_uncertainty if 0 <= c.mode_index < len(modes) else None
+        out[c.frequency_hz] = DEFAULT_FREQUENCY_UNCERTAINTY if u is None else u
+    return out
+
+
+def rank_fundamentals(tones: Sequence[Tone], uncertainty: dict[float, float] | None = None) -> list[Tone]:
+    """The tones with rank, likelihood, dominant flag and relative uncertainty set.
+
+    Mode competition (bench/bench_mode_competition.py, README "Which tone is heard"):
+    started from a small perturbation, the multi-mode time-domain solution settles on the
+    unstable tone whose amplitude grows fastest; the loop gain Re H and the radiated level
+    do not tell the winner. A tone of growth rate sigma_i reaches its cycle amplitude A
+    after ln(A / a0) / sigma_i; when the fastest one gets there, tone i lags it by
+    D_i = (1 - sigma_i / sigma_max) ln(A / a0) in log amplitude, and a perturbation whose
+    projections on the modes differ by about a factor e lets i win with a weight e^-D_i:
+
+        likelihood_i = e^-D_i / sum_j e^-D_j,   ln(A / a0) = :data:`GROWTH_LOG_RATIO`.
+
+    Where a growth rate is not estimated (strongly coupled modes), the loop-gain margin
+    ln Re H stands for sigma for every tone of the prediction: in the study the larger Re H
+    won where sigma was unknown (the review's two-mode wheel). Tones without a stable cycle
+    get likelihood 0 and rank after the others. Ties in likelihood go to the louder tone
+    (spl_dba). Harmonics carry their fundamental's rank, likelihood, flag and uncertainty.
+
+    Args:
+        tones: the prediction's tones (fundamentals and harmonics).
+        uncertainty: relative frequency uncertainty per fundamental frequency (Hz -> -);
+            missing entries take :data:`squeal_ros.model.wheel.DEFAULT_FREQUENCY_UNCERTAINTY`.
+    """
+    uncertainty = uncertainty or {}
+    funds = [t for t in tones if t.harmonic_of is None]
+    cycle = [t for t in funds if t.limit_cycle == 'stable cycle']
+    weights = {id(t): 0.0 for t in funds}
+    if cycle:
+        sigma = np.array([t.growth_rate_per_s for t in cycle])
+        if not np.all(np.isfinite(sigma) & (sigma > 0.0)):
+            sigma = np.log(np.maximum([t.loop_gain for t in cycle], 1.0 + 1e-12))
+        lag = (1.0 - sigma / np.max(sigma)) * GROWTH_LOG_RATIO
+        w = np.exp(-lag)
+        w /= w.sum()
+        weights.update({id(t): float(x) for t, x in zip(cycle, w)})
+    order = sorted(funds, key=lambda t: (-weights[id(t)], -(t.spl_dba if math.isfinite(t.spl_dba) else -1e9)))
+    top = weights[id(order[0])] if order else 0.0
+    info = {}
+    for r, t in enumerate(order, start=1):
+        p = weights[id(t)]
+        info[t.frequency_hz] = (r, p, bool(p > 0.0 and (r == 1 or p >= DOMINANT_FRACTION * top)),
+                                uncertainty.get(t.frequency_hz, DEFAULT_FREQUENCY_UNCERTAINTY))
+    out = []
+    for t in tones:
+        key = t.frequency_hz if t.harmonic_of is None else t.harmonic_of
+        r, p, d, u = info.get(key, (0, math.nan, False, uncertainty.get(key, DEFAULT_FREQUENCY_UNCERTAINTY)))
+        out.append(replace(t, rank=r, likelihood=p, dominant=d, relative_uncertainty=u))
+    return out
 
 
 def _receiver(scenario: Scenario, receiver: Receiver | str | None) -> Receiver:

@@ -36,6 +36,10 @@ from squeal_ros.model.presets import load_source, merge_preset
 from squeal_ros.validation import ParameterError, check_choice, check_int, check_keys, check_real, join
 
 MODE_FAMILIES = ('axial', 'radial', 'circumferential', 'rigid')
+#: Relative frequency uncertainty of a mode whose data state none: a generic preset's modes
+#: differ from a real wheel's by a few per cent (FE against hammer tests of the two-disk rig
+#: paper, Table 3: 0.2-2 %; wheels of one type in service differ by their wear and tyre thickness).
+DEFAULT_FREQUENCY_UNCERTAINTY = 0.02
 
 
 @dataclass(frozen=True)
@@ -56,6 +60,10 @@ class WheelMode:
         phi_rotation: rotation of the tyre cross-section about the
             circumferential axis, rad/(m sqrt(kg)); positive when a positive
             lateral offset x raises the vertical amplitude.
+        frequency_uncertainty: relative uncertainty of ``frequency_hz`` (one
+            standard deviation), e.g. 0.01 for an FE mode checked by a hammer
+            test; None when the modal data do not state one (the prediction
+            then uses :data:`DEFAULT_FREQUENCY_UNCERTAINTY`).
     """
 
     family: str
@@ -66,6 +74,11 @@ class WheelMode:
     phi_vertical: float
     phi_lateral: float
     phi_rotation: float = 0.0
+    frequency_uncertainty: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.frequency_uncertainty is not None:
+            check_real('mode.frequency_uncertainty', self.frequency_uncertainty, 0.0, 0.2, lo_open=True)
 
     @property
     def label(self) -> str:
@@ -225,7 +238,7 @@ def annular_plate_frequency(
 # YAML loading
 
 _MODE_REQUIRED = ('family', 'n', 'frequency_hz', 'damping_ratio', 'phi_lateral')
-_MODE_OPTIONAL = ('m', 'phi_vertical', 'phi_rotation', 'modal_mass_kg', 'note')
+_MODE_OPTIONAL = ('m', 'phi_vertical', 'phi_rotation', 'modal_mass_kg', 'note', 'frequency_uncertainty')
 
 
 def _mode_from_dict(data: Any, fld: str) -> WheelMode:
@@ -250,7 +263,10 @@ def _mode_from_dict(data: Any, fld: str) -> WheelMode:
     pr = check_real(join(fld, 'phi_rotation'), data.get('phi_rotation', 0.0), -1e4, 1e4)
     if pv == 0.0 and pl == 0.0 and pr == 0.0:
         raise ParameterError(join(fld, 'phi_lateral'), pl, 'a non-zero amplitude in at least one direction')
-    return WheelMode(family, n, m, f, z, pv * scale, pl * scale, pr * scale)
+    u = data.get('frequency_uncertainty')
+    if u is not None:
+        u = check_real(join(fld, 'frequency_uncertainty'), u, 0.0, 0.2, lo_open=True)
+    return WheelMode(family, n, m, f, z, pv * scale, pl * scale, pr * scale, u)
 
 
 _WHEEL_REQUIRED = ('name', 'diameter_m', 'modes')

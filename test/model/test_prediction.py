@@ -114,3 +114,95 @@ def test_bad_operating_points_named(speed, radius, field):
     with pytest.raises(ParameterError) as err:
         p.predict_for(speed, radius)
     assert err.value.field == field
+
+
+# ----------------------------------------------------------------------------
+# Ranking: which tone is heard (mode competition)
+
+def _tone(f, sigma, h=10.0, spl=90.0):
+    from squeal_ros.model.prediction import Tone
+    return Tone(f, 'x', 1, h, sigma, 0.05, 100.0, 110.0, spl, spl, None, 'stable cycle')
+
+
+def test_rank_likelihoods_follow_the_growth_lag():
+    from squeal_ros.model.prediction import GROWTH_LOG_RATIO, Tone, rank_fundamentals
+    tones = [_tone(500.0, 150.0), _tone(1000.0, 150.0, spl=95.0), _tone(2000.0, 100.0),
+             Tone(1500.0, 'y', 1, 3.0, 20.0, limit_cycle='no cycle'),
+             Tone(2000.0 * 2, 'x', 2, harmonic_of=2000.0, spl_dba=70.0)]
+    out = {(t.frequency_hz, t.order): t for t in rank_fundamentals(tones, {500.0: 0.005})}
+    # Independent: weights 1, 1, e^-(1/3) ln 1e3 = 1e-1, normalised.
+    w = np.array([1.0, 1.0, 1e3 ** (-1.0 / 3.0)])
+    p = w / w.sum()
+    assert out[(500.0, 1)].likelihood == pytest.approx(p[0], rel=1e-12)
+    assert out[(2000.0, 1)].likelihood == pytest.approx(p[2], rel=1e-12)
+    assert math.log(1e3) == GROWTH_LOG_RATIO
+    # Equal likelihood: the louder ranks first; both dominant; the slow one is not.
+    assert (out[(1000.0, 1)].rank, out[(500.0, 1)].rank, out[(2000.0, 1)].rank) == (1, 2, 3)
+    assert out[(1000.0, 1)].dominant and out[(500.0, 1)].dominant and not out[(2000.0, 1)].dominant
+    # No cycle: likelihood 0, ranked last, not dominant; the harmonic carries its fundamental's.
+    assert (out[(1500.0, 1)].likelihood, out[(1500.0, 1)].rank, out[(1500.0, 1)].dominant) == (0.0, 4, False)
+    h = out[(4000.0, 2)]
+    assert (h.rank, h.likelihood, h.dominant) == (3, out[(2000.0, 1)].likelihood, False)
+    # Uncertainty: the mode's own where given, else the 2 % default.
+    assert out[(500.0, 1)].relative_uncertainty == 0.005
+    assert out[(1000.0, 1)].relative_uncertainty == 0.02 == h.relative_uncertainty
+
+
+def test_rank_falls_back_to_loop_gain_without_growth_rates():
+    from squeal_ros.model.prediction import rank_fundamentals
+    out = rank_fundamentals([_tone(1984.0, math.nan, 16.0, 96.0), _tone(2274.0, math.nan, 24.5, 82.0)])
+    big, small = sorted(out, key=lambda t: t.rank)
+    assert big.frequency_hz == 2274.0 and big.dominant
+    lag = (1 - math.log(16.0) / math.log(24.5)) * math.log(1e3)
+    assert small.likelihood == pytest.approx(math.exp(-lag) / (1 + math.exp(-lag)), rel=1e-12)
+
+
+def test_metro_prediction_ranks_by_growth_rate_and_carries_the_columns():
+    sc = load_scenario('metro_wheel')
+    pred = SquealPredictor(sc).predict_for(8.33, 100.0)
+    funds = pred.fundamentals
+    assert len(funds) >= 10
+    assert sum(t.likelihood for t in funds) == pytest.approx(1.0, rel=1e-12)
+    first = min(funds, key=lambda t: t.rank)
+    assert first.growth_rate_per_s == max(t.growth_rate_per_s for t in funds) and first.dominant
+    assert sorted(t.rank for t in funds) == list(range(1, len(funds) + 1))
+    rows = pred.rows()
+    col = {c: i for i, c in enumerate(PREDICTED_COLUMNS)}
+    assert PREDICTED_COLUMNS[:7] == ('frequency_hz', 'spl_db', 'spl_dba', 'lw_db', 'slip_velocity_m_s',
+                                     'loop_gain', 'harmonic_of_hz')
+    for t, r in zip(pred.tones, rows):
+        assert r[col['rank']] == t.rank and r[col['dominant']] == float(t.dominant)
+        assert r[col['relative_uncertainty']] == 0.02
+    js = pred.to_json()['tones']
+    assert all({'rank', 'likelihood', 'dominant', 'relative_uncertainty'} <= set(j) for j in js)
+    # A mode's own frequency_uncertainty reaches its tone and harmonics.
+    from dataclasses import replace
+    modes = tuple(replace(m, frequency_uncertainty=0.004) if m.label == first.mode else m for m in sc.wheel.modes)
+    pred2 = SquealPredictor(replace(sc, wheel=replace(sc.wheel, modes=modes, _arrays={}))).predict_for(8.33, 100.0)
+    own = [t for t in pred2.tones if t.mode == first.mode]
+    assert own and all(t.relative_uncertainty == 0.004 for t in own)
+
+
+def test_rank_one_is_the_time_domain_winner_of_the_two_mode_wheel():
+    # The mode-competition study's two-mode case (bench/bench_mode_competition.py): the coupled
+    # pair of the review's Table 2 on a rigid rail; the time domain from a small perturbation
+    # settles on the higher crossing, the one the ranking puts first (not the louder one).
+    from dataclasses import replace
+
+    from squeal_ros.model.prediction import operating_point_for
+    from squeal_ros.model.rail import Rail
+    from squeal_ros.model.time_domain import simulate
+    from squeal_ros.model.wheel import load_wheel
+    base = load_scenario('metro_wheel')
+    sc = replace(base, wheel=load_wheel('review_two_mode'), rail=Rail(None, None, beam='rigid'),
+                 contact=replace(base.contact, tangential_stiffness='rigid'))
+    op, _, _ = operating_point_for(sc, 8.33, 100.0)
+    pred = predict(sc, op, harmonics=False)
+    funds = [t for t in pred.fundamentals if t.limit_cycle == 'stable cycle']
+    assert len(funds) == 2
+    first = min(funds, key=lambda t: t.rank)
+    td = simulate(sc.system(op), sc.friction, op, frequency_hint_hz=first.frequency_hz, block_periods=20,
+                  max_periods=1000)
+    assert td.oscillating
+    assert td.fundamental_hz == pytest.approx(first.frequency_hz, rel=0.03)
+    assert first.spl_dba < max(t.spl_dba for t in funds)
