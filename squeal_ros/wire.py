@@ -60,7 +60,11 @@ def column_label(columns: tuple[str, ...]) -> str:
 # --- events ------------------------------------------------------------------------------------
 #: Keys of one event in the JSON of squeal-detect and squeal-analyze and in the CSV, in this order:
 #: s, s, 'squeal' or 'flanging', Hz, dB, dB, [Hz], Hz or null, label or null, harmonic number or null,
-#: Hz or null, dB or null, s, Hz, Hz, frames.
+#: Hz or null, dB or null, s, Hz, Hz, frames, then the source frequency and the match: Hz or null,
+#: 'glide' / 'onboard' / 'doppler_window' or null, note or null, m/s or null, rank or null, % or null,
+#: confidence [0, 1] or null.
 EVENT_KEYS = ('start_s', 'end_s', 'kind', 'frequency_hz', 'level_db', 'prominence_db', 'harmonics_hz',
               'matched_frequency_hz', 'matched_label', 'matched_harmonic', 'frequency_error_hz',
-              'level_difference_db', 'duration_s', 'frequency_min_hz', 'frequency_max_hz', 'n_frames')
+              'level_difference_db', 'duration_s', 'frequency_min_hz', 'frequency_max_hz', 'n_frames',
+              'source_frequency_hz', 'source_method', 'source_note', 'implied_speed_m_s', 'matched_rank',
+              'frequency_error_percent', 'match_confidence')

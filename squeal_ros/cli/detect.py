@@ -53,8 +53,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--predicted', type=Path, metavar='TONES.json', help='tones predicted by squeal-predict --json')
     p.add_argument('--speed', type=float, metavar='M_PER_S', help='train speed for the Doppler tolerance, m/s')
     p.add_argument('--mounting', choices=MOUNTINGS, default='wayside', help='microphone mounting (default wayside)')
-    p.add_argument('--uncertainty', type=float, default=0.03, metavar='REL',
-                   help='relative frequency uncertainty of the prediction (default 0.03)')
+    p.add_argument('--uncertainty', type=float, default=0.02, metavar='REL',
+                   help='relative frequency uncertainty of predicted tones that carry none of their own (default 0.02)')
     p.add_argument('--policy', choices=('matched', 'any_tonal'), default='matched',
                    help='squeal that counts for friction-modifier requests (default matched)')
     p.add_argument('--min-duration', type=float, default=2.0, metavar='S',

@@ -62,6 +62,10 @@ class DecisionConfig:
         min_interval_s: minimum time between two requests, s.
         max_per_hour: maximum number of requests in any 3600 s.
         stale_after_s: input older than this (clock minus stream time) is stale, s.
+        min_match_confidence: with policy ``'matched'``, squeal counts only while
+            its match confidence (:mod:`squeal_ros.detection.matching`) is at least
+            this, [0, 1]; 0.3 admits a least likely tone at its predicted
+            frequency heard through the Doppler window (0.5 x 0.7 = 0.35).
     """
 
     policy: str = 'matched'
@@ -77,6 +81,7 @@ class DecisionConfig:
     min_interval_s: float = 120.0
     max_per_hour: int = 10
     stale_after_s: float = 2.0
+    min_match_confidence: float = 0.3
 
     def __post_init__(self) -> None:
         check_choice('decision.policy', self.policy, POLICIES)
@@ -93,6 +98,7 @@ class DecisionConfig:
         check_real('decision.min_interval_s', self.min_interval_s, 0.0, 86400.0, unit='s')
         check_int('decision.max_per_hour', self.max_per_hour, 1, 3600)
         check_real('decision.stale_after_s', self.stale_after_s, 0.0, 3600.0, lo_open=True, unit='s')
+        check_real('decision.min_match_confidence', self.min_match_confidence, 0.0, 1.0)
 
 
 @dataclass(frozen=True)
@@ -234,14 +240,16 @@ class FrictionModifierDecision:
 
     # --- observations ---------------------------------------------------------
     def observe(self, time_s: float, *, squeal: bool, matched: bool = False, activity: bool = False,
-                valid: bool = True, clipped: bool = False,
-                detail: Mapping[str, Any] | None = None) -> tuple[list[Request], list[Suppression]]:
+                valid: bool = True, clipped: bool = False, detail: Mapping[str, Any] | None = None,
+                match_confidence: float = 1.0) -> tuple[list[Request], list[Suppression]]:
         """Feed one observation (one analysed frame) and return new requests and suppressions.
 
         Args:
             time_s: stream time of the observation, s (non-decreasing).
             squeal: tonal squeal present (a confirmed tone).
             matched: the squeal matches a predicted tone.
+            match_confidence: confidence of that match, [0, 1] (policy ``'matched'``
+                counts it only from ``min_match_confidence`` on).
             activity: the site is active (e.g. level above the train threshold).
             valid: the input block was valid.
             clipped: the input block was clipped.
@@ -262,7 +270,8 @@ class FrictionModifierDecision:
             return self._evaluate(t)
         # A clipped block still shows the squeal (clipping means it is loud) but its levels are
         # wrong: it counts as evidence and blocks the request until the clipping stops.
-        relevant = bool(matched if cfg.policy == 'matched' else squeal)
+        relevant = bool(matched and match_confidence >= cfg.min_match_confidence if cfg.policy == 'matched'
+                        else squeal)
         if relevant:
             if self._last_relevant is None or t - self._last_relevant > cfg.bridge_gap_s:
                 self._run_start = t

@@ -29,14 +29,18 @@ from numpy.typing import ArrayLike
 
 from squeal_ros.detection.audio import AudioConditioner, AudioConfig, BlockReport, IssueKind
 from squeal_ros.detection.decision import DecisionConfig, FrictionModifierDecision, Request, Suppression
+from squeal_ros.detection.doppler import glide_duration_s, source_frequency
 from squeal_ros.detection.flanging import FlangingConfig, FlangingSegmenter, flanging_features
-from squeal_ros.detection.matching import MatchingConfig, PredictedTone, match_frequency
+from squeal_ros.detection.matching import MatchingConfig, PredictedTone, match_frequency, match_source
 from squeal_ros.detection.spectrum import SAMPLE_RATE_RANGE_HZ, SpectrumConfig, StreamingSpectrum
 from squeal_ros.detection.tonal import TonalAnalyzer, TonalConfig
 from squeal_ros.detection.tracking import Event, EventBuilder, ToneTracker, Track, TrackingConfig, edge_power_fraction
 from squeal_ros.validation import ParameterError, check_real, check_speed
 
 __all__ = ['Detector', 'DetectorConfig', 'DetectorUpdate', 'FrameResult', 'TrackState']
+
+#: An open track's source frequency is re-estimated from its glide every this many frames.
+_SOURCE_EVERY_FRAMES = 10
 
 
 @dataclass(frozen=True)
@@ -314,17 +318,44 @@ class Detector:
             self.builder.add(tr)
         events += self.builder.settle(self._last_time, [], flush=True)
         events += self.flanging.finish()
-        events[:] = [self._matched(e) for e in events]
+        events[:] = self._matched_all(events)
 
-    def _matched(self, event: Event) -> Event:
+    def _matched_all(self, events: list[Event]) -> list[Event]:
+        """Events with their source frequency and match; simultaneous events can be each other's fundamental."""
+        sourced = [self._sourced(e) for e in events]
+        out = []
+        for e in sourced:
+            others = [o.source_frequency_hz for o in sourced if o is not e and o.kind == 'squeal'
+                      and o.start_s < e.end_s and e.start_s < o.end_s and o.source_method == e.source_method]
+            out.append(self._matched(e, others))
+        return out
+
+    def _sourced(self, event: Event) -> Event:
+        if event.kind != 'squeal' or event.source_method is not None or not event.history:
+            return event
+        cfg = self.config.matching
+        src = source_frequency(event.history[0], event.history[1], cfg.mounting, self._speed, cfg.receiver_distance_m,
+                               peak_frequency_hz=event.frequency_hz)
+        return replace(event, source_frequency_hz=src.frequency_hz, source_method=src.method,
+                       source_note=src.note or None, implied_speed_m_s=src.implied_speed_m_s)
+
+    def _matched(self, event: Event, simultaneous_hz: Sequence[float | None] = ()) -> Event:
         if event.kind != 'squeal' or event.matched_frequency_hz is not None:
             return event
-        m = match_frequency(event.frequency_hz, event.level_db, self._tones, self._speed, self.config.matching)
+        cfg = self.config.matching
+        if event.source_method == 'stationary':
+            return event  # not a wheel of the passing train (its source_note says so)
+        others = [f for f in simultaneous_hz if f is not None]
+        if event.source_method in ('glide', 'onboard') and event.source_frequency_hz is not None:
+            m = match_source(event.source_frequency_hz, event.level_db, self._tones, cfg, others)
+        else:
+            m = match_frequency(event.frequency_hz, event.level_db, self._tones, self._speed, cfg, others)
         if m is None:
             return event
         return replace(event, matched_frequency_hz=m.predicted_frequency_hz, matched_label=m.tone.label,
                        matched_harmonic=m.harmonic, frequency_error_hz=m.frequency_error_hz,
-                       level_difference_db=m.level_difference_db)
+                       level_difference_db=m.level_difference_db, matched_rank=m.rank,
+                       frequency_error_percent=m.frequency_error_percent, match_confidence=m.confidence)
 
     def _frame_clipped(self, centre_sample: float) -> bool:
         half = self.spectrum.nfft / 2.0
@@ -360,12 +391,12 @@ class Detector:
             new = self.flanging.update(t, flag, ratios[j], highs[j], centroids[j])
             new += self.builder.settle(t, self.tracker.open)
             if new:
-                events += [self._matched(e) for e in new]
-            squeal, matched, detail = self._squeal_state(t)
+                events += self._matched_all(new)
+            squeal, matched, detail, confidence = self._squeal_state(t)
             clipped = bool(self._clipped) and self._frame_clipped((t - self._time_base) * self.sample_rate_hz)
             active = flag or (activity_db is not None and frame.la_db >= activity_db)
             r, s = self.decision.observe(t, squeal=squeal, matched=matched, activity=active, valid=True,
-                                         clipped=clipped, detail=detail)
+                                         clipped=clipped, detail=detail, match_confidence=confidence)
             if r:
                 requests += r
             if s:
@@ -374,37 +405,62 @@ class Detector:
             out.append(FrameResult(t, frame.la_db, freqs, levels, proms, flag, ratios[j], squeal, matched, clipped))
         return tuple(out)
 
-    def _squeal_state(self, t: float) -> tuple[bool, bool, dict]:
-        """Whether a confirmed track is present now, whether one matches, and the loudest one's facts."""
-        best: tuple[float, Track, object] | None = None
+    def _squeal_state(self, t: float) -> tuple[bool, bool, dict, float]:
+        """Whether a confirmed track is present now, whether one matches, the loudest one's facts, the
+        best match confidence."""
+        best: tuple[tuple, Track, object] | None = None
         matched_any = False
-        for tr in self.tracker.open:
-            if tr.missed > 0 or not self.tracker.confirmed(tr):
-                continue
-            m = self._track_match(tr)
+        confidence = 0.0
+        live = [tr for tr in self.tracker.open if tr.missed == 0 and self.tracker.confirmed(tr)]
+        for tr in live:
+            m = self._track_match(tr, [o.frequencies_hz[-1] for o in live if o is not tr])
             matched_any |= m is not None
+            confidence = max(confidence, 0.0 if m is None else m.confidence)
             # The loudest matched track describes the squeal; unmatched ones only if none matches.
             key = (m is not None, tr.levels_db[-1])
             if best is None or key > best[0]:
                 best = (key, tr, m)
         if best is None:
-            return False, False, {}
+            return False, False, {}, 0.0
         _, tr, m = best
         detail = {'frequency_hz': round(tr.frequencies_hz[-1], 3), 'level_db': round(tr.levels_db[-1], 2),
                   'track_id': tr.id}
         if m is not None:
             detail.update(matched_frequency_hz=round(m.predicted_frequency_hz, 3), label=m.tone.label,
-                          harmonic=m.harmonic)
-        return True, matched_any, detail
+                          harmonic=m.harmonic, confidence=round(m.confidence, 3))
+        return True, matched_any, detail, confidence
 
-    def _track_match(self, tr: Track):
-        """Match of an open track's latest frequency, re-computed when it moved by 0.1 %."""
+    def _track_match(self, tr: Track, simultaneous_hz: Sequence[float] = ()):
+        """Match of an open track's latest frequency.
+
+        Wayside, once the track has lasted long enough to show its glide, by the
+        source frequency of the glide so far (re-estimated every
+        :data:`_SOURCE_EVERY_FRAMES` frames; a track that does not glide is a
+        stationary source and matches nothing); before that, and for the re-use
+        of a match, within the Doppler window (re-computed when the frequency
+        moved by 0.1 %).
+        """
         f = tr.frequencies_hz[-1]
+        cfg = self.config.matching
+        n = len(tr.frames)
         cache = tr.match_cache
-        if cache is not None and cache[2] == self._match_epoch and abs(f - cache[0]) <= 1e-3 * f:
+        fresh = cache is not None and cache[2] == self._match_epoch
+        src = cache[4] if fresh and n - cache[3] < _SOURCE_EVERY_FRAMES else None
+        if src is None and cfg.mounting == 'wayside' and (
+                tr.times_s[-1] - tr.times_s[0] >= glide_duration_s(self._speed, cfg.receiver_distance_m)):
+            src = source_frequency(tr.times_s, tr.frequencies_hz, 'wayside', self._speed, cfg.receiver_distance_m, f)
+            n_src = n
+        else:
+            n_src = cache[3] if fresh and src is not None else n
+        if src is not None and src.method == 'stationary':
+            m = None
+        elif src is not None and src.method == 'glide':
+            m = match_source(src.frequency_hz, tr.levels_db[-1], self._tones, cfg, simultaneous_hz)
+        elif fresh and cache[4] is None and abs(f - cache[0]) <= 1e-3 * f:
             return cache[1]
-        m = match_frequency(f, tr.levels_db[-1], self._tones, self._speed, self.config.matching)
-        tr.match_cache = (f, m, self._match_epoch)
+        else:
+            m = match_frequency(f, tr.levels_db[-1], self._tones, self._speed, cfg, simultaneous_hz)
+        tr.match_cache = (f, m, self._match_epoch, n_src, src)
         return m
 
     def _open_states(self) -> tuple[TrackState, ...]:

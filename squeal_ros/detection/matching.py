@@ -1,20 +1,40 @@
 """Matching measured tones with the tones predicted by the squeal model.
 
-A predicted tone f_p (or its k-th harmonic k f_p) explains a measured tone f
-when f lies in the tolerance band
+Each predicted fundamental f_p carries a relative uncertainty u (the half-width
+of the band its real frequency is expected in: its mode's, or
+:attr:`MatchingConfig.relative_uncertainty`), a rank and a likelihood of being
+the tone heard (:func:`squeal_ros.model.prediction.rank_fundamentals`).
 
-    f_p k (1 - u) / (1 + V/c)  <=  f  <=  f_p k (1 + u) / (1 - V/c)
+Source frequency. A measured tone is matched by its source frequency f_s
+(:mod:`squeal_ros.detection.doppler`): onboard the measured frequency; wayside
+the one the track's glide gives, ``2 f_a f_r / (f_a + f_r)``. It matches f_p
+when ``|f_s / f_p - 1| <= u`` (:func:`match_source`). Only where the source
+frequency is not resolved (a live track, or a wayside track too short to show
+its glide) is the received frequency f matched within the Doppler window
+(:func:`match_frequency`)
 
-with u the relative frequency uncertainty of the model (e.g. 3 %), V the
-train speed and c the speed of sound (:data:`squeal_ros.acoustics.SPEED_OF_SOUND_M_S`):
-a source moving at V and heard by a wayside microphone is received between
-``f0 / (1 + V/c)`` (receding) and ``f0 / (1 - V/c)`` (approaching), the
-classical Doppler formula for a moving source and a fixed receiver. An
-onboard microphone moves with the wheel: no Doppler shift (V/c -> 0).
+    f_p (1 - u) / (1 + V/c)  <=  f  <=  f_p (1 + u) / (1 - V/c),
 
-Among the tones whose band contains f the one with the smallest
-``|ln(f / f_pred)|`` wins; an explicit tone of the prediction wins over a
-harmonic generated here at equal distance.
+the classical moving-source, fixed-receiver Doppler range widened by u
+(V the train speed, c :data:`squeal_ros.acoustics.SPEED_OF_SOUND_M_S`).
+
+Harmonics. A tone matches the k-th harmonic k f_p (k = 2..max_harmonic, or a
+harmonic the prediction lists) only together with its fundamental: a
+simultaneous tone at f/k (within ``harmonic_tolerance_rel``) that itself matches
+f_p. An isolated tone is matched as a fundamental only.
+
+Confidence, in [0, 1]:
+
+    confidence = exp(-z^2 / 2) * (1 + p / p_max) / 2 * m,
+
+z the frequency error in units of u/2 (outside the Doppler interval
+``[f_p/(1+V/c), f_p/(1-V/c)]`` for the window), p / p_max the tone's likelihood
+over the most likely one's (1 when the prediction carries none), and m = 1 for a
+resolved source frequency, :data:`WINDOW_CONFIDENCE` for the Doppler window (the
+source frequency is anywhere in it). At the band edge (z = 2) a dominant tone
+scores 0.14; a match needs at least :attr:`MatchingConfig.min_confidence`. Among
+the candidates the most confident wins; an explicit tone of the prediction wins
+over a harmonic generated here at equal confidence.
 """
 from __future__ import annotations
 
@@ -29,8 +49,8 @@ from squeal_ros.acoustics import SPEED_OF_SOUND_M_S
 from squeal_ros.validation import ParameterError, check_choice, check_int, check_real, join
 
 __all__ = [
-    'MOUNTINGS', 'Match', 'MatchingConfig', 'PredictedTone', 'doppler_band_hz', 'load_predicted_tones',
-    'match_frequency', 'tones_from_rows',
+    'MOUNTINGS', 'WINDOW_CONFIDENCE', 'Match', 'MatchingConfig', 'PredictedTone', 'doppler_band_hz',
+    'load_predicted_tones', 'match_frequency', 'match_source', 'tones_from_rows',
 ]
 
 #: Microphone mountings.
@@ -49,6 +69,11 @@ class PredictedTone:
         harmonic_of_hz: the fundamental's frequency when this tone is a
             harmonic, Hz; ``None`` for a fundamental.
         label: mode name or other label.
+        rank: 1 for the fundamental most likely heard (a harmonic: its fundamental's), or None.
+        likelihood: probability that this fundamental is the tone heard, [0, 1], or None.
+        dominant: the tone is among those most likely heard.
+        relative_uncertainty: relative half-width of the band of its real
+            frequency; None: :attr:`MatchingConfig.relative_uncertainty`.
     """
 
     frequency_hz: float
@@ -56,6 +81,10 @@ class PredictedTone:
     lw_db: float | None = None
     harmonic_of_hz: float | None = None
     label: str = ''
+    rank: int | None = None
+    likelihood: float | None = None
+    dominant: bool = False
+    relative_uncertainty: float | None = None
 
     def __post_init__(self) -> None:
         check_real('tone.frequency_hz', self.frequency_hz, 0.0, 100000.0, lo_open=True, unit='Hz')
@@ -65,6 +94,12 @@ class PredictedTone:
                 check_real(f'tone.{name}', value, -100.0, 300.0, unit='dB')
         if self.harmonic_of_hz is not None:
             check_real('tone.harmonic_of_hz', self.harmonic_of_hz, 0.0, lo_open=True, unit='Hz')
+        if self.rank is not None:
+            check_int('tone.rank', self.rank, 0, 10000)
+        if self.likelihood is not None:
+            check_real('tone.likelihood', self.likelihood, 0.0, 1.0)
+        if self.relative_uncertainty is not None:
+            check_real('tone.relative_uncertainty', self.relative_uncertainty, 0.0, 0.5, lo_open=True, hi_open=True)
 
 
 def tones_from_rows(columns: Sequence[str], rows: Sequence[Sequence[float]]) -> tuple[PredictedTone, ...]:
@@ -87,8 +122,11 @@ def tones_from_rows(columns: Sequence[str], rows: Sequence[Sequence[float]]) -> 
         f = col(row, 'frequency_hz')
         if f is None or f <= 0.0:
             continue
+        rank, u = col(row, 'rank'), col(row, 'relative_uncertainty')
         out.append(PredictedTone(frequency_hz=f, spl_db=col(row, 'spl_db'), lw_db=col(row, 'lw_db'),
-                                 harmonic_of_hz=col(row, 'harmonic_of_hz')))
+                                 harmonic_of_hz=col(row, 'harmonic_of_hz'),
+                                 rank=None if rank is None else int(rank), likelihood=col(row, 'likelihood'),
+                                 dominant=bool(col(row, 'dominant')), relative_uncertainty=u or None))
     return tuple(out)
 
 
@@ -141,8 +179,17 @@ def load_predicted_tones(
             lw_db=_optional_real(join(f, 'lw_db'), item.get('lw_db'), -100.0, 300.0),
             harmonic_of_hz=_optional_real(join(f, 'harmonic_of'), item.get('harmonic_of'), 0.0, 100000.0),
             label=str(item.get('mode', item.get('label', ''))),
+            rank=None if item.get('rank') is None else check_int(join(f, 'rank'), item['rank'], 0, 10000),
+            likelihood=_optional_real(join(f, 'likelihood'), item.get('likelihood'), 0.0, 1.0),
+            dominant=bool(item.get('dominant', False)),
+            relative_uncertainty=_optional_real(join(f, 'relative_uncertainty'), item.get('relative_uncertainty'),
+                                                1e-9, 0.499),
         ))
     return tuple(out)
+
+
+#: Confidence factor of a match within the Doppler window (the source frequency is unresolved).
+WINDOW_CONFIDENCE = 0.7
 
 
 @dataclass(frozen=True)
@@ -150,21 +197,32 @@ class MatchingConfig:
     """Tolerance of the matching.
 
     Attributes:
-        relative_uncertainty: relative frequency uncertainty of the model, [0, 0.5).
+        relative_uncertainty: relative frequency uncertainty of tones that carry
+            none of their own, [0, 0.5) (a generic preset: 2 %).
         mounting: ``'wayside'`` (Doppler shift of the moving source) or
             ``'onboard'`` (microphone moves with the source: none).
         max_harmonic: harmonics k = 2..max_harmonic of every predicted
-            fundamental are matched too (1: none).
+            fundamental are matched too (1: none), each only with its fundamental.
+        min_confidence: a candidate scoring less is no match, [0, 1].
+        harmonic_tolerance_rel: relative tolerance of f/k for the simultaneous fundamental.
+        receiver_distance_m: closest distance of the wheels from a wayside
+            microphone, m (how long a track must last to show its glide).
     """
 
-    relative_uncertainty: float = 0.03
+    relative_uncertainty: float = 0.02
     mounting: str = 'wayside'
     max_harmonic: int = 3
+    min_confidence: float = 0.2
+    harmonic_tolerance_rel: float = 0.01
+    receiver_distance_m: float = 7.5
 
     def __post_init__(self) -> None:
         check_real('matching.relative_uncertainty', self.relative_uncertainty, 0.0, 0.5, hi_open=True)
         check_choice('matching.mounting', self.mounting, MOUNTINGS)
         check_int('matching.max_harmonic', self.max_harmonic, 1, 20)
+        check_real('matching.min_confidence', self.min_confidence, 0.0, 1.0)
+        check_real('matching.harmonic_tolerance_rel', self.harmonic_tolerance_rel, 0.0, 0.1)
+        check_real('matching.receiver_distance_m', self.receiver_distance_m, 0.0, 1000.0, lo_open=True, unit='m')
 
 
 def doppler_band_hz(frequency_hz: float, speed_m_s: float, relative_uncertainty: float,
@@ -195,11 +253,13 @@ class Match:
         tone: the predicted tone (the fundamental for a generated harmonic).
         harmonic: 1 for the tone itself, k for its k-th harmonic generated here.
         predicted_frequency_hz: k times the tone's frequency, Hz.
-        frequency_error_hz: measured minus predicted frequency, Hz.
+        frequency_error_hz: measured (source) minus predicted frequency, Hz.
         relative_error: frequency_error / predicted frequency.
         level_difference_db: measured level minus the predicted spl_db, dB
             (``None`` when the prediction gives no level, e.g. for a generated harmonic).
         band_hz: the tolerance band that contained the measured tone, Hz.
+        confidence: match confidence, [0, 1] (module docstring).
+        method: 'source' (a resolved source frequency) or 'doppler_window'.
     """
 
     tone: PredictedTone
@@ -209,11 +269,28 @@ class Match:
     relative_error: float
     level_difference_db: float | None
     band_hz: tuple[float, float]
+    confidence: float = 1.0
+    method: str = 'source'
+
+    @property
+    def rank(self) -> int | None:
+        """Rank of the predicted tone (its fundamental's for a harmonic)."""
+        return self.tone.rank
+
+    @property
+    def frequency_error_percent(self) -> float:
+        """100 relative_error, %."""
+        return 100.0 * self.relative_error
 
 
 def match_frequency(frequency_hz: float, level_db: float | None, tones: Sequence[PredictedTone],
-                    speed_m_s: float, config: MatchingConfig) -> Match | None:
-    """The predicted tone (or harmonic) that explains a measured tone, or ``None``.
+                    speed_m_s: float, config: MatchingConfig,
+                    simultaneous_hz: Sequence[float] = ()) -> Match | None:
+    """Match of a received frequency within the Doppler window (unresolved source frequency).
+
+    Wayside with a speed > 0: the window of the module docstring, confidence
+    factor :data:`WINDOW_CONFIDENCE`; onboard or at speed 0 the received
+    frequency is the source frequency (as :func:`match_source`).
 
     Args:
         frequency_hz: measured frequency, Hz.
@@ -221,29 +298,83 @@ def match_frequency(frequency_hz: float, level_db: float | None, tones: Sequence
         tones: the predicted tones.
         speed_m_s: train speed, m/s (0 when unknown: only the model uncertainty).
         config: the tolerance.
+        simultaneous_hz: frequencies of the other tones heard at the same time, Hz
+            (a harmonic matches only with its fundamental among them).
     """
-    if not tones:
-        return None
-    # Called for every open track and frame: the checks are done once here, not per tone.
     v = check_real('speed_m_s', speed_m_s, 0.0, SPEED_OF_SOUND_M_S, hi_open=True, unit='m/s')
-    lo_k, hi_k = _band_factors(config.relative_uncertainty,
-                               v / SPEED_OF_SOUND_M_S if config.mounting == 'wayside' else 0.0)
+    mach = v / SPEED_OF_SOUND_M_S if config.mounting == 'wayside' else 0.0
+    return _match(frequency_hz, level_db, tones, config, mach, simultaneous_hz)
+
+
+def match_source(source_frequency_hz: float, level_db: float | None, tones: Sequence[PredictedTone],
+                 config: MatchingConfig, simultaneous_hz: Sequence[float] = ()) -> Match | None:
+    """Match of a resolved source frequency (the glide's, or onboard) within each tone's uncertainty only.
+
+    ``simultaneous_hz`` are source frequencies of the tones heard at the same time, Hz.
+    """
+    return _match(source_frequency_hz, level_db, tones, config, 0.0, simultaneous_hz)
+
+
+def _match(frequency_hz: float, level_db: float | None, tones: Sequence[PredictedTone], config: MatchingConfig,
+           mach: float, simultaneous_hz: Sequence[float]) -> Match | None:
+    if not tones or not (frequency_hz > 0.0 and math.isfinite(frequency_hz)):
+        return None
+    method = 'doppler_window' if mach > 0.0 else 'source'
+    scale = WINDOW_CONFIDENCE if mach > 0.0 else 1.0
+    p_max = max((t.likelihood for t in tones if t.likelihood is not None and t.harmonic_of_hz is None),
+                default=0.0)
+    funds = {round(t.frequency_hz, 6): t for t in tones if t.harmonic_of_hz is None}
+    explicit = {round(t.frequency_hz, 6) for t in tones if t.harmonic_of_hz is not None}
+    others = [float(g) for g in simultaneous_hz if g > 0.0 and math.isfinite(g)]
+
+    def score(f: float, fp: float, u: float) -> tuple[float, float, float]:
+        """(confidence before the rank factor, lower, upper band edge) of f against fp."""
+        lo, hi = fp * (1.0 - u) / (1.0 + mach), fp * (1.0 + u) / (1.0 - mach)
+        if not lo <= f <= hi:
+            return 0.0, lo, hi
+        a, b = fp / (1.0 + mach), fp / (1.0 - mach)
+        e = (a - f) / fp if f < a else ((f - b) / fp if f > b else 0.0)
+        z = e / (0.5 * u)
+        return math.exp(-0.5 * z * z) * scale, lo, hi
+
+    def rank_factor(t: PredictedTone) -> float:
+        fund = t if t.harmonic_of_hz is None else funds.get(round(t.harmonic_of_hz, 6), t)
+        if fund.likelihood is None or p_max <= 0.0:
+            return 1.0
+        return 0.5 * (1.0 + fund.likelihood / p_max)
+
+    def has_fundamental(fund_hz: float, k: int, u: float) -> bool:
+        tol = config.harmonic_tolerance_rel
+        for g in others:
+            if abs(g * k / frequency_hz - 1.0) <= tol and score(g, fund_hz, u)[0] > 0.0:
+                return True
+        return False
+
     best: tuple[float, int, Match] | None = None
-    explicit = {round(t.frequency_hz, 6) for t in tones}
     for tone in tones:
-        ks = [1] if tone.harmonic_of_hz is not None else range(1, config.max_harmonic + 1)
-        for k in ks:
-            fp = k * tone.frequency_hz
-            lo, hi = fp * lo_k, fp * hi_k
-            if not lo <= frequency_hz <= hi:
+        u = tone.relative_uncertainty or config.relative_uncertainty
+        if tone.harmonic_of_hz is not None:
+            k = max(2, round(tone.frequency_hz / tone.harmonic_of_hz))
+            cands = [(k, tone.frequency_hz, tone.harmonic_of_hz)]
+        else:
+            cands = [(k, k * tone.frequency_hz, tone.frequency_hz) for k in range(1, config.max_harmonic + 1)]
+        for k, fp, f1 in cands:
+            c, lo, hi = score(frequency_hz, fp, u)
+            if c <= 0.0:
                 continue
-            if k > 1 and round(fp, 6) in explicit:
+            if tone.harmonic_of_hz is None and k > 1 and round(fp, 6) in explicit:
                 continue  # the prediction lists this harmonic itself, with its level
+            if k > 1 and not has_fundamental(f1, k, u):
+                continue  # a harmonic without its fundamental is no squeal harmonic
+            c *= rank_factor(tone)
+            if c < config.min_confidence:
+                continue
             diff = None
-            if k == 1 and tone.spl_db is not None and level_db is not None:
+            if (k == 1 or tone.harmonic_of_hz is not None) and tone.spl_db is not None and level_db is not None:
                 diff = float(level_db) - tone.spl_db
-            m = Match(tone, k, fp, frequency_hz - fp, (frequency_hz - fp) / fp, diff, (lo, hi))
-            key = (abs(math.log(frequency_hz / fp)), k)
+            harmonic = 1 if tone.harmonic_of_hz is not None else k
+            m = Match(tone, harmonic, fp, frequency_hz - fp, (frequency_hz - fp) / fp, diff, (lo, hi), c, method)
+            key = (-c, 0 if tone.harmonic_of_hz is not None else 1)
             if best is None or key < best[:2]:
                 best = (key[0], key[1], m)
     return None if best is None else best[2]

@@ -127,6 +127,12 @@ class Event:
         matched_harmonic: k of the match, or ``None``.
         frequency_error_hz: measured minus predicted frequency, Hz, or ``None``.
         level_difference_db: measured minus predicted level, dB, or ``None``.
+        source_frequency_hz, source_method, source_note, implied_speed_m_s: the
+            source frequency of the tone (:mod:`squeal_ros.detection.doppler`), Hz,
+            how it was found, what limited it, and the speed its glide implies, m/s.
+        matched_rank, frequency_error_percent, match_confidence: rank of the matched
+            predicted tone, (source - predicted) / predicted in %, confidence [0, 1].
+        history: (times_s, frequencies_hz) of the fundamental's track (not serialised).
     """
 
     start_s: float
@@ -145,6 +151,14 @@ class Event:
     matched_harmonic: int | None = None
     frequency_error_hz: float | None = None
     level_difference_db: float | None = None
+    source_frequency_hz: float | None = None
+    source_method: str | None = None
+    source_note: str | None = None
+    implied_speed_m_s: float | None = None
+    matched_rank: int | None = None
+    frequency_error_percent: float | None = None
+    match_confidence: float | None = None
+    history: tuple = field(default=(), repr=False, compare=False)
 
     @property
     def duration_s(self) -> float:
@@ -165,6 +179,10 @@ class Event:
             'level_difference_db': num(self.level_difference_db, 2),
             'duration_s': num(self.duration_s), 'frequency_min_hz': num(self.frequency_min_hz, 3),
             'frequency_max_hz': num(self.frequency_max_hz, 3), 'n_frames': self.n_frames,
+            'source_frequency_hz': num(self.source_frequency_hz, 3), 'source_method': self.source_method,
+            'source_note': self.source_note or None, 'implied_speed_m_s': num(self.implied_speed_m_s, 2),
+            'matched_rank': self.matched_rank, 'frequency_error_percent': num(self.frequency_error_percent, 3),
+            'match_confidence': num(self.match_confidence, 3),
         }
 
 
@@ -177,7 +195,7 @@ class Track:
         frames, times_s, frequencies_hz, levels_db, powers_pa2, prominences_db:
             one entry per frame with a detection.
         missed: consecutive frames without a detection.
-        match_cache: (frequency, match, epoch) of the last matching of the open
+        match_cache: (frequency, match, epoch, frames, source) of the last matching of the open
             track, kept by the detector to avoid matching every frame anew.
     """
 
@@ -409,5 +427,6 @@ def _event(p: _Pending, harmonics: list[float]) -> Event:
     return Event(start_s=p.start_s, end_s=p.end_s, kind='squeal', frequency_hz=tr.frequencies_hz[i],
                  level_db=tr.levels_db[i], prominence_db=float(np.max(tr.prominences_db)),
                  harmonics_hz=tuple(sorted(harmonics)), frequency_min_hz=float(np.min(tr.frequencies_hz)),
-                 frequency_max_hz=float(np.max(tr.frequencies_hz)), n_frames=len(tr.frames), track_id=tr.id)
+                 frequency_max_hz=float(np.max(tr.frequencies_hz)), n_frames=len(tr.frames), track_id=tr.id,
+                 history=(tuple(tr.times_s), tuple(tr.frequencies_hz)))
 

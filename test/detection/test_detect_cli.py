@@ -36,7 +36,10 @@ def run_json(capsys, argv):
 def test_json_calibrated_with_prediction_and_plot(capsys, recording):
     d, wav, _, tones = recording
     png = d / 'out.png'
-    out = run_json(capsys, [str(wav), '--sensitivity', str(SENS), '--predicted', str(tones), '--plot', str(png)])
+    # A steady tone is squeal only onboard (wayside, a wheel's tone glides through the pass-by:
+    # a steady one is a stationary source).
+    out = run_json(capsys, [str(wav), '--sensitivity', str(SENS), '--predicted', str(tones), '--plot', str(png),
+                            '--mounting', 'onboard'])
     assert out['level_reference'] == 'dB re 20 uPa'
     assert out['speed_m_s'] == 10.0  # from the prediction's operating point
     squeal = [e for e in out['events'] if e['kind'] == 'squeal']
@@ -74,7 +77,7 @@ def test_dbfs_without_sensitivity_and_channel_choice(capsys, recording):
 
 def test_table_output(capsys, recording):
     _, wav, _, tones = recording
-    assert main([str(wav), '--sensitivity', str(SENS), '--predicted', str(tones)]) == 0
+    assert main([str(wav), '--sensitivity', str(SENS), '--predicted', str(tones), '--mounting', 'onboard']) == 0
     text = capsys.readouterr().out
     assert 'squeal' in text and 'flanging' in text and '1850.0' in text and 'friction-modifier requests' in text
 

@@ -73,7 +73,7 @@ def test_no_false_alarms_on_rolling_noise_and_rail_joints():
         assert events == [], [e.to_dict() for e in events]
 
 
-def test_doppler_passby_is_one_event_matched_only_with_the_doppler_tolerance():
+def test_doppler_passby_is_one_event_matched_by_its_source_frequency():
     f0, v, d, t0 = 1500.0, 15.0, 7.5, 3.0
     x = syn.doppler_passby(6.0, FS, f0, 80.0, v, d, t0) + syn.rolling_noise(6.0, FS, 72.0, 3)
     predicted = [PredictedTone(f0 * 1.04, spl_db=82.0, label='0L3')]
@@ -93,10 +93,23 @@ def test_doppler_passby_is_one_event_matched_only_with_the_doppler_tolerance():
     assert hi - bin_hz <= e.frequency_max_hz <= f0 / (1 - m) + bin_hz
     assert f0 / (1 + m) - bin_hz <= e.frequency_min_hz <= lo + bin_hz
     assert hi > f0 * (1 + 0.6 * m)
-    # 4 % off the prediction: outside the 3 % model tolerance, inside it plus Doppler at 15 m/s
-    assert e.matched_frequency_hz == pytest.approx(f0 * 1.04) and e.matched_label == '0L3'
-    assert e.frequency_error_hz == pytest.approx(e.frequency_hz - f0 * 1.04)
-    assert e.level_difference_db == pytest.approx(e.level_db - 82.0)
+    # The glide gives back the source frequency and the speed: f_s = 2 f_a f_r / (f_a + f_r).
+    assert e.source_method == 'glide' and e.source_note is None
+    assert e.source_frequency_hz == pytest.approx(f0, rel=0.003)
+    assert e.implied_speed_m_s == pytest.approx(v, rel=0.1)
+    # 4 % off the prediction: inside the Doppler window f (1 -/+ V/c) widened by 3 %, but the source
+    # frequency is 4 % off: no match.
+    assert e.matched_frequency_hz is None
+    # 1.5 % off: within the 2 % model uncertainty; the event carries rank, error in % and confidence.
+    near = [PredictedTone(f0 * 1.015, spl_db=82.0, label='0L3', rank=1, likelihood=1.0)]
+    e2 = squeal(run(x, tones=near, speed=v)[0])[0]
+    assert e2.matched_frequency_hz == pytest.approx(f0 * 1.015) and e2.matched_label == '0L3'
+    assert e2.matched_rank == 1
+    assert e2.frequency_error_hz == pytest.approx(e2.source_frequency_hz - f0 * 1.015)
+    assert e2.frequency_error_percent == pytest.approx(100 * (e2.source_frequency_hz / (f0 * 1.015) - 1))
+    assert e2.level_difference_db == pytest.approx(e2.level_db - 82.0)
+    z = e2.frequency_error_percent / 1.0   # error over u/2 = 1 %
+    assert e2.match_confidence == pytest.approx(np.exp(-0.5 * z * z), rel=1e-6)
     assert squeal(run(x, tones=predicted, speed=0.0)[0])[0].matched_frequency_hz is None
     onboard = DetectorConfig(matching=MatchingConfig(mounting='onboard'))
     assert squeal(run(x, config=onboard, tones=predicted, speed=v)[0])[0].matched_frequency_hz is None

@@ -7,11 +7,13 @@ import pytest
 from squeal_ros.acoustics import SPEED_OF_SOUND_M_S
 from squeal_ros.detection import synthetic as syn
 from squeal_ros.detection.matching import (
+    WINDOW_CONFIDENCE,
     MatchingConfig,
     PredictedTone,
     doppler_band_hz,
     load_predicted_tones,
     match_frequency,
+    match_source,
 )
 from squeal_ros.validation import ParameterError
 
@@ -43,20 +45,53 @@ def test_match_needs_the_doppler_term_for_an_approaching_source():
     assert m.level_difference_db == pytest.approx(3.5)
     assert match_frequency(f_meas, 93.5, [tone], 0.0, cfg) is None
     assert match_frequency(f_meas, 93.5, [tone], v, MatchingConfig(mounting='onboard')) is None
-    assert match_frequency(2050.0, None, [tone], 0.0, MatchingConfig(mounting='onboard')) is not None
+    # onboard: the 2 % default uncertainty only
+    assert match_frequency(2030.0, None, [tone], 0.0, MatchingConfig(mounting='onboard')) is not None
+    assert match_frequency(2050.0, None, [tone], 0.0, MatchingConfig(mounting='onboard')) is None
 
 
-def test_harmonics_generated_and_explicit():
+def test_harmonics_only_with_their_fundamental():
     fund = PredictedTone(1100.0, spl_db=85.0, label='0L3')
-    m2 = match_frequency(2203.0, 70.0, [fund], 0.0, MatchingConfig())
+    # an isolated tone at 2 f_p is matched as a fundamental only: no match
+    assert match_frequency(2203.0, 70.0, [fund], 0.0, MatchingConfig()) is None
+    # with a simultaneous tone at f/2 that matches the fundamental, it is the second harmonic
+    m2 = match_frequency(2203.0, 70.0, [fund], 0.0, MatchingConfig(), simultaneous_hz=[1101.5])
     assert m2.harmonic == 2 and m2.predicted_frequency_hz == 2200.0 and m2.level_difference_db is None
-    assert match_frequency(2203.0, 70.0, [fund], 0.0, MatchingConfig(max_harmonic=1)) is None
+    # a simultaneous tone not at f/2 (1 % tolerance), or not matching the fundamental, does not count
+    assert match_frequency(2203.0, 70.0, [fund], 0.0, MatchingConfig(), simultaneous_hz=[1080.0]) is None
+    assert match_source(2203.0, 70.0, [PredictedTone(1040.0)], MatchingConfig(), [1101.5]) is None
+    assert match_frequency(2203.0, 70.0, [fund], 0.0, MatchingConfig(max_harmonic=1), simultaneous_hz=[1101.5]) is None
     explicit = PredictedTone(2200.0, spl_db=72.0, harmonic_of_hz=1100.0, label='0L3 k=2')
-    m = match_frequency(2203.0, 70.0, [fund, explicit], 0.0, MatchingConfig())
+    assert match_frequency(2203.0, 70.0, [fund, explicit], 0.0, MatchingConfig()) is None
+    m = match_frequency(2203.0, 70.0, [fund, explicit], 0.0, MatchingConfig(), simultaneous_hz=[1101.5])
     assert m.tone is explicit and m.harmonic == 1 and m.level_difference_db == pytest.approx(-2.0)
-    # the nearest of two candidates wins
+    # the most confident of two candidates wins
     other = PredictedTone(2260.0)
-    assert match_frequency(2250.0, None, [fund, other], 0.0, MatchingConfig()).tone is other
+    assert match_frequency(2250.0, None, [fund, other], 0.0, MatchingConfig(), [1125.0]).tone is other
+
+
+def test_confidence_from_error_rank_and_method():
+    # confidence = exp(-z^2/2) (1 + p/p_max)/2 m, z = error / (u/2)
+    top = PredictedTone(2000.0, rank=1, likelihood=0.6, relative_uncertainty=0.02)
+    low = PredictedTone(3000.0, rank=5, likelihood=0.06, relative_uncertainty=0.01)
+    tones = [top, low]
+    m = match_source(2010.0, None, tones, MatchingConfig())
+    assert m.tone is top and m.rank == 1 and m.method == 'source'
+    assert m.confidence == pytest.approx(np.exp(-0.5 * 0.5 ** 2), rel=1e-12)
+    assert m.frequency_error_percent == pytest.approx(0.5)
+    m = match_source(3000.0 * 1.003, None, tones, MatchingConfig())
+    assert m.confidence == pytest.approx(np.exp(-0.5 * 0.6 ** 2) * 0.5 * (1 + 0.1), rel=1e-12)
+    # beyond the tone's own 1 % (the config's 2 % does not apply to a tone with its own)
+    assert match_source(3000.0 * 1.015, None, tones, MatchingConfig()) is None
+    # below min_confidence: no match
+    assert match_source(3000.0 * 1.008, None, tones, MatchingConfig(min_confidence=0.2)) is None
+    # the Doppler window: no error inside the Doppler interval, factor WINDOW_CONFIDENCE
+    v = 8.33
+    m = match_frequency(2000.0 / (1 - v / C), None, tones, v, MatchingConfig())
+    assert m.method == 'doppler_window' and m.confidence == pytest.approx(WINDOW_CONFIDENCE, rel=1e-12)
+    f = 2000.0 / (1 - v / C) + 0.01 * 2000.0
+    m = match_frequency(f, None, tones, v, MatchingConfig())
+    assert m.confidence == pytest.approx(WINDOW_CONFIDENCE * np.exp(-0.5), rel=1e-9)
 
 
 def test_load_predicted_tones_from_squeal_predict_json(tmp_path):

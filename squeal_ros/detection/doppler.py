@@ -1,0 +1,174 @@
+"""Source frequency of a tracked tone: the Doppler glide of a wayside pass-by undone.
+
+A source moving at speed V on a straight line at closest distance d from a fixed
+microphone is received at ``f = f0 / (1 - M cos theta)``, M = V/c, theta between
+its velocity and the direction to the microphone: ``f_a = f0 / (1 - M)`` long
+before the pass, ``f_r = f0 / (1 + M)`` long after it, f0 itself at the closest
+approach. The approach and recession frequencies give back both the source
+frequency and the speed:
+
+    f_s = 2 f_a f_r / (f_a + f_r),     V = c (f_a - f_r) / (f_a + f_r),
+
+exactly (the harmonic mean of f0/(1-M) and f0/(1+M) is f0).
+
+A track seldom starts and ends far enough from the pass for ``f_a`` and ``f_r``
+to be read off directly (at x = -/+2d, cos theta = +/-0.89 only), so they are the
+asymptotes of the pass-by curve fitted to the whole track (robust least squares):
+
+    f(t) = f0 / (1 + M u / sqrt(1 + u^2)),    u = (t - t0) / tau,  tau = d / V,
+
+with f0, M, t0 and tau free. The sound's travel time shifts and slightly skews
+the received curve (the retarded time of
+:func:`squeal_ros.detection.synthetic.passby_received_frequency`); at M < 0.1 the
+fitted f0 stays within 0.1 % of the source frequency.
+
+A track shows the glide when it lasts at least the time the source takes from
+x = -d to x = +d (2 d / V, 71 % of the full glide) and the fitted pass time lies
+inside it. A tone that lasts that long without gliding (fitted M below a fifth
+of V/c) while the train moves at V >= 0.5 m/s is a stationary source, not a
+wheel of the passing train (a bell, a signal, a fixed machine): method
+``'stationary'``, never matched. Without a known speed such a tone is taken at
+its frequency (method ``'glide'``, implied speed about 0). A shorter track
+cannot tell: the caller falls back to the window ``f (1 -/+ V/c)``.
+An onboard microphone moves with the wheel: no Doppler shift.
+
+Units SI: s, Hz, m, m/s. No ROS.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from squeal_ros.acoustics import SPEED_OF_SOUND_M_S
+from squeal_ros.validation import ParameterError, check_real
+
+__all__ = ['SOURCE_METHODS', 'SourceFrequency', 'glide_duration_s', 'passby_curve', 'source_frequency']
+
+#: How a source frequency was obtained: from the glide of a wayside track, as the tone of an
+#: onboard microphone, not resolved (wayside track too short: the Doppler window applies), or
+#: a stationary source (a long wayside track that does not glide while the train moves).
+SOURCE_METHODS = ('glide', 'onboard', 'doppler_window', 'stationary')
+#: Track length needed without a known speed, s (2 d / V for 7.5 m at 7.5 m/s).
+_DEFAULT_GLIDE_S = 2.0
+#: Largest Mach number of a train the fit accepts (100 m/s).
+_MAX_MACH = 0.3
+
+
+@dataclass(frozen=True)
+class SourceFrequency:
+    """The source frequency of a tone and how it was found.
+
+    Attributes:
+        frequency_hz: source frequency, Hz (for ``doppler_window`` the track's
+            peak-level frequency, Doppler-shifted by an unknown amount).
+        method: one of :data:`SOURCE_METHODS`.
+        approach_hz, recession_hz: f_a and f_r of the fitted glide, Hz (None unless ``glide``).
+        implied_speed_m_s: c (f_a - f_r) / (f_a + f_r), m/s (None unless ``glide``).
+        pass_time_s: fitted time of closest approach, s (None unless ``glide``).
+        note: what limited the estimate ('' when nothing did).
+    """
+
+    frequency_hz: float
+    method: str
+    approach_hz: float | None = None
+    recession_hz: float | None = None
+    implied_speed_m_s: float | None = None
+    pass_time_s: float | None = None
+    note: str = ''
+
+
+def passby_curve(t_s, f0_hz: float, mach: float, t0_s: float, tau_s: float):
+    """Received frequency, Hz, of the pass-by model at times ``t_s`` (module docstring)."""
+    u = (np.asarray(t_s, float) - t0_s) / tau_s
+    return f0_hz / (1.0 + mach * u / np.sqrt(1.0 + u * u))
+
+
+def glide_duration_s(speed_m_s: float, distance_m: float) -> float:
+    """Shortest track, s, that shows the glide: 2 d / V (2 s when the speed is unknown, V < 0.5 m/s)."""
+    v = check_real('speed_m_s', speed_m_s, 0.0, SPEED_OF_SOUND_M_S, hi_open=True, unit='m/s')
+    d = check_real('receiver_distance_m', distance_m, 0.0, 1000.0, lo_open=True, unit='m')
+    return 2.0 * d / v if v >= 0.5 else _DEFAULT_GLIDE_S
+
+
+def source_frequency(times_s: Sequence[float], frequencies_hz: Sequence[float], mounting: str = 'wayside',
+                     speed_m_s: float = 0.0, distance_m: float = 7.5, peak_frequency_hz: float | None = None,
+                     speed_of_sound_m_s: float = SPEED_OF_SOUND_M_S) -> SourceFrequency:
+    """The source frequency of a track (module docstring).
+
+    Args:
+        times_s, frequencies_hz: the track, one entry per frame (s, Hz).
+        mounting: 'wayside' or 'onboard'.
+        speed_m_s: train speed, m/s (0: unknown).
+        distance_m: closest distance of the wheels from the microphone, m.
+        peak_frequency_hz: the frequency reported when the glide cannot be
+            resolved (default the track's median), Hz.
+    """
+    t = np.asarray(times_s, float)
+    f = np.asarray(frequencies_hz, float)
+    if t.shape != f.shape or t.ndim != 1 or t.size == 0:
+        raise ParameterError('track', f'{t.shape} and {f.shape}', 'times and frequencies of equal length >= 1')
+    ok = np.isfinite(t) & np.isfinite(f) & (f > 0)
+    t, f = t[ok], f[ok]
+    if t.size == 0:
+        raise ParameterError('track.frequencies_hz', 'no finite value', 'frequencies > 0 Hz')
+    peak = float(np.median(f)) if peak_frequency_hz is None else float(peak_frequency_hz)
+    if mounting == 'onboard':
+        return SourceFrequency(peak, 'onboard')
+    need = glide_duration_s(speed_m_s, distance_m)
+    span = float(t[-1] - t[0])
+    if span < need or t.size < 8:
+        return SourceFrequency(peak, 'doppler_window',
+                               note=f'track {span:.2f} s shorter than the {need:.2f} s that show the glide')
+    fit = _fit(t, f, speed_m_s, distance_m, speed_of_sound_m_s)
+    f0, mach, t0 = fit
+    f_a, f_r = f0 / (1.0 - mach), f0 / (1.0 + mach)
+    f_s = 2.0 * f_a * f_r / (f_a + f_r)
+    v_implied = speed_of_sound_m_s * (f_a - f_r) / (f_a + f_r)
+    # A glide shows its pass time; a tone that does not glide over this long is a stationary source.
+    expected = speed_m_s / speed_of_sound_m_s if speed_m_s >= 0.5 else 0.0
+    gliding = mach > max(0.2 * expected, 5e-4)
+    if gliding and not t[0] <= t0 <= t[-1]:
+        return SourceFrequency(peak, 'doppler_window',
+                               note='glide without its pass time (only the approach or the recession)')
+    if not gliding and expected > 0.0:
+        return SourceFrequency(float(f_s), 'stationary', float(f_a), float(f_r), float(v_implied), None,
+                               f'no glide over {span:.1f} s at {speed_m_s:.1f} m/s: a stationary source, '
+                               'not a wheel of the passing train')
+    note = '' if gliding else 'no glide (speed unknown): taken as a stationary tone'
+    return SourceFrequency(float(f_s), 'glide', float(f_a), float(f_r), float(v_implied), float(t0), note)
+
+
+def _fit(t, f, speed_m_s: float, distance_m: float, c: float) -> tuple[float, float, float]:
+    """(f0, M, t0) of the pass-by curve fitted to a track (robust: soft-L1 loss)."""
+    n = max(2, t.size // 10)
+    f_first, f_last = float(np.median(f[:n])), float(np.median(f[-n:]))
+    f_mid = float(np.median(f))
+    mach0 = float(np.clip((f_first - f_last) / (f_first + f_last), 0.0, 0.2))
+    # Start at the steepest fall of the smoothed track (the pass), or the middle.
+    k = max(1, t.size // 20)
+    smooth = np.convolve(f, np.ones(2 * k + 1) / (2 * k + 1), mode='same')
+    slope = np.gradient(smooth, t)
+    inner = slice(k, max(k + 1, t.size - k))
+    t0 = float(t[inner][int(np.argmin(slope[inner]))]) if mach0 > 0 else float(np.median(t))
+    span = float(t[-1] - t[0])
+    tau0 = distance_m / speed_m_s if speed_m_s >= 0.5 else span / 4.0
+    tau0 = float(np.clip(tau0, 0.02, 10.0 * span))
+    scale = max(f_mid * 1e-3, 0.5)
+
+    def resid(p):
+        return (passby_curve(t, p[0], p[1], p[2], p[3]) - f) / scale
+
+    x0 = [f_mid, mach0, t0, tau0]
+    lo = [0.5 * f_mid, -0.05, t[0] - span, 0.01]
+    hi = [2.0 * f_mid, _MAX_MACH, t[-1] + span, 10.0 * span + 1.0]
+    x0 = [float(np.clip(x, a, b)) for x, a, b in zip(x0, lo, hi)]
+    sol = least_squares(resid, x0, bounds=(lo, hi), loss='soft_l1', f_scale=2.0, max_nfev=200)
+    f0, mach, t_pass = (float(v) for v in sol.x[:3])
+    if mach < 0.0 or not math.isfinite(f0):
+        # A rising tone is no pass-by: report its level-weighted centre as a flat tone.
+        return f_mid, 0.0, float(np.median(t))
+    return f0, mach, t_pass
