@@ -6,6 +6,7 @@ Usage::
     squeal-predict SCENARIO.yaml --mobilities FILE.csv [--plot FILE.png]
     squeal-predict SCENARIO.yaml --sweep radius=50:1000:25 speed=2:25:1 [-o PREFIX]
     squeal-predict SCENARIO.yaml --what-if [--json]
+    squeal-predict SCENARIO.yaml --calibration SITE.yaml ...   (any of the above, with a site calibration)
 
 SCENARIO is a YAML file or the name of a preset in ``config/scenarios``.
 Exit codes: 0 success, 2 bad arguments or a bad scenario (the message names
@@ -27,6 +28,7 @@ from squeal_ros.model.limit_cycle import power_balance
 from squeal_ros.model.prediction import Prediction, SquealPredictor, friction_modifier_law, predict, what_if
 from squeal_ros.model.scenario import Scenario, load_scenario
 from squeal_ros.model.stability import linearise, loop_gain_from_mobility
+from squeal_ros.runtime.calibration import apply_calibration, load_calibration
 from squeal_ros.validation import ParameterError
 
 MOBILITY_COLUMNS = ('wheel', 'rail', 'contact', 'total')
@@ -43,6 +45,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--receiver', help='receiver preset (wayside, onboard) instead of the scenario\'s')
     p.add_argument('--friction-modifier', action='store_true',
                    help="use the scenario's friction-modifier law (modifier on the rail)")
+    p.add_argument('--calibration', metavar='FILE.yaml', type=Path,
+                   help='site calibration (squeal_ros.runtime.calibration): moves the calibrated modes to their '
+                        'measured frequencies and narrows their uncertainty to the measured spread')
     p.add_argument('--json', action='store_true', help='print the result as JSON')
     p.add_argument('--plot', metavar='FILE.png', type=Path,
                    help='Nyquist contour, power balance of each tone and the spectrum at the receiver '
@@ -84,15 +89,19 @@ def format_table(pred: Prediction) -> str:
     rec = pred.receiver
     lines.append(f'levels: L_W dB re 1 pW; L_p dB re 20 uPa at the {rec.name} receiver ({rec.distance_m:g} m)')
     lines.append(f'{"f [Hz]":>9} {"mode":>9} {"Re H":>7} {"growth":>8} {"A [m/s]":>8} {"F_t [N]":>8} '
-                 f'{"L_W":>6} {"L_p":>6} {"L_pA":>6}  harmonic of')
+                 f'{"L_W":>6} {"L_p":>6} {"L_pA":>6} {"rank":>4} {"p":>5} {"u":>5}  harmonic of')
     for t in pred.tones:
         mode = t.mode if t.order == 1 else f'{t.mode}x{t.order}'
         lines.append(f'{t.frequency_hz:9.1f} {mode:>9} {_fmt(t.loop_gain, "7.2f"):>7} '
                      f'{_fmt(t.growth_rate_per_s, "8.1f"):>8} {_fmt(t.slip_velocity_m_s, "8.4f"):>8} '
                      f'{_fmt(t.contact_force_n, "8.1f"):>8} {_fmt(t.lw_db, "6.1f"):>6} {_fmt(t.spl_db, "6.1f"):>6} '
-                     f'{_fmt(t.spl_dba, "6.1f"):>6}  ' + ('' if t.harmonic_of is None else f'{t.harmonic_of:.1f} Hz')
+                     f'{_fmt(t.spl_dba, "6.1f"):>6} '
+                     + (f'{t.rank:>3}{"*" if t.dominant else " "} {_fmt(t.likelihood, "5.3f"):>5} '
+                        f'{t.relative_uncertainty:5.1%}  ' if t.harmonic_of is None else f'{"":>17}  ')
+                     + ('' if t.harmonic_of is None else f'{t.harmonic_of:.1f} Hz')
                      + ('' if t.limit_cycle in ('stable cycle', 'harmonic of a stable cycle') else f' [{t.limit_cycle}]'))
-    lines.append(f'total at the receiver: {pred.total_spl_dba():.1f} dB(A) re 20 uPa')
+    lines.append(f'total at the receiver: {pred.total_spl_dba():.1f} dB(A) re 20 uPa; rank and p: likelihood of '
+                 f'being the tone heard (* dominant); u: relative frequency uncertainty')
     return '\n'.join(lines)
 
 
@@ -303,6 +312,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         scenario = load_scenario(args.scenario)
+        calibration = None
+        if args.calibration is not None:
+            calibration = load_calibration(args.calibration)
+            scenario = apply_calibration(scenario, calibration)
         if (args.speed is None) != (args.radius is None):
             raise ParameterError('--speed/--radius', (args.speed, args.radius), 'both or neither')
         predictor = SquealPredictor(scenario, receiver=args.receiver, speed_resolution_m_s=0.0, radius_resolution=0.0)
@@ -348,7 +361,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f'squeal-predict: error: {exc}', file=sys.stderr)
         return 2
     if args.json:
-        print(json.dumps(pred.to_json(), indent=2))
+        out = pred.to_json()
+        if calibration is not None:
+            out['calibration'] = {'file': str(args.calibration), 'trains': calibration.trains,
+                                  'last_update': calibration.last_update,
+                                  'applied_modes': [m.mode for m in calibration.modes if m.applied]}
+        print(json.dumps(out, indent=2))
     else:
         print(format_table(pred))
         if args.mobilities is not None:

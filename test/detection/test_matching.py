@@ -118,3 +118,79 @@ def test_load_predicted_tones_from_squeal_predict_json(tmp_path):
         load_predicted_tones(tmp_path / 'missing.json')
     with pytest.raises(ParameterError, match='mounting'):
         MatchingConfig(mounting='roof')
+
+
+# ----------------------------------------------------------------------------
+# Source frequency from the glide (detection/doppler.py)
+
+@pytest.mark.parametrize('f0', [470.0, 2010.0, 6330.0])
+@pytest.mark.parametrize('window', [(-3.0, 3.0), (-1.2, 2.0), (-0.5, 2.5)])
+def test_glide_gives_the_source_frequency_and_speed(f0, window):
+    from squeal_ros.detection.doppler import source_frequency
+    v, d = 8.33, 7.5
+    rng = np.random.default_rng(int(f0))
+    t = np.arange(window[0], window[1], 0.05)
+    # exact retarded-time kinematics, 1 Hz frequency noise of the tracker
+    f = syn.passby_received_frequency(t, f0, v, d, 0.0) + rng.normal(0.0, 1.0, t.size)
+    s = source_frequency(t, f, 'wayside', v, d)
+    assert s.method == 'glide' and s.note == ''
+    assert s.frequency_hz == pytest.approx(f0, rel=0.003)
+    # f_s is the harmonic mean of the fitted approach and recession frequencies; they imply V
+    assert s.frequency_hz == pytest.approx(2 * s.approach_hz * s.recession_hz / (s.approach_hz + s.recession_hz))
+    assert s.approach_hz == pytest.approx(f0 / (1 - v / C), rel=0.004)
+    assert s.implied_speed_m_s == pytest.approx(v, rel=0.1)
+    assert s.pass_time_s == pytest.approx(0.0, abs=0.1)
+
+
+def test_short_track_stationary_tone_and_onboard():
+    from squeal_ros.detection.doppler import glide_duration_s, source_frequency
+    v, d = 8.33, 7.5
+    assert glide_duration_s(v, d) == pytest.approx(2 * d / v)
+    # shorter than 2 d / V: the glide cannot be resolved, and the event says so
+    t = np.arange(0.0, 1.5, 0.05)
+    s = source_frequency(t, syn.passby_received_frequency(t, 2000.0, v, d, 0.7), 'wayside', v, d)
+    assert s.method == 'doppler_window' and 'shorter' in s.note
+    # only the recession: no pass time in the track
+    t = np.arange(0.5, 3.5, 0.05)
+    s = source_frequency(t, syn.passby_received_frequency(t, 2000.0, v, d, 0.0), 'wayside', v, d)
+    assert s.method == 'doppler_window' and 'pass time' in s.note
+    # a steady tone over 3 s while the train moves: a stationary source (a bell), never a wheel
+    t = np.arange(0.0, 3.0, 0.05)
+    f = 3190.0 + np.random.default_rng(3).normal(0.0, 1.0, t.size)
+    s = source_frequency(t, f, 'wayside', v, d)
+    assert s.method == 'stationary' and 'stationary source' in s.note
+    assert s.frequency_hz == pytest.approx(3190.0, abs=1.0) and abs(s.implied_speed_m_s) < 0.2
+    s = source_frequency(t, f, 'wayside', 0.0, d)
+    assert s.method == 'glide' and 'speed unknown' in s.note
+    assert source_frequency(t, f, 'onboard', v, d, peak_frequency_hz=3191.0).frequency_hz == 3191.0
+    with pytest.raises(ParameterError, match='track'):
+        source_frequency([0.0, 1.0], [1.0], 'wayside', v, d)
+
+
+def test_bell_near_predicted_metro_tones_never_matched_at_the_wayside():
+    # The level-crossing bell (partials 1520, 2470, 3190, 4060 Hz) against the metro prediction at
+    # 8.33 m/s in 100 m: 3190 Hz lies in the old window of (5,0) at 3061 Hz and 4060 Hz within 0.3 %
+    # of (4,1) at 4051 Hz. The partials ring steadily while the train passes: stationary sources.
+    from squeal_ros.detection.detector import Detector, DetectorConfig
+    from squeal_ros.detection.matching import tones_from_rows
+    from squeal_ros.model.prediction import SquealPredictor
+    from squeal_ros.model.scenario import load_scenario
+    from squeal_ros.wire import PREDICTED_COLUMNS
+    pred = SquealPredictor(load_scenario('metro_wheel')).predict_for(8.33, 100.0)
+    tones = tones_from_rows(PREDICTED_COLUMNS, pred.rows())
+    assert any(abs(t.frequency_hz / 4060.0 - 1) < 0.01 for t in tones)
+    fs = 48000.0
+    x = syn.warning_bell(8.0, fs, 85.0, start_s=0.5, end_s=7.5) + syn.rolling_noise(8.0, fs, 70.0, 8)
+    det = Detector(DetectorConfig())
+    det.set_predicted(tones)
+    det.set_speed(8.33)
+    events, requests = [], []
+    for i in range(0, x.size, 4800):
+        u = det.push(x[i:i + 4800])
+        events += u.events
+        requests += u.requests
+    events += det.finish().events
+    squeal = [e for e in events if e.kind == 'squeal']
+    assert len(squeal) >= 4
+    assert all(e.matched_frequency_hz is None and e.source_method == 'stationary' for e in squeal)
+    assert requests == []

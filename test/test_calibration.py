@@ -1,0 +1,189 @@
+"""Site calibration: a synthetic fleet whose wheels ring 2.5 % below the preset, learnt over trains."""
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from squeal_ros.detection import synthetic as syn
+from squeal_ros.detection.doppler import source_frequency
+from squeal_ros.detection.matching import MatchingConfig, match_source, tones_from_rows
+from squeal_ros.model.prediction import SquealPredictor
+from squeal_ros.model.scenario import load_scenario
+from squeal_ros.runtime.calibration import (
+    MIN_UNCERTAINTY,
+    UNCERTAINTY_SPREADS,
+    CalibrationLearner,
+    apply_calibration,
+    load_calibration,
+    save_calibration,
+)
+from squeal_ros.validation import ParameterError
+from squeal_ros.wire import PREDICTED_COLUMNS
+
+V, R, D = 8.33, 100.0, 7.5
+SHIFT = 0.975
+#: Wheel-to-wheel scatter of the mode frequencies (relative, one standard deviation).
+SCATTER = 0.001
+
+
+def scaled(sc, factor):
+    modes = tuple(replace(m, frequency_hz=m.frequency_hz * factor) for m in sc.wheel.modes)
+    return replace(sc, wheel=replace(sc.wheel, modes=modes, _arrays={}))
+
+
+def in_band(pred):
+    return [t for t in pred.fundamentals if 400.0 <= t.frequency_hz <= 10000.0 and t.limit_cycle == 'stable cycle']
+
+
+@pytest.fixture(scope='module')
+def fleet():
+    return make_fleet()
+
+
+def make_fleet():
+    """60 trains; each squeals at two modes of the real wheel (all modes 2.5 % below the preset)."""
+    sc = load_scenario('metro_wheel')
+    preset = SquealPredictor(sc).predict_for(V, R)
+    true = {t.mode: t.frequency_hz for t in in_band(SquealPredictor(scaled(sc, SHIFT)).predict_for(V, R))}
+    tones = tones_from_rows(PREDICTED_COLUMNS, preset.rows())
+    labelled = [replace(t, label=p.mode) for t, p in zip(tones, preset.tones)]
+    rng = np.random.default_rng(2026)
+    learner = CalibrationLearner('metro_wheel')
+    modes = sorted(true)
+    for train in range(60):
+        v = V * (1 + 0.03 * rng.standard_normal())
+        for mode in rng.choice(modes, size=2, replace=False):
+            f0 = true[mode] * (1 + SCATTER * rng.standard_normal())   # wheel-to-wheel scatter
+            t0 = rng.uniform(-0.5, 0.5)
+            t = np.arange(-2.0, 2.0, 0.05)
+            f = syn.passby_received_frequency(t, f0, v, D, t0) + rng.normal(0.0, 1.0, t.size)
+            src = source_frequency(t, f, 'wayside', V, D)
+            assert src.method == 'glide'
+            learner.observe(src.frequency_hz, labelled, train)
+    return sc, preset, true, labelled, learner
+
+
+def test_fleet_calibration_moves_the_lines_and_narrows_the_windows(fleet, tmp_path):
+    sc, preset, true, labelled, learner = fleet
+    cal = learner.calibration()
+    assert cal.trains == 60
+    applied = {m.mode: m for m in cal.modes if m.applied}
+    assert set(applied) == set(true)
+    for m in applied.values():
+        assert m.matches >= 5 and m.trains >= 5
+        # the robust estimate finds the 2.5 % shift (the crossing moves nearly as its mode)
+        assert m.ratio == pytest.approx(SHIFT, abs=0.004)
+        assert m.measured_frequency_hz == pytest.approx(true[m.mode], rel=0.003)
+        assert 0.0 < m.spread < 0.006
+        # 3 x the 90 % upper bound of the spread: s sqrt((n-1)/chi2_0.1(n-1)) (chi2 quantiles of tables)
+        chi2_01 = {4: 1.0636, 5: 1.6103, 6: 2.2041, 7: 2.8331, 8: 3.4895, 9: 4.1682, 10: 4.8652, 11: 5.5778,
+                   12: 6.3038, 13: 7.0415, 14: 7.7895, 15: 8.5468, 16: 9.3122, 17: 10.0852, 18: 10.8649}
+        upper = m.spread * math.sqrt((m.matches - 1) / chi2_01[m.matches - 1])
+        assert m.uncertainty == pytest.approx(max(UNCERTAINTY_SPREADS * upper, MIN_UNCERTAINTY), rel=1e-4)
+    path = save_calibration(cal, tmp_path / 'site.yaml')
+    back = load_calibration(path)
+    assert [m.mode for m in back.modes] == [m.mode for m in cal.modes] and back.trains == 60
+    assert back.mode('(4,0)').ratio == pytest.approx(cal.mode('(4,0)').ratio, abs=1e-6)
+    calibrated = SquealPredictor(apply_calibration(sc, back)).predict_for(V, R)
+    cal_tones = tones_from_rows(PREDICTED_COLUMNS, calibrated.rows())
+    by_mode = {t.mode: t for t in in_band(calibrated)}
+    for mode, f in true.items():
+        # the predicted line moved onto the measured one; its uncertainty is the measured spread's
+        assert by_mode[mode].frequency_hz == pytest.approx(f, rel=0.004)
+        assert by_mode[mode].relative_uncertainty == pytest.approx(applied[mode].uncertainty, rel=1e-3)
+        assert by_mode[mode].relative_uncertainty < 0.02
+    cfg = MatchingConfig()
+    rng = np.random.default_rng(7)
+    # tones at the true frequencies (with the fleet's scatter): matched after, rarely before
+    real = [true[m] * (1 + SCATTER * rng.standard_normal()) for m in sorted(true) for _ in range(10)]
+    before = np.mean([match_source(f, None, labelled, cfg) is not None for f in real])
+    after = np.mean([match_source(f, None, cal_tones, cfg) is not None for f in real])
+    assert after >= 0.9 and before <= 0.5
+    # random stationary tones 1-8 kHz, judged by frequency alone: far fewer matched after
+    rand = rng.uniform(1000.0, 8000.0, 2000)
+    r_before = np.mean([match_source(f, None, labelled, cfg) is not None for f in rand])
+    r_after = np.mean([match_source(f, None, cal_tones, cfg) is not None for f in rand])
+    assert r_before <= 0.2 and r_after <= 0.05 and r_after < 0.4 * r_before
+
+
+def test_learner_rules_and_evidence():
+    tones = [syn_tone(2000.0, '(4,0)'), syn_tone(3000.0, '(5,0)'), syn_tone(4000.0, '(4,0)', harmonic_of=2000.0)]
+    lr = CalibrationLearner('x')
+    # beyond 5 % of every fundamental: never associated (the model keeps the last word)
+    assert lr.observe(2000.0 * 0.94, tones, 1) is None
+    # the harmonic is skipped: 4010 Hz is 0.25 % off it but 25 % off (5,0)
+    assert lr.observe(4010.0, tones, 1) is None
+    for i in range(4):
+        assert lr.observe(2000.0 * (0.97 + 0.001 * (i % 2)), tones, i) == '(4,0)'
+    m = lr.calibration().mode('(4,0)')
+    assert not m.applied and '4 consistent matches' in m.note
+    lr.observe(2000.0 * 0.9705, tones, 9)
+    lr.observe(2000.0 * 0.96, tones, 10)    # an outlier: not consistent, not counted
+    m = lr.calibration().mode('(4,0)')
+    assert m.applied and m.matches == 5 and m.trains == 5
+    assert m.ratio == pytest.approx(0.9705, abs=1e-9)
+    # sample standard deviation of 0.970, 0.971, 0.970, 0.971, 0.9705 over their median
+    assert m.spread == pytest.approx(np.std([0.970, 0.971, 0.970, 0.971, 0.9705], ddof=1) / 0.9705, rel=1e-6)
+    assert lr.calibration().trains == 6   # trains 0-3, 9, 10
+    # scattered associations are no wheel frequency
+    lr2 = CalibrationLearner()
+    for i, r in enumerate((0.955, 0.97, 0.985, 1.0, 1.015, 1.03, 1.045)):
+        lr2.observe(3000.0 * r, tones, i)
+    m2 = lr2.calibration().mode('(5,0)')
+    assert not m2.applied and m2.matches < 5
+    lr.reset()
+    assert lr.calibration().modes == ()
+
+
+def syn_tone(f, label, harmonic_of=None):
+    from squeal_ros.detection.matching import PredictedTone
+    return PredictedTone(f, harmonic_of_hz=harmonic_of, label=label)
+
+
+def test_atomic_write_and_bad_files(tmp_path, monkeypatch):
+    lr = CalibrationLearner('metro_wheel')
+    tones = [syn_tone(2000.0, '(4,0)')]
+    for i in range(6):
+        lr.observe(1950.0 + i * 0.5, tones, i)
+    path = tmp_path / 'cal.yaml'
+    save_calibration(lr.calibration(), path)
+    old = path.read_text()
+    # a failure while replacing leaves the old file whole and no temporary file behind
+    import os
+
+    def boom(a, b):
+        raise OSError('disk full')
+    monkeypatch.setattr(os, 'replace', boom)
+    with pytest.raises(OSError):
+        save_calibration(replace(lr.calibration(), trains=99), path)
+    monkeypatch.undo()
+    assert path.read_text() == old and sorted(p.name for p in tmp_path.iterdir()) == ['cal.yaml']
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('site_calibration: 1\nmodes:\n  - {mode: "(4,0)", model_frequency_hz: 2000, '
+                   'measured_frequency_hz: 1800, ratio: 0.9, spread: 0.001, matches: 9}\n')
+    with pytest.raises(ParameterError, match=r'calibration\.modes\[0\]\.ratio'):
+        load_calibration(bad)
+    with pytest.raises(ParameterError, match='readable'):
+        load_calibration(tmp_path / 'missing.yaml')
+
+
+def test_squeal_predict_with_calibration(tmp_path, capsys):
+    import json
+
+    from squeal_ros.cli.predict import main
+    lr = CalibrationLearner('metro_wheel')
+    base = SquealPredictor(load_scenario('metro_wheel')).predict_for(V, R)
+    f40 = next(t.frequency_hz for t in base.fundamentals if t.mode == '(4,0)')
+    for i in range(8):
+        lr.observe(f40 * (0.98 + 0.0005 * (i % 3)), [syn_tone(f40, '(4,0)')], i)
+    path = save_calibration(lr.calibration(), tmp_path / 'site.yaml')
+    assert main(['metro_wheel', '--speed', str(V), '--radius', str(R), '--json', '--calibration', str(path)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out['calibration']['applied_modes'] == ['(4,0)'] and out['calibration']['trains'] == 8
+    t40 = next(t for t in out['tones'] if t['mode'] == '(4,0)' and t['harmonic_of'] is None)
+    assert t40['frequency_hz'] == pytest.approx(f40 * 0.9805, rel=0.002)
+    assert t40['relative_uncertainty'] == pytest.approx(MIN_UNCERTAINTY)
+    assert all(math.isclose(t['relative_uncertainty'], 0.02) for t in out['tones'] if t['mode'] != '(4,0)')
+    assert main(['metro_wheel', '--calibration', str(tmp_path / 'none.yaml')]) == 2
+    assert 'calibration' in capsys.readouterr().err
