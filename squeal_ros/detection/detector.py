@@ -39,8 +39,8 @@ from squeal_ros.validation import ParameterError, check_real, check_speed
 
 __all__ = ['Detector', 'DetectorConfig', 'DetectorUpdate', 'FrameResult', 'TrackState']
 
-#: An open track's source frequency is re-estimated from its glide every this many frames.
-_SOURCE_EVERY_FRAMES = 10
+#: An open track's source frequency is re-estimated from its glide after at least this many frames.
+_SOURCE_EVERY_FRAMES = 20
 
 
 @dataclass(frozen=True)
@@ -434,33 +434,34 @@ class Detector:
         """Match of an open track's latest frequency.
 
         Wayside, once the track has lasted long enough to show its glide, by the
-        source frequency of the glide so far (re-estimated every
-        :data:`_SOURCE_EVERY_FRAMES` frames; a track that does not glide is a
-        stationary source and matches nothing); before that, and for the re-use
-        of a match, within the Doppler window (re-computed when the frequency
-        moved by 0.1 %).
+        source frequency of the glide so far (a track that does not glide is a
+        stationary source and matches nothing; re-estimated after
+        :data:`_SOURCE_EVERY_FRAMES` more frames or half as many frames again,
+        whichever is more); before that, within the Doppler window (re-computed
+        when the frequency moved by 0.1 %).
         """
         f = tr.frequencies_hz[-1]
         cfg = self.config.matching
         n = len(tr.frames)
         cache = tr.match_cache
         fresh = cache is not None and cache[2] == self._match_epoch
-        src = cache[4] if fresh and n - cache[3] < _SOURCE_EVERY_FRAMES else None
-        if src is None and cfg.mounting == 'wayside' and (
+        if fresh and cache[4] is not None and n - cache[3] < max(_SOURCE_EVERY_FRAMES, cache[3] // 2):
+            return cache[1]   # the source frequency of the glide so far still holds
+        if cfg.mounting == 'wayside' and (
                 tr.times_s[-1] - tr.times_s[0] >= glide_duration_s(self._speed, cfg.receiver_distance_m)):
             src = source_frequency(tr.times_s, tr.frequencies_hz, 'wayside', self._speed, cfg.receiver_distance_m, f)
-            n_src = n
-        else:
-            n_src = cache[3] if fresh and src is not None else n
-        if src is not None and src.method == 'stationary':
-            m = None
-        elif src is not None and src.method == 'glide':
-            m = match_source(src.frequency_hz, tr.levels_db[-1], self._tones, cfg, simultaneous_hz)
-        elif fresh and cache[4] is None and abs(f - cache[0]) <= 1e-3 * f:
+            if src.method == 'stationary':
+                m = None
+            elif src.method == 'glide':
+                m = match_source(src.frequency_hz, tr.levels_db[-1], self._tones, cfg, simultaneous_hz)
+            else:
+                m = match_frequency(f, tr.levels_db[-1], self._tones, self._speed, cfg, simultaneous_hz)
+            tr.match_cache = (f, m, self._match_epoch, n, src)
+            return m
+        if fresh and abs(f - cache[0]) <= 1e-3 * f:
             return cache[1]
-        else:
-            m = match_frequency(f, tr.levels_db[-1], self._tones, self._speed, cfg, simultaneous_hz)
-        tr.match_cache = (f, m, self._match_epoch, n_src, src)
+        m = match_frequency(f, tr.levels_db[-1], self._tones, self._speed, cfg, simultaneous_hz)
+        tr.match_cache = (f, m, self._match_epoch, n, None)
         return m
 
     def _open_states(self) -> tuple[TrackState, ...]:

@@ -13,7 +13,8 @@ exactly (the harmonic mean of f0/(1-M) and f0/(1+M) is f0).
 
 A track seldom starts and ends far enough from the pass for ``f_a`` and ``f_r``
 to be read off directly (at x = -/+2d, cos theta = +/-0.89 only), so they are the
-asymptotes of the pass-by curve fitted to the whole track (robust least squares):
+asymptotes of the pass-by curve fitted to the whole track (least squares on 1/f,
+linear in 1/f0 and M/f0 for a given pass time and time scale; :func:`_fit`):
 
     f(t) = f0 / (1 + M u / sqrt(1 + u^2)),    u = (t - t0) / tau,  tau = d / V,
 
@@ -41,7 +42,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from squeal_ros.acoustics import SPEED_OF_SOUND_M_S
 from squeal_ros.validation import ParameterError, check_real
@@ -56,6 +56,8 @@ SOURCE_METHODS = ('glide', 'onboard', 'doppler_window', 'stationary')
 _DEFAULT_GLIDE_S = 2.0
 #: Largest Mach number of a train the fit accepts (100 m/s).
 _MAX_MACH = 0.3
+#: Points the fit uses at most (medians over groups of frames of a longer track).
+_FIT_POINTS = 60
 
 
 @dataclass(frozen=True)
@@ -143,32 +145,77 @@ def source_frequency(times_s: Sequence[float], frequencies_hz: Sequence[float], 
 
 
 def _fit(t, f, speed_m_s: float, distance_m: float, c: float) -> tuple[float, float, float]:
-    """(f0, M, t0) of the pass-by curve fitted to a track (robust: soft-L1 loss)."""
-    n = max(2, t.size // 10)
-    f_first, f_last = float(np.median(f[:n])), float(np.median(f[-n:]))
+    """(f0, M, t0) of the pass-by curve fitted to a track.
+
+    ``1/f = (1 + M s(t)) / f0`` is linear in a = 1/f0 and b = M/f0 for a given pass time t0
+    and time scale tau (s = u / sqrt(1 + u^2), u = (t - t0)/tau): the least-squares (a, b) have a
+    closed form, and (t0, tau) are found on a grid refined four times around its best point.
+    A Huber reweighting of the final (a, b) keeps a few tracker outliers from pulling the estimate.
+    """
     f_mid = float(np.median(f))
-    mach0 = float(np.clip((f_first - f_last) / (f_first + f_last), 0.0, 0.2))
-    # Start at the steepest fall of the smoothed track (the pass), or the middle.
-    k = max(1, t.size // 20)
-    smooth = np.convolve(f, np.ones(2 * k + 1) / (2 * k + 1), mode='same')
-    slope = np.gradient(smooth, t)
-    inner = slice(k, max(k + 1, t.size - k))
-    t0 = float(t[inner][int(np.argmin(slope[inner]))]) if mach0 > 0 else float(np.median(t))
-    span = float(t[-1] - t[0])
-    tau0 = distance_m / speed_m_s if speed_m_s >= 0.5 else span / 4.0
-    tau0 = float(np.clip(tau0, 0.02, 10.0 * span))
-    scale = max(f_mid * 1e-3, 0.5)
-
-    def resid(p):
-        return (passby_curve(t, p[0], p[1], p[2], p[3]) - f) / scale
-
-    x0 = [f_mid, mach0, t0, tau0]
-    lo = [0.5 * f_mid, -0.05, t[0] - span, 0.01]
-    hi = [2.0 * f_mid, _MAX_MACH, t[-1] + span, 10.0 * span + 1.0]
-    x0 = [float(np.clip(x, a, b)) for x, a, b in zip(x0, lo, hi)]
-    sol = least_squares(resid, x0, bounds=(lo, hi), loss='soft_l1', f_scale=2.0, max_nfev=200)
-    f0, mach, t_pass = (float(v) for v in sol.x[:3])
-    if mach < 0.0 or not math.isfinite(f0):
-        # A rising tone is no pass-by: report its level-weighted centre as a flat tone.
+    expected = speed_m_s / c if speed_m_s >= 0.5 else 0.0
+    # A flat track (its whole range below a fifth of the glide a passing wheel would show) needs
+    # no fit: a stationary tone at its median.
+    lo_q, hi_q = np.percentile(f, [5.0, 95.0])
+    if expected > 0.0 and (hi_q - lo_q) / f_mid < 0.2 * expected:
         return f_mid, 0.0, float(np.median(t))
-    return f0, mach, t_pass
+    if t.size > _FIT_POINTS:
+        # Means over equal groups of frames: the fit's cost does not grow with the track.
+        edges = np.linspace(0, t.size, _FIT_POINTS + 1).astype(int)[:-1]
+        counts = np.diff(np.append(edges, t.size))
+        t = np.add.reduceat(t, edges) / counts
+        f = np.add.reduceat(f, edges) / counts
+    y = 1.0 / f
+    span = max(float(t[-1] - t[0]), 1e-3)
+    t0s = np.linspace(t[0] - 0.5 * span, t[-1] + 0.5 * span, 25)
+    taus = np.geomspace(max(0.01, span / 400.0), 10.0 * span, 16)
+    for _ in range(5):
+        cost, a, b = _linear_fit(t, y, t0s, taus)
+        i, j = np.unravel_index(int(np.argmin(cost)), cost.shape)
+        dt0 = t0s[1] - t0s[0]
+        rt = taus[1] / taus[0]
+        best_t0, best_tau = float(t0s[i]), float(taus[j])
+        t0s = np.linspace(best_t0 - dt0, best_t0 + dt0, 9)
+        taus = best_tau * np.geomspace(1.0 / rt, rt, 9)
+    s = _shape(t, best_t0, best_tau)
+    w = np.ones_like(y)
+    for _ in range(2):
+        a_, b_ = _weighted_line(s, y, w)
+        r = y - a_ - b_ * s
+        sigma = 1.4826 * float(np.median(np.abs(r))) + 1e-15
+        w = np.minimum(1.0, 2.0 * sigma / np.maximum(np.abs(r), 1e-300))
+    if not (a_ > 0.0 and math.isfinite(a_)):
+        return f_mid, 0.0, float(np.median(t))
+    f0, mach = 1.0 / a_, b_ / a_
+    if mach < 0.0:
+        # A rising tone is no pass-by: report its centre as a flat tone.
+        return f_mid, 0.0, float(np.median(t))
+    return float(f0), float(min(mach, _MAX_MACH)), best_t0
+
+
+def _shape(t, t0: float, tau: float):
+    u = (t - t0) / tau
+    return u / np.sqrt(1.0 + u * u)
+
+
+def _linear_fit(t, y, t0s, taus):
+    """Residual sum of squares and (a, b) of y = a + b s(t; t0, tau) on a (t0, tau) grid."""
+    u = (t[None, None, :] - t0s[:, None, None]) / taus[None, :, None]
+    s = u / np.sqrt(1.0 + u * u)
+    sm = s.mean(axis=2)
+    ym = float(y.mean())
+    ds = s - sm[..., None]
+    var_s = np.einsum('ijk,ijk->ij', ds, ds)
+    cov = ds @ (y - ym)
+    b = cov / np.maximum(var_s, 1e-300)
+    a = ym - b * sm
+    cost = float(np.sum((y - ym) ** 2)) - cov * b
+    return np.where(var_s > 1e-12, cost, np.inf), a, b
+
+
+def _weighted_line(s, y, w):
+    sw = float(w.sum())
+    sm, ym = float(w @ s) / sw, float(w @ y) / sw
+    var = float(w @ ((s - sm) ** 2))
+    b = float(w @ ((s - sm) * (y - ym))) / var if var > 1e-300 else 0.0
+    return ym - b * sm, b

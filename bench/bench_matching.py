@@ -1,0 +1,196 @@
+"""Matching targets: does the matching tell squeal from other tones?
+
+For ``metro_wheel`` at 8.33 m/s in a 100 m curve (wayside microphone at 7.5 m) prints:
+
+1. tones at every predicted fundamental between 400 Hz and 10 kHz, heard with the
+   Doppler glide of a pass-by (synthetic audio, exact retarded-time kinematics,
+   rolling noise; 3 pass-bys each) through the whole detector: the fraction
+   matched to their tone (target >= 90 %), and the source-frequency error;
+2. stationary tones at random frequencies 1-8 kHz: through the detector (a
+   steady tone during a pass-by is a stationary source), and by their frequency
+   alone against the match windows of the source frequency, before and after
+   the site calibration (targets <= 20 % and <= 5 %);
+3. the fraction of 400 Hz-10 kHz covered by the match windows, before and after
+   calibration (targets <= 20 % and <= 5 %): the source-frequency windows (events
+   whose glide is resolved, onboard) and the Doppler windows f (1 -/+ V/c) that
+   still apply to live tracks and to tracks too short to show their glide;
+4. the level-crossing bell (partials 1520, 2470, 3190, 4060 Hz) during a pass-by:
+   never matched, no request.
+
+The site calibration is learnt from a synthetic fleet: 60 trains, each squealing at
+two modes of a wheel whose modes all ring 2.5 % below the preset, with a
+wheel-to-wheel scatter of 0.1 % and 0.2 % (one standard deviation), source
+frequencies from the glide of 4 s tracks with 1 Hz tracker noise.
+Run: .venv/bin/python bench/bench_matching.py [--quick]
+"""
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import common  # noqa: E402,F401  (before numpy: one core, one BLAS thread)
+import numpy as np  # noqa: E402
+
+from squeal_ros.detection import synthetic as syn  # noqa: E402
+from squeal_ros.detection.detector import Detector, DetectorConfig  # noqa: E402
+from squeal_ros.detection.doppler import source_frequency  # noqa: E402
+from squeal_ros.detection.matching import MatchingConfig, match_frequency, match_source, tones_from_rows  # noqa: E402
+from squeal_ros.model.prediction import SquealPredictor  # noqa: E402
+from squeal_ros.model.scenario import load_scenario  # noqa: E402
+from squeal_ros.runtime.calibration import CalibrationLearner, apply_calibration  # noqa: E402
+from squeal_ros.wire import PREDICTED_COLUMNS  # noqa: E402
+
+V, R, D, FS = 8.33, 100.0, 7.5, 48000.0
+SHIFT = 0.975
+
+
+def tones_of(pred):
+    rows = tones_from_rows(PREDICTED_COLUMNS, pred.rows())
+    return tuple(replace(t, label=p.mode) for t, p in zip(rows, pred.tones))
+
+
+def in_band(pred, lo=400.0, hi=10000.0):
+    return [t for t in pred.fundamentals if lo <= t.frequency_hz <= hi and t.limit_cycle == 'stable cycle']
+
+
+def detect(x, tones, speed=V):
+    det = Detector(DetectorConfig())
+    det.set_predicted(tones)
+    det.set_speed(speed)
+    events, requests = [], []
+    block = 4800
+    for i in range(0, x.size, block):
+        u = det.push(x[i:i + block])
+        events += u.events
+        requests += u.requests
+    u = det.finish()
+    return [e for e in events + list(u.events) if e.kind == 'squeal'], requests + list(u.requests)
+
+
+def fleet_calibration(sc, preset_tones, scatter, seed=2026):
+    true = {t.mode: t.frequency_hz for t in in_band(SquealPredictor(scaled(sc, SHIFT)).predict_for(V, R))}
+    rng = np.random.default_rng(seed)
+    learner = CalibrationLearner(sc.name)
+    modes = sorted(true)
+    for train in range(60):
+        v = V * (1 + 0.03 * rng.standard_normal())
+        for mode in rng.choice(modes, size=2, replace=False):
+            f0 = true[mode] * (1 + scatter * rng.standard_normal())
+            t = np.arange(-2.0, 2.0, 0.05)
+            f = syn.passby_received_frequency(t, f0, v, D, rng.uniform(-0.5, 0.5)) + rng.normal(0.0, 1.0, t.size)
+            src = source_frequency(t, f, 'wayside', V, D)
+            if src.method == 'glide':
+                learner.observe(src.frequency_hz, preset_tones, train)
+    return learner.calibration(), true
+
+
+def scaled(sc, factor):
+    modes = tuple(replace(m, frequency_hz=m.frequency_hz * factor) for m in sc.wheel.modes)
+    return replace(sc, wheel=replace(sc.wheel, modes=modes, _arrays={}))
+
+
+def coverage(tones, speed, window, lo=400.0, hi=10000.0, n=40000):
+    """Fraction of [lo, hi] (linear in Hz) where a lone tone would be matched."""
+    cfg = MatchingConfig()
+    f = np.linspace(lo, hi, n)
+    if window == 'source':
+        hit = [match_source(x, None, tones, cfg) is not None for x in f]
+    else:
+        hit = [match_frequency(x, None, tones, speed, cfg) is not None for x in f]
+    return float(np.mean(hit))
+
+
+def main() -> int:
+    quick = '--quick' in sys.argv
+    sc = load_scenario('metro_wheel')
+    pred = SquealPredictor(sc).predict_for(V, R)
+    tones = tones_of(pred)
+    funds = in_band(pred)
+    print(f'metro_wheel at {V} m/s, R = {R:.0f} m: {len(pred.fundamentals)} fundamentals, {len(pred.tones)} tones; '
+          f'{len(funds)} fundamentals in 400 Hz-10 kHz')
+
+    # 1. pass-bys at every in-band fundamental
+    seeds = (0,) if quick else (0, 1, 2)
+    hits, errs, n, cpu = 0, [], 0, 0.0
+    dur = 8.0
+    rows = []
+    for t in funds:
+        ok = 0
+        for s in seeds:
+            rng = np.random.default_rng(100 + s)
+            t0 = 4.0 + rng.uniform(-0.5, 0.5)
+            x = syn.doppler_passby(dur, FS, t.frequency_hz, 85.0, V, D, t0) * ((np.arange(int(dur * FS)) / FS > 1.0)
+                                                                               & (np.arange(int(dur * FS)) / FS < 7.0))
+            x = x + syn.rolling_noise(dur, FS, 72.0, 10 + s)
+            c0 = time.process_time()
+            ev, _ = detect(x, tones)
+            cpu += time.process_time() - c0
+            n += 1
+            main_ev = max(ev, key=lambda e: e.duration_s) if ev else None
+            if main_ev is not None and main_ev.matched_label == t.mode and main_ev.matched_harmonic == 1:
+                ok += 1
+                errs.append(main_ev.frequency_error_percent)
+        hits += ok
+        rows.append(f'  {t.frequency_hz:8.1f} Hz {t.mode:>6} rank {t.rank:2d} p = {t.likelihood:.3f}: '
+                    f'{ok}/{len(seeds)} matched')
+    print('\n1. pass-by tones at every in-band fundamental (85 dB re 20 uPa at 7.5 m, rolling noise 72 dB)')
+    print('\n'.join(rows))
+    e = np.abs(errs) if errs else np.array([np.nan])
+    print(f'  matched {hits}/{n} = {hits / n:.0%} (target >= 90 %); |source-frequency error| median '
+          f'{np.median(e):.3f} %, max {np.max(e):.3f} %; detector {cpu / (n * dur) * 100:.1f} % of real time')
+
+    # 2. stationary tones at random frequencies
+    rng = np.random.default_rng(5)
+    n_audio = 6 if quick else 20
+    f_rand = rng.uniform(1000.0, 8000.0, n_audio)
+    det_hits = 0
+    for i, f in enumerate(f_rand):
+        x = syn.tone(6.0, FS, f, 85.0, start_s=1.0, end_s=5.0) + syn.rolling_noise(6.0, FS, 72.0, 200 + i)
+        ev, req = detect(x, tones)
+        det_hits += any(e.matched_frequency_hz is not None for e in ev) or bool(req)
+    print('\n2. stationary tones at random frequencies 1-8 kHz')
+    print(f'  through the detector during a pass-by at {V} m/s (4 s tones): {det_hits}/{n_audio} matched or requested')
+    f_many = rng.uniform(1000.0, 8000.0, 4000)
+    cfg = MatchingConfig()
+    before = np.mean([match_source(f, None, tones, cfg) is not None for f in f_many])
+    print(f'  by frequency alone (as if the speed were unknown), before calibration: {before:.1%} (target <= 20 %)')
+    cals = {}
+    for scatter in (0.001, 0.002):
+        cal, true = fleet_calibration(sc, tones, scatter)
+        cal_pred = SquealPredictor(apply_calibration(sc, cal)).predict_for(V, R)
+        cal_tones = tones_of(cal_pred)
+        cals[scatter] = (cal, true, cal_pred, cal_tones)
+        after = np.mean([match_source(f, None, cal_tones, cfg) is not None for f in f_many])
+        real = [true[m] * (1 + scatter * rng.standard_normal()) for m in sorted(true) for _ in range(20)]
+        real_before = np.mean([match_source(f, None, tones, cfg) is not None for f in real])
+        real_after = np.mean([match_source(f, None, cal_tones, cfg) is not None for f in real])
+        applied = sum(m.applied for m in cal.modes)
+        u = [t.relative_uncertainty for t in in_band(cal_pred)]
+        print(f'  after calibration, wheel scatter {scatter:.1%}: {after:.1%} (target <= 5 %); '
+              f'{applied} modes calibrated, uncertainty {min(u):.2%}-{max(u):.2%}; the fleet\'s real tones '
+              f'matched {real_before:.0%} before, {real_after:.0%} after')
+
+    # 3. coverage of 400 Hz-10 kHz
+    print('\n3. fraction of 400 Hz-10 kHz covered by match windows (a lone tone there would match)')
+    print(f'  {"":>34} {"source frequency":>17} {"Doppler window":>15}')
+    print(f'  {"before calibration":>34} {coverage(tones, V, "source"):17.1%} {coverage(tones, V, "doppler"):15.1%}')
+    for scatter, (_, _, _, cal_tones) in cals.items():
+        label = f'after, wheel scatter {scatter:.1%}'
+        print(f'  {label:>34} {coverage(cal_tones, V, "source"):17.1%} {coverage(cal_tones, V, "doppler"):15.1%}')
+    print('  targets: <= 20 % before, <= 5 % after (source-frequency windows: events whose glide is resolved; '
+          'the Doppler window applies to live tracks and to tracks too short to show their glide)')
+
+    # 4. the bell
+    x = syn.warning_bell(8.0, FS, 85.0, start_s=0.5, end_s=7.5) + syn.rolling_noise(8.0, FS, 70.0, 8)
+    ev, req = detect(x, tones)
+    print(f'\n4. level-crossing bell during a pass-by: {len(ev)} tonal events, '
+          f'{sum(e.matched_frequency_hz is not None for e in ev)} matched, {len(req)} requests '
+          f'({", ".join(sorted({e.source_method for e in ev}))})')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
