@@ -133,3 +133,17 @@ def test_empty_modes_refused():
 def test_mode_labels():
     assert WheelMode('axial', 4, 0, 1.0, 1e-4, 0, 1).label == '(4,0)'
     assert WheelMode('radial', 2, None, 1.0, 1e-4, 1, 0).label == '(2,R)'
+
+
+def test_frequency_uncertainty_per_mode():
+    from squeal_ros.model.wheel import DEFAULT_FREQUENCY_UNCERTAINTY, load_wheel
+    rig = load_wheel('two_disk_rig')
+    u = {round(m.frequency_hz): m.frequency_uncertainty for m in rig.modes}
+    # hammer-measured modes carry their own; FEA-only ones none (the prediction's 2 % default)
+    assert u[531] == u[1138] == u[2046] == 0.005
+    assert u[2544] is None and DEFAULT_FREQUENCY_UNCERTAINTY == 0.02
+    bad = {'name': 'w', 'diameter_m': 0.9, 'modes': [
+        {'family': 'axial', 'n': 2, 'frequency_hz': 500.0, 'damping_ratio': 1e-4, 'phi_lateral': 0.1,
+         'frequency_uncertainty': 0.5}]}
+    with pytest.raises(ParameterError, match=r'wheel\.modes\[0\]\.frequency_uncertainty'):
+        load_wheel(bad)
