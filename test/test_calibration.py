@@ -187,3 +187,31 @@ def test_squeal_predict_with_calibration(tmp_path, capsys):
     assert all(math.isclose(t['relative_uncertainty'], 0.02) for t in out['tones'] if t['mode'] != '(4,0)')
     assert main(['metro_wheel', '--calibration', str(tmp_path / 'none.yaml')]) == 2
     assert 'calibration' in capsys.readouterr().err
+
+
+def test_squeal_analyze_learns_the_calibration_over_a_set_of_recordings(tmp_path, capsys):
+    # Five wayside recordings of trains whose (4,0) rings 2.5 % below the preset's line: each
+    # squeal-analyze run adds its event; the fifth calibrates the mode.
+    from squeal_ros.cli.analyze import main as analyze
+    from squeal_ros.detection.wavio import write_wav
+    base = SquealPredictor(load_scenario('metro_wheel')).predict_for(V, R)
+    f40 = next(t.frequency_hz for t in base.fundamentals if t.mode == '(4,0)')
+    fs = 24000.0
+    cal_path = tmp_path / 'site.yaml'
+    for k in range(5):
+        f0 = f40 * SHIFT * (1 + 0.0005 * (k - 2))
+        x = syn.doppler_passby(6.0, fs, f0, 85.0, V, D, 3.0) + syn.rolling_noise(6.0, fs, 60.0, 40 + k)
+        wav = tmp_path / f'train{k}.wav'
+        write_wav(wav, x / 20.0 * 32767.0, fs, bits=16)
+        assert analyze([str(wav), '-o', str(tmp_path / f'out{k}'), '--speed', str(V), '--radius', str(R),
+                        '--sensitivity', str(20.0 / 32767.0), '--calibration', str(cal_path)]) == 0
+        cal = load_calibration(cal_path)
+        assert cal.trains == k + 1
+        m = cal.mode('(4,0)')
+        assert m.matches == k + 1 and m.applied == (k == 4)
+    out = capsys.readouterr().out
+    assert '1 modes calibrated ((4,0))' in out
+    assert m.ratio == pytest.approx(SHIFT, abs=0.002) and len(cal.observations) == 5
+    moved = SquealPredictor(apply_calibration(load_scenario('metro_wheel'), cal)).predict_for(V, R)
+    t40 = next(t for t in moved.fundamentals if t.mode == '(4,0)')
+    assert t40.frequency_hz == pytest.approx(f40 * SHIFT, rel=0.002)

@@ -3,7 +3,7 @@
 Usage::
 
     squeal-analyze INPUT -o OUTDIR [--scenario FILE] [--speed M_PER_S --radius M] [--mounting wayside|onboard]
-                   [--sample-rate HZ] [--sensitivity PA_PER_UNIT] [--channel N]
+                   [--sample-rate HZ] [--sensitivity PA_PER_UNIT] [--channel N] [--calibration SITE.yaml]
 
 INPUT is a rosbag2 bag directory (or its .mcap/.db3 file) or a WAV file. OUTDIR receives:
 
@@ -12,6 +12,10 @@ INPUT is a rosbag2 bag directory (or its .mcap/.db3 file) or a WAV file. OUTDIR 
   and ``events.csv``;
 - ``report.png``: spectrogram with the predicted tone lines, detections and requests, speed and
   radius traces and a table of events.
+
+``--calibration SITE.yaml`` adds the recording's squeal events to the site calibration in that
+file (created if missing; :mod:`squeal_ros.runtime.calibration`): run over a set of bags, one
+after the other, it learns the site's mode frequencies offline.
 
 Exit codes: 0 success; 2 bad arguments or unreadable input (the message names the problem; what
 could be read is still analysed and written when the input is only truncated).
@@ -41,6 +45,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--sensitivity', type=float, default=1.0, metavar='PA_PER_UNIT',
                    help='Pa per sample unit (WAV files of integer samples)')
     p.add_argument('--channel', type=int, default=0, help='WAV channel')
+    p.add_argument('--calibration', type=Path, metavar='SITE.yaml',
+                   help='add the squeal events to this site calibration (created if missing)')
     return p
 
 
@@ -75,8 +81,32 @@ def main(argv: Sequence[str] | None = None) -> int:
           f'{sum(1 for e in result.events if e.kind == "flanging")} flanging, {len(result.requests)} requests')
     if result.truth is not None:
         print(truth_table(compare_with_truth(result)))
+    if args.calibration is not None:
+        try:
+            n, cal = _calibrate(args.calibration, result, cfg, inp.name)
+        except (ParameterError, OSError) as exc:
+            print(f'squeal-analyze: error: {exc}', file=sys.stderr)
+            return 2
+        applied = [m.mode for m in cal.modes if m.applied]
+        print(f'calibration {args.calibration}: {n} events added; {cal.trains} trains, '
+              f'{len(applied)} modes calibrated' + (f' ({", ".join(applied)})' if applied else ''))
     print(f'written: {out / "events.json"}, {out / "events.csv"}, {out / "result_bag"}, {out / "report.png"}')
     return 0
+
+
+def _calibrate(path: Path, result, cfg: AnalysisConfig, train: str):
+    """Add the result's events to the calibration at ``path``; (events added, new calibration)."""
+    from squeal_ros.model.prediction import SquealPredictor
+    from squeal_ros.model.scenario import load_scenario
+    from squeal_ros.runtime.calibration import CalibrationLearner, load_calibration, save_calibration
+    scenario = load_scenario(cfg.scenario)
+    learner = (CalibrationLearner.from_calibration(load_calibration(path)) if path.exists()
+               else CalibrationLearner(scenario.name))
+    predictor = SquealPredictor(scenario, receiver='wayside' if cfg.mounting == 'wayside' else 'onboard')
+    n = learner.observe_analysis(result, predictor, train, cfg.speed_m_s, cfg.radius_m)
+    cal = learner.calibration()
+    save_calibration(cal, path)
+    return n, cal
 
 
 if __name__ == '__main__':

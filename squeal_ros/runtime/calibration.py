@@ -80,6 +80,8 @@ UNCERTAINTY_SPREADS = 3.0
 MIN_UNCERTAINTY = 0.003
 #: Half-width of a ratio cluster (relative): twice the floor of the uncertainty.
 CLUSTER_WIDTH = 0.004
+#: Associations kept per mode in the file (the latest).
+MAX_OBSERVATIONS = 500
 _FORMAT = 1
 _MAD_TO_SIGMA = 1.4826
 
@@ -122,12 +124,18 @@ class ModeCalibration:
 
 @dataclass(frozen=True)
 class SiteCalibration:
-    """Calibration of one site: per-mode frequencies and the number of trains behind them."""
+    """Calibration of one site: per-mode frequencies and the number of trains behind them.
+
+    ``observations`` are the associations behind it, (mode, ratio, model frequency Hz, train),
+    the latest :data:`MAX_OBSERVATIONS` per mode, so that learning resumes from the file
+    (:meth:`CalibrationLearner.from_calibration`: after a restart, or over a set of bags).
+    """
 
     scenario: str
     trains: int
     last_update: str
     modes: tuple[ModeCalibration, ...] = ()
+    observations: tuple[tuple[str, float, float, str], ...] = ()
 
     def mode(self, label: str) -> ModeCalibration | None:
         return next((m for m in self.modes if m.mode == label), None)
@@ -138,7 +146,8 @@ class SiteCalibration:
                 'modes': [{'mode': m.mode, 'model_frequency_hz': round(m.model_frequency_hz, 3),
                            'measured_frequency_hz': round(m.measured_frequency_hz, 3), 'ratio': round(m.ratio, 6),
                            'spread': round(m.spread, 6), 'matches': m.matches, 'trains': m.trains,
-                           'applied': m.applied, 'note': m.note} for m in self.modes]}
+                           'applied': m.applied, 'note': m.note} for m in self.modes],
+                'observations': [[o[0], round(o[1], 7), round(o[2], 3), o[3]] for o in self.observations]}
 
 
 class CalibrationLearner:
@@ -156,6 +165,18 @@ class CalibrationLearner:
         self.max_offset = check_real('calibration.max_offset', max_offset, 0.0, 0.2, lo_open=True)
         self.max_spread = check_real('calibration.max_spread', max_spread, 0.0, 0.2, lo_open=True)
         self.reset()
+
+    @classmethod
+    def from_calibration(cls, calibration: SiteCalibration, **kwargs: Any) -> CalibrationLearner:
+        """A learner that resumes from a calibration's observations and train count."""
+        out = cls(calibration.scenario, **kwargs)
+        for mode, ratio, f_model, train in calibration.observations:
+            out._obs.setdefault(mode, []).append((float(ratio), float(f_model), str(train)))
+            out._trains.add(str(train))
+        # Trains that brought no association count too.
+        out._trains |= {f'(earlier train {i})' for i in range(max(0, calibration.trains - len(out._trains)))}
+        out._last = calibration.last_update
+        return out
 
     def reset(self) -> None:
         """Forget everything learnt."""
@@ -238,14 +259,59 @@ class CalibrationLearner:
                 note = f'{med - 1.0:+.2%} from the model, beyond {self.max_offset:.0%}'
             f_model = float(np.median(fp[keep]))
             modes.append(ModeCalibration(label, f_model, f_model * med, med, spread, n, trains, note == '', note))
-        return SiteCalibration(self.scenario, len(self._trains), self._last or _now(), tuple(modes))
+        obs = tuple((label, o[0], o[1], '' if o[2] is None else str(o[2]))
+                    for label, items in sorted(self._obs.items()) for o in items[-MAX_OBSERVATIONS:])
+        return SiteCalibration(self.scenario, len(self._trains), self._last or _now(), tuple(modes), obs)
+
+    def observe_analysis(self, result: Any, predictor: Any, train: Any = None, speed_m_s: float | None = None,
+                         radius_m: float | None = None) -> int:
+        """Observe the squeal events of an offline analysis (``squeal-analyze``); their count.
+
+        Args:
+            result: a :class:`squeal_ros.runtime.analysis.AnalysisResult`.
+            predictor: a :class:`squeal_ros.model.prediction.SquealPredictor` of the analysis'
+                scenario: each event is associated with the fundamentals predicted for the speed
+                and radius in force at its middle (the table on the wire has no mode labels).
+            train: identifier of the recording's train (default: the result's source).
+            speed_m_s, radius_m: the fixed speed (m/s) and radius (m) of a recording without
+                those topics (a WAV file analysed with --speed and --radius).
+        """
+        train = result.source if train is None else train
+        n = 0
+        for e in result.events:
+            if e.kind != 'squeal' or e.source_method not in ('glide', 'onboard') or e.source_frequency_hz is None:
+                continue
+            t = 0.5 * (e.start_s + e.end_s)
+            speed, radius = _at(result.speed, t, speed_m_s), _at(result.radius, t, radius_m)
+            if speed is None or radius is None:
+                continue
+            pred = predictor.predict_for(speed, radius)
+            if self.observe(e.source_frequency_hz, pred.fundamentals, train) is not None:
+                n += 1
+        self._trains.add(train)
+        return n
+
+
+def _at(series: Sequence[tuple[float, float]], t: float, default: float | None = None) -> float | None:
+    """The last value of a (time, value) series at or before t (the first if none is before)."""
+    if not series:
+        return default
+    value = series[0][1]
+    for ts, v in series:
+        if ts > t:
+            break
+        value = v
+    return float(value)
 
 
 def _harmonic_of(t: Any) -> float | None:
+    """The fundamental's frequency of a harmonic, None for a fundamental (None or NaN)."""
     if isinstance(t, Mapping):
-        return t.get('harmonic_of', t.get('harmonic_of_hz'))
-    h = getattr(t, 'harmonic_of_hz', None)
-    return getattr(t, 'harmonic_of', None) if h is None else h
+        h = t.get('harmonic_of', t.get('harmonic_of_hz'))
+    else:
+        h = getattr(t, 'harmonic_of_hz', None)
+        h = getattr(t, 'harmonic_of', None) if h is None else h
+    return None if h is None or not math.isfinite(h) else float(h)
 
 
 def _label(t: Any) -> str:
@@ -289,7 +355,8 @@ def load_calibration(path: str | Path) -> SiteCalibration:
     except yaml.YAMLError as exc:
         raise ParameterError('calibration', str(path), 'a YAML file written by the site calibration',
                              str(exc).splitlines()[0]) from None
-    check_keys('calibration', data, ('site_calibration', 'modes'), ('scenario', 'trains', 'last_update'))
+    check_keys('calibration', data, ('site_calibration', 'modes'), ('scenario', 'trains', 'last_update',
+                                                                     'observations'))
     check_int('calibration.site_calibration', data['site_calibration'], _FORMAT, _FORMAT)
     modes_data = data['modes'] or []
     if not isinstance(modes_data, list):
@@ -306,9 +373,16 @@ def load_calibration(path: str | Path) -> SiteCalibration:
             check_int(join(f, 'matches'), m['matches'], 0, 10**9), check_int(join(f, 'trains'), m.get('trains', 0),
                                                                              0, 10**9),
             bool(m.get('applied', False)), str(m.get('note', '') or '')))
+    obs = []
+    for i, o in enumerate(data.get('observations') or []):
+        f = join('calibration.observations', i)
+        if not isinstance(o, list) or len(o) != 4:
+            raise ParameterError(f, o, '[mode, ratio, model frequency Hz, train]')
+        obs.append((str(o[0]), check_real(join(f, 1), o[1], 1.0 - MAX_OFFSET - 1e-9, 1.0 + MAX_OFFSET + 1e-9),
+                    check_real(join(f, 2), o[2], 0.0, 1e5, lo_open=True), str(o[3])))
     return SiteCalibration(str(data.get('scenario', '') or ''), check_int('calibration.trains', data.get('trains', 0),
                                                                         0, 10**9),
-                           str(data.get('last_update', '') or ''), tuple(modes))
+                           str(data.get('last_update', '') or ''), tuple(modes), tuple(obs))
 
 
 def apply_calibration(scenario, calibration: SiteCalibration):
