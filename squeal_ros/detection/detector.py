@@ -198,6 +198,7 @@ class Detector:
         self.decision = FrictionModifierDecision(self.config.decision, clock)
         self._tones: tuple[PredictedTone, ...] = ()
         self._speed = 0.0
+        self._glide_s = glide_duration_s(0.0, self.config.matching.receiver_distance_m)  # track that shows a glide
         self._match_epoch = 0  # bumped when tones or speed change: invalidates the tracks' match caches
         self.requests: list[Request] = []
         self._time_base = 0.0
@@ -233,6 +234,7 @@ class Detector:
     def set_speed(self, speed_m_s: float) -> None:
         """Train speed, m/s, for the Doppler tolerance of a wayside microphone."""
         self._speed = check_speed(speed_m_s)
+        self._glide_s = glide_duration_s(self._speed, self.config.matching.receiver_distance_m)
         self._match_epoch += 1
 
     def train_start(self, time_s: float | None = None) -> None:
@@ -437,8 +439,9 @@ class Detector:
         source frequency of the glide so far (a track that does not glide is a
         stationary source and matches nothing; re-estimated after
         :data:`_SOURCE_EVERY_FRAMES` more frames or half as many frames again,
-        whichever is more); before that, within the Doppler window (re-computed
-        when the frequency moved by 0.1 %).
+        whichever is more, until it is settled: stationary, or a glide seen up to
+        2 d / V past its pass time); before that, within the Doppler window
+        (re-computed when the frequency moved by 0.1 %).
         """
         f = tr.frequencies_hz[-1]
         cfg = self.config.matching
@@ -447,8 +450,12 @@ class Detector:
         fresh = cache is not None and cache[2] == self._match_epoch
         if fresh and cache[4] is not None and n - cache[3] < max(_SOURCE_EVERY_FRAMES, cache[3] // 2):
             return cache[1]   # the source frequency of the glide so far still holds
-        if cfg.mounting == 'wayside' and (
-                tr.times_s[-1] - tr.times_s[0] >= glide_duration_s(self._speed, cfg.receiver_distance_m)):
+        need = self._glide_s
+        if fresh and cache[4] is not None and (cache[4].method == 'stationary' or (
+                cache[4].method == 'glide' and cache[4].pass_time_s is not None
+                and cache[3] and tr.times_s[cache[3] - 1] - cache[4].pass_time_s >= need)):
+            return cache[1]   # settled: a stationary source, or a glide seen well past its pass time
+        if cfg.mounting == 'wayside' and tr.times_s[-1] - tr.times_s[0] >= need:
             src = source_frequency(tr.times_s, tr.frequencies_hz, 'wayside', self._speed, cfg.receiver_distance_m, f)
             if src.method == 'stationary':
                 m = None

@@ -152,13 +152,16 @@ def _fit(t, f, speed_m_s: float, distance_m: float, c: float) -> tuple[float, fl
     closed form, and (t0, tau) are found on a grid refined four times around its best point.
     A Huber reweighting of the final (a, b) keeps a few tracker outliers from pulling the estimate.
     """
-    f_mid = float(np.median(f))
+    # Quantiles from one sort (np.median and np.percentile cost more than the whole fit here).
+    fs = np.sort(f)
+    q = (fs.size - 1) * np.array([0.05, 0.5, 0.95])
+    lo_q, f_mid, hi_q = (float(v) for v in np.interp(q, np.arange(fs.size), fs))
+    t_mid = float(t[t.size // 2])
     expected = speed_m_s / c if speed_m_s >= 0.5 else 0.0
     # A flat track (its whole range below a fifth of the glide a passing wheel would show) needs
     # no fit: a stationary tone at its median.
-    lo_q, hi_q = np.percentile(f, [5.0, 95.0])
     if expected > 0.0 and (hi_q - lo_q) / f_mid < 0.2 * expected:
-        return f_mid, 0.0, float(np.median(t))
+        return f_mid, 0.0, t_mid
     if t.size > _FIT_POINTS:
         # Means over equal groups of frames: the fit's cost does not grow with the track.
         edges = np.linspace(0, t.size, _FIT_POINTS + 1).astype(int)[:-1]
@@ -168,7 +171,7 @@ def _fit(t, f, speed_m_s: float, distance_m: float, c: float) -> tuple[float, fl
     y = 1.0 / f
     span = max(float(t[-1] - t[0]), 1e-3)
     t0s = np.linspace(t[0] - 0.5 * span, t[-1] + 0.5 * span, 25)
-    taus = np.geomspace(max(0.01, span / 400.0), 10.0 * span, 16)
+    taus = np.exp(np.linspace(math.log(max(0.01, span / 400.0)), math.log(10.0 * span), 16))
     for _ in range(5):
         cost, a, b = _linear_fit(t, y, t0s, taus)
         i, j = np.unravel_index(int(np.argmin(cost)), cost.shape)
@@ -176,20 +179,20 @@ def _fit(t, f, speed_m_s: float, distance_m: float, c: float) -> tuple[float, fl
         rt = taus[1] / taus[0]
         best_t0, best_tau = float(t0s[i]), float(taus[j])
         t0s = np.linspace(best_t0 - dt0, best_t0 + dt0, 9)
-        taus = best_tau * np.geomspace(1.0 / rt, rt, 9)
+        taus = best_tau * np.exp(np.linspace(-math.log(rt), math.log(rt), 9))
     s = _shape(t, best_t0, best_tau)
     w = np.ones_like(y)
     for _ in range(2):
         a_, b_ = _weighted_line(s, y, w)
         r = y - a_ - b_ * s
-        sigma = 1.4826 * float(np.median(np.abs(r))) + 1e-15
+        sigma = 1.4826 * float(np.sort(np.abs(r))[r.size // 2]) + 1e-15
         w = np.minimum(1.0, 2.0 * sigma / np.maximum(np.abs(r), 1e-300))
     if not (a_ > 0.0 and math.isfinite(a_)):
-        return f_mid, 0.0, float(np.median(t))
+        return f_mid, 0.0, t_mid
     f0, mach = 1.0 / a_, b_ / a_
     if mach < 0.0:
         # A rising tone is no pass-by: report its centre as a flat tone.
-        return f_mid, 0.0, float(np.median(t))
+        return f_mid, 0.0, t_mid
     return float(f0), float(min(mach, _MAX_MACH)), best_t0
 
 
