@@ -31,7 +31,7 @@ from squeal_ros.detection.audio import AudioConditioner, AudioConfig, BlockRepor
 from squeal_ros.detection.decision import DecisionConfig, FrictionModifierDecision, Request, Suppression
 from squeal_ros.detection.doppler import glide_duration_s, source_frequency
 from squeal_ros.detection.flanging import FlangingConfig, FlangingSegmenter, flanging_features
-from squeal_ros.detection.matching import MatchingConfig, PredictedTone, match_frequency, match_source
+from squeal_ros.detection.matching import Match, MatchingConfig, PredictedTone, match_frequency, match_source
 from squeal_ros.detection.spectrum import SAMPLE_RATE_RANGE_HZ, SpectrumConfig, StreamingSpectrum
 from squeal_ros.detection.tonal import TonalAnalyzer, TonalConfig
 from squeal_ros.detection.tracking import Event, EventBuilder, ToneTracker, Track, TrackingConfig, edge_power_fraction
@@ -410,7 +410,7 @@ class Detector:
     def _squeal_state(self, t: float) -> tuple[bool, bool, dict, float]:
         """Whether a confirmed track is present now, whether one matches, the loudest one's facts, the
         best match confidence."""
-        best: tuple[tuple, Track, object] | None = None
+        best: tuple[tuple, Track, Match | None] | None = None
         matched_any = False
         confidence = 0.0
         live = [tr for tr in self.tracker.open if tr.missed == 0 and self.tracker.confirmed(tr)]
@@ -425,14 +425,14 @@ class Detector:
         if best is None:
             return False, False, {}, 0.0
         _, tr, m = best
-        detail = {'frequency_hz': round(tr.frequencies_hz[-1], 3), 'level_db': round(tr.levels_db[-1], 2),
-                  'track_id': tr.id}
+        detail: dict[str, object] = {'frequency_hz': round(tr.frequencies_hz[-1], 3),
+                                     'level_db': round(tr.levels_db[-1], 2), 'track_id': tr.id}
         if m is not None:
             detail.update(matched_frequency_hz=round(m.predicted_frequency_hz, 3), label=m.tone.label,
                           harmonic=m.harmonic, confidence=round(m.confidence, 3))
         return True, matched_any, detail, confidence
 
-    def _track_match(self, tr: Track, simultaneous_hz: Sequence[float] = ()):
+    def _track_match(self, tr: Track, simultaneous_hz: Sequence[float] = ()) -> Match | None:
         """Match of an open track's latest frequency.
 
         Wayside, once the track has lasted long enough to show its glide, by the
@@ -446,16 +446,16 @@ class Detector:
         f = tr.frequencies_hz[-1]
         cfg = self.config.matching
         n = len(tr.frames)
-        cache = tr.match_cache
-        fresh = cache is not None and cache[2] == self._match_epoch
-        if fresh and cache[4] is not None and n - cache[3] < max(_SOURCE_EVERY_FRAMES, cache[3] // 2):
-            return cache[1]   # the source frequency of the glide so far still holds
-        need = self._glide_s
-        if fresh and cache[4] is not None and (cache[4].method == 'stationary' or (
-                cache[4].method == 'glide' and cache[4].pass_time_s is not None
-                and cache[3] and tr.times_s[cache[3] - 1] - cache[4].pass_time_s >= need)):
-            return cache[1]   # settled: a stationary source, or a glide seen well past its pass time
-        if cfg.mounting == 'wayside' and tr.times_s[-1] - tr.times_s[0] >= need:
+        cache = tr.match_cache if tr.match_cache is not None and tr.match_cache[2] == self._match_epoch else None
+        src = None if cache is None else cache[4]
+        if cache is not None and src is not None:
+            if n - cache[3] < max(_SOURCE_EVERY_FRAMES, cache[3] // 2):
+                return cache[1]   # the source frequency of the glide so far still holds
+            if src.method == 'stationary' or (src.method == 'glide' and src.pass_time_s is not None and cache[3]
+                                              and tr.times_s[cache[3] - 1] - src.pass_time_s >= self._glide_s):
+                return cache[1]   # settled: a stationary source, or a glide seen well past its pass time
+        m: Match | None
+        if cfg.mounting == 'wayside' and tr.times_s[-1] - tr.times_s[0] >= self._glide_s:
             src = source_frequency(tr.times_s, tr.frequencies_hz, 'wayside', self._speed, cfg.receiver_distance_m, f)
             if src.method == 'stationary':
                 m = None
@@ -465,7 +465,7 @@ class Detector:
                 m = match_frequency(f, tr.levels_db[-1], self._tones, self._speed, cfg, simultaneous_hz)
             tr.match_cache = (f, m, self._match_epoch, n, src)
             return m
-        if fresh and abs(f - cache[0]) <= 1e-3 * f:
+        if cache is not None and abs(f - cache[0]) <= 1e-3 * f:
             return cache[1]
         m = match_frequency(f, tr.levels_db[-1], self._tones, self._speed, cfg, simultaneous_hz)
         tr.match_cache = (f, m, self._match_epoch, n, None)

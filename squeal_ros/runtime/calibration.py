@@ -259,9 +259,9 @@ class CalibrationLearner:
                 note = f'{med - 1.0:+.2%} from the model, beyond {self.max_offset:.0%}'
             f_model = float(np.median(fp[keep]))
             modes.append(ModeCalibration(label, f_model, f_model * med, med, spread, n, trains, note == '', note))
-        obs = tuple((label, o[0], o[1], '' if o[2] is None else str(o[2]))
-                    for label, items in sorted(self._obs.items()) for o in items[-MAX_OBSERVATIONS:])
-        return SiteCalibration(self.scenario, len(self._trains), self._last or _now(), tuple(modes), obs)
+        kept = tuple((label, o[0], o[1], '' if o[2] is None else str(o[2]))
+                     for label, items in sorted(self._obs.items()) for o in items[-MAX_OBSERVATIONS:])
+        return SiteCalibration(self.scenario, len(self._trains), self._last or _now(), tuple(modes), kept)
 
     def observe_analysis(self, result: Any, predictor: Any, train: Any = None, speed_m_s: float | None = None,
                          radius_m: float | None = None) -> int:
