@@ -23,13 +23,18 @@ def analyse(x):
 def test_band_ratio_matches_the_signal_band_powers():
     x = syn.rolling_noise(6.0, FS, 80.0, 1) + syn.flanging_noise(6.0, FS, 84.0, 2)
     sp, p, c = analyse(x)
-    feat = flanging_features(p, sp.frequencies_hz, FlangingConfig(), c.row, c.frequency_hz, c.power_pa2)
+    feat = flanging_features(p, sp.frequencies_hz, FlangingConfig())
     expected = 10 * np.log10(syn.band_power_pa2(x, FS, 3000.0, 10000.0) / syn.band_power_pa2(x, FS, 400.0, 3000.0))
-    # frame ratios scatter with the 3 Hz modulation; their power mean is the signal's
+    # frame ratios scatter with the 3 Hz modulation; their power mean is the signal's: the median
+    # floor over ln 2 is the mean bin power of noise (exponentially distributed Hann bins)
     mean_ratio = 10 * np.log10(np.mean(10 ** (feat.high_level_db / 10)) /
                                np.mean(10 ** ((feat.high_level_db - feat.ratio_db) / 10)))
     assert mean_ratio == pytest.approx(expected, abs=0.5)
-    assert np.mean(feat.flag) > 0.9
+    assert np.mean(feat.start) > 0.9 and feat.hold.all()
+    # noise: nothing above the floor but the scatter of a median of 21 bins (the median share is 0)
+    assert np.median(feat.tonal_fraction) < 0.02 and np.all(feat.tonal_fraction < 0.2)
+    # a flat band 3-9 kHz, lower only where 9-10 kHz is empty: far flatter than rolling noise (-12)
+    assert np.all((feat.slope_db_per_octave > -5.0) & (feat.slope_db_per_octave < 1.0))
     assert np.all((feat.centroid_hz > 5000.0) & (feat.centroid_hz < 7000.0))  # 3-9 kHz flat band: 6 kHz
 
 
@@ -37,15 +42,20 @@ def test_rolling_noise_is_not_flanging_and_tones_are_removed():
     x = syn.rolling_noise(6.0, FS, 85.0, 4)
     sp, p, c = analyse(x)
     feat = flanging_features(p, sp.frequencies_hz, FlangingConfig())
-    assert not feat.flag.any() and np.all(feat.ratio_db < -8.0)
-    # a loud tone at 5 kHz is squeal: removing the tonal peaks keeps the broadband ratio of the noise
+    assert not feat.start.any() and not feat.hold.any() and np.all(feat.ratio_db < -8.0)
+    # above its 1.5 kHz corner the rolling-noise spectrum falls as f^-4: -12 dB per octave
+    assert np.median(feat.slope_db_per_octave) == pytest.approx(-12.0, abs=1.5)
+    # a loud tone at 5 kHz (squeal) holds 98 % of the 3-10 kHz power: its total band power would
+    # make a high/low ratio of about +4 dB (old rule: >= 0 dB), but the floor ignores the tone and its skirts
     y = x + syn.tone(6.0, FS, 5000.0, 85.0)
     sp, p2, c2 = analyse(y)
     assert len(c2) == p2.shape[0]
-    raw = flanging_features(p2, sp.frequencies_hz, FlangingConfig())
-    clean = flanging_features(p2, sp.frequencies_hz, FlangingConfig(), c2.row, c2.frequency_hz, c2.power_pa2)
-    assert raw.flag.all()                               # the tone alone would pass the ratio test
-    assert not clean.flag.any()
+    f = sp.frequencies_hz
+    total = 10 * np.log10(p2[:, (f >= 3000) & (f <= 10000)].sum(1) / p2[:, (f >= 400) & (f < 3000)].sum(1))
+    assert np.all(total > 3.0)
+    clean = flanging_features(p2, f, FlangingConfig())
+    assert not clean.start.any() and not clean.hold.any()
+    assert np.all(clean.tonal_fraction > 0.9)
     np.testing.assert_allclose(clean.ratio_db, feat.ratio_db, atol=0.5)
 
 
@@ -54,7 +64,7 @@ def test_segmenter_bridges_gaps_and_drops_short_runs():
     flags = [0] * 4 + [1] * 6 + [0] * 2 + [1] * 4 + [0] * 10 + [1] * 2 + [0] * 10
     events = []
     for i, f in enumerate(flags):
-        events += seg.update(i * 0.05, bool(f), 5.0 + i * 0.01, 70.0, 6000.0)
+        events += seg.update(i * 0.05, bool(f), 5.0 + i * 0.01, 70.0, 6000.0)[0]
     events += seg.finish()
     assert len(events) == 1  # 6 + gap of 2 + 4 frames; the 2-frame run is too short
     e = events[0]
@@ -66,3 +76,57 @@ def test_segmenter_bridges_gaps_and_drops_short_runs():
 def test_config_errors():
     with pytest.raises(ParameterError, match='split_hz'):
         FlangingConfig(low_hz=4000.0, split_hz=3000.0)
+
+
+def test_hold_frames_continue_a_run_but_never_start_one():
+    seg = FlangingSegmenter(FlangingConfig(min_duration_s=0.2, max_gap_s=0.3), 0.05)
+    # (start, hold) per frame: hold-only frames, then a start, hold-only frames, a gap of 0.25 s
+    # (4 frames: bridged, time between flagged frames 0.25 s <= 0.3 s), hold-only frames, nothing
+    frames = [(0, 1)] * 6 + [(1, 1)] + [(0, 1)] * 5 + [(0, 0)] * 4 + [(0, 1)] * 3 + [(0, 0)] * 10
+    events, flags = [], []
+    for i, (start, hold) in enumerate(frames):
+        new, flag = seg.update(i * 0.05, bool(start), 0.0, 70.0, 6000.0, bool(hold))
+        events += new
+        flags.append(flag)
+    events += seg.finish()
+    assert flags[:6] == [False] * 6                      # hold alone starts nothing
+    assert all(flags[6:12]) and not any(flags[12:16]) and all(flags[16:19])
+    assert len(events) == 1
+    assert events[0].start_s == pytest.approx(6 * 0.05 - 0.025)
+    assert events[0].end_s == pytest.approx(18 * 0.05 + 0.025) and events[0].n_frames == 9
+
+
+def test_trailing_mean_of_the_floors_does_not_depend_on_the_batches():
+    from squeal_ros.detection.flanging import FlangingAnalyzer
+    x = syn.rolling_noise(4.0, FS, 80.0, 7) + syn.flanging_noise(4.0, FS, 84.0, 8, start_s=1.0, end_s=3.0)
+    sp, p, _ = analyse(x)
+    whole = FlangingAnalyzer(FlangingConfig(), sp.frequencies_hz, 0.05).push(p)
+    a = FlangingAnalyzer(FlangingConfig(), sp.frequencies_hz, 0.05)
+    parts = [a.push(p[i:i + 7]) for i in range(0, p.shape[0], 7)]
+    np.testing.assert_array_equal(np.concatenate([q.ratio_db for q in parts]), whole.ratio_db)
+    np.testing.assert_array_equal(np.concatenate([q.start for q in parts]), whole.start)
+    # three frames averaged: the floor's frame-to-frame scatter in the steady flanging drops by
+    # about sqrt(3) against frame-by-frame features
+    single = flanging_features(p, sp.frequencies_hz, FlangingConfig())
+    t = np.arange(p.shape[0]) * 0.05
+    steady = (t > 1.5) & (t < 2.5)
+    assert np.std(np.diff(whole.ratio_db[steady])) < 0.8 * np.std(np.diff(single.ratio_db[steady]))
+
+
+def test_hold_frames_resume_flanging_for_a_while_after_an_event():
+    cfg = FlangingConfig(min_duration_s=0.2, max_gap_s=0.3, resume_s=1.0)
+    seg = FlangingSegmenter(cfg, 0.05)
+    # a flanging run of 0.5 s, then 0.5 s of nothing, 0.3 s of hold-only frames (resumed: a new
+    # event), 1.5 s of nothing, 0.3 s of hold-only frames (too late: nothing)
+    frames = ([(1, 1)] * 10 + [(0, 0)] * 10 + [(0, 1)] * 6 + [(0, 0)] * 30 + [(0, 1)] * 6 + [(0, 0)] * 10)
+    events = []
+    for i, (start, hold) in enumerate(frames):
+        events += seg.update(i * 0.05, bool(start), 0.0, 70.0, 6000.0, bool(hold))[0]
+    events += seg.finish()
+    assert [(round(e.start_s, 3), round(e.end_s, 3)) for e in events] == [(-0.025, 0.475), (0.975, 1.275)]
+    # without the resumption only the first run is an event
+    seg = FlangingSegmenter(FlangingConfig(min_duration_s=0.2, max_gap_s=0.3, resume_s=0.0), 0.05)
+    events = []
+    for i, (start, hold) in enumerate(frames):
+        events += seg.update(i * 0.05, bool(start), 0.0, 70.0, 6000.0, bool(hold))[0]
+    assert len(events + seg.finish()) == 1

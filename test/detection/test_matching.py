@@ -191,6 +191,8 @@ def test_bell_near_predicted_metro_tones_never_matched_at_the_wayside():
         requests += u.requests
     events += det.finish().events
     squeal = [e for e in events if e.kind == 'squeal']
-    assert len(squeal) >= 4
+    assert squeal, 'the bell partials are tonal'
+    heard = [f for e in squeal for f in (e.frequency_hz, *e.partner_tones_hz, *e.harmonics_hz)]
+    assert any(abs(f - 4060.0) < 3.0 for f in heard) and any(abs(f - 3190.0) < 3.0 for f in heard)
     assert all(e.matched_frequency_hz is None and e.source_method == 'stationary' for e in squeal)
     assert requests == []
