@@ -196,3 +196,29 @@ def test_bell_near_predicted_metro_tones_never_matched_at_the_wayside():
     assert any(abs(f - 4060.0) < 3.0 for f in heard) and any(abs(f - 3190.0) < 3.0 for f in heard)
     assert all(e.matched_frequency_hz is None and e.source_method == 'stationary' for e in squeal)
     assert requests == []
+
+
+def test_loud_second_harmonic_matches_only_with_its_fundamental_heard():
+    # Onboard: a squeal whose 2nd harmonic is 6 dB above its fundamental (the episode's dominant tone
+    # is then 2 f0, the fundamental a partner tone): matched as harmonic 2 of the predicted f0.
+    # The same 2 f0 alone is an isolated tone: matched as a fundamental only, so not at all.
+    from squeal_ros.detection.detector import Detector, DetectorConfig
+    fs, f0 = 48000.0, 1170.0
+    cfg = DetectorConfig(matching=MatchingConfig(mounting='onboard'))
+
+    def events(x):
+        det = Detector(cfg)
+        det.set_predicted([PredictedTone(f0, 85.0, label='(3,0)', rank=1, likelihood=1.0)])
+        out = []
+        for i in range(0, x.size, 4800):
+            out += det.push(x[i:i + 4800]).events
+        return [e for e in out + list(det.finish().events) if e.kind == 'squeal']
+
+    noise = syn.rolling_noise(4.0, fs, 60.0, 5)
+    both = syn.harmonic_tone(4.0, fs, f0, 80.0, (0.0, 6.0), start_s=1.0, end_s=3.0) + noise
+    ev = events(both)
+    assert len(ev) == 1 and ev[0].frequency_hz == pytest.approx(2 * f0, abs=2.0)
+    assert ev[0].matched_harmonic == 2 and ev[0].matched_frequency_hz == pytest.approx(2 * f0)
+    alone = syn.tone(4.0, fs, 2 * f0, 86.0, start_s=1.0, end_s=3.0) + noise
+    ev = events(alone)
+    assert len(ev) == 1 and ev[0].matched_frequency_hz is None
