@@ -20,8 +20,10 @@ linear in 1/f0 and M/f0 for a given pass time and time scale; :func:`_fit`):
 
 with f0, M, t0 and tau free. The sound's travel time shifts and slightly skews
 the received curve (the retarded time of
-:func:`squeal_ros.detection.synthetic.passby_received_frequency`); at M < 0.1 the
-fitted f0 stays within 0.1 % of the source frequency.
+:func:`squeal_ros.detection.synthetic.passby_received_frequency`), which the model
+above leaves out: on exact retarded-time tracks (d = 3.75-25 m, from -3 or -1.5 d/V
+to 3 d/V) the fitted f0 is within 0.004 % of the source frequency at 5 m/s, 0.011 %
+at 8.33 m/s, 0.035 % at 15 m/s and 0.13 % at 30 m/s (about M^2 / 2).
 
 A track shows the glide when it lasts at least the time the source takes from
 x = -d to x = +d (2 d / V, 71 % of the full glide) and the fitted pass time lies
