@@ -23,7 +23,7 @@ the received curve (the retarded time of
 :func:`squeal_ros.detection.synthetic.passby_received_frequency`), which the model
 above leaves out: on exact retarded-time tracks (d = 3.75-25 m, from -3 or -1.5 d/V
 to 3 d/V) the fitted f0 is within 0.004 % of the source frequency at 5 m/s, 0.011 %
-at 8.33 m/s, 0.035 % at 15 m/s and 0.13 % at 30 m/s (about M^2 / 2).
+at 8.33 m/s, 0.035 % at 15 m/s and 0.13 % at 30 m/s (about M^2 / 6).
 
 A track shows the glide when it lasts at least the time the source takes from
 x = -d to x = +d (2 d / V, 71 % of the full glide) and the fitted pass time lies
