@@ -64,8 +64,11 @@ class DecisionConfig:
         stale_after_s: input older than this (clock minus stream time) is stale, s.
         min_match_confidence: with policy ``'matched'``, squeal counts only while
             its match confidence (:mod:`squeal_ros.detection.matching`) is at least
-            this, [0, 1]; 0.3 admits a least likely tone at its predicted
-            frequency heard through the Doppler window (0.5 x 0.7 = 0.35).
+            this, [0, 1]. 0.4: through the Doppler window (factor 0.7: a live
+            track before its glide shows) a tone counts if it is at least about
+            a seventh as likely as the most likely one (0.7 (1 + p/p_max)/2 >= 0.4);
+            once the glide gives its source frequency, any predicted tone counts
+            within a third of its uncertainty (least likely: 0.5 exp(-z^2/2) >= 0.4).
     """
 
     policy: str = 'matched'
@@ -81,7 +84,7 @@ class DecisionConfig:
     min_interval_s: float = 120.0
     max_per_hour: int = 10
     stale_after_s: float = 2.0
-    min_match_confidence: float = 0.3
+    min_match_confidence: float = 0.4
 
     def __post_init__(self) -> None:
         check_choice('decision.policy', self.policy, POLICIES)

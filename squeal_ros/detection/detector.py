@@ -343,7 +343,7 @@ class Detector:
             return event
         cfg = self.config.matching
         src = source_frequency(event.history[0], event.history[1], cfg.mounting, self._speed, cfg.receiver_distance_m,
-                               peak_frequency_hz=event.frequency_hz)
+                               peak_frequency_hz=event.frequency_hz, audible_range_m=cfg.audible_range_m)
         return replace(event, source_frequency_hz=src.frequency_hz, source_method=src.method,
                        source_note=src.note or None, implied_speed_m_s=src.implied_speed_m_s)
 
@@ -467,7 +467,8 @@ class Detector:
                 return cache[1]   # settled: a stationary source, or a glide seen well past its pass time
         m: Match | None
         if cfg.mounting == 'wayside' and tr.times_s[-1] - tr.times_s[0] >= self._glide_s:
-            src = source_frequency(tr.times_s, tr.frequencies_hz, 'wayside', self._speed, cfg.receiver_distance_m, f)
+            src = source_frequency(tr.times_s, tr.frequencies_hz, 'wayside', self._speed, cfg.receiver_distance_m, f,
+                                   audible_range_m=cfg.audible_range_m)
             if src.method == 'stationary':
                 m = None
             elif src.method == 'glide':

@@ -27,12 +27,17 @@ at 8.33 m/s, 0.035 % at 15 m/s and 0.13 % at 30 m/s (about M^2 / 6).
 
 A track shows the glide when it lasts at least the time the source takes from
 x = -d to x = +d (2 d / V, 71 % of the full glide) and the fitted pass time lies
-inside it. A tone that lasts that long without gliding (fitted M below a fifth
-of V/c) while the train moves at V >= 0.5 m/s is a stationary source, not a
-wheel of the passing train (a bell, a signal, a fixed machine): method
-``'stationary'``, never matched. Without a known speed such a tone is taken at
-its frequency (method ``'glide'``, implied speed about 0). A shorter track
-cannot tell: the caller falls back to the window ``f (1 -/+ V/c)``.
+inside it. A track that does not glide (fitted M below a fifth of V/c) may be a
+wheel still far away (approaching from 30 m at 8.33 m/s its frequency changes
+by 0.2 % in 1.8 s, below the 0.5 % = V/(5c) that counts as a glide) or a
+stationary source: it is resolved only when it stays flat for the time a wheel
+takes to cross the whole audible stretch, 2 r / V (r =
+``audible_range_m``, default 30 m, where a squeal is 12 dB below its level at
+7.5 m): then it is a stationary source, not a wheel of the passing train (a
+bell, a signal, a fixed machine), method ``'stationary'``, never matched.
+Without a known speed a flat track is taken at its frequency (method
+``'glide'``, implied speed about 0). Shorter tracks cannot tell: the caller
+falls back to the window ``f (1 -/+ V/c)``.
 An onboard microphone moves with the wheel: no Doppler shift.
 
 Units SI: s, Hz, m, m/s. No ROS.
@@ -100,7 +105,8 @@ def glide_duration_s(speed_m_s: float, distance_m: float) -> float:
 
 def source_frequency(times_s: Sequence[float], frequencies_hz: Sequence[float], mounting: str = 'wayside',
                      speed_m_s: float = 0.0, distance_m: float = 7.5, peak_frequency_hz: float | None = None,
-                     speed_of_sound_m_s: float = SPEED_OF_SOUND_M_S) -> SourceFrequency:
+                     speed_of_sound_m_s: float = SPEED_OF_SOUND_M_S,
+                     audible_range_m: float = 30.0) -> SourceFrequency:
     """The source frequency of a track (module docstring).
 
     Args:
@@ -110,6 +116,8 @@ def source_frequency(times_s: Sequence[float], frequencies_hz: Sequence[float], 
         distance_m: closest distance of the wheels from the microphone, m.
         peak_frequency_hz: the frequency reported when the glide cannot be
             resolved (default the track's median), Hz.
+        audible_range_m: distance along the track within which a squealing wheel is
+            heard, m: a flat track lasting 2 r / V is a stationary source.
     """
     t = np.asarray(times_s, float)
     f = np.asarray(frequencies_hz, float)
@@ -139,6 +147,9 @@ def source_frequency(times_s: Sequence[float], frequencies_hz: Sequence[float], 
         return SourceFrequency(peak, 'doppler_window',
                                note='glide without its pass time (only the approach or the recession)')
     if not gliding and expected > 0.0:
+        if span < 2.0 * audible_range_m / speed_m_s:
+            return SourceFrequency(peak, 'doppler_window',
+                                   note=f'no glide over {span:.1f} s: a distant wheel or a stationary source')
         return SourceFrequency(float(f_s), 'stationary', float(f_a), float(f_r), float(v_implied), None,
                                f'no glide over {span:.1f} s at {speed_m_s:.1f} m/s: a stationary source, '
                                'not a wheel of the passing train')

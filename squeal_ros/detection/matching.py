@@ -207,6 +207,8 @@ class MatchingConfig:
         harmonic_tolerance_rel: relative tolerance of f/k for the simultaneous fundamental.
         receiver_distance_m: closest distance of the wheels from a wayside
             microphone, m (how long a track must last to show its glide).
+        audible_range_m: distance along the track within which a squealing wheel
+            is heard, m (a flat track lasting 2 r / V is a stationary source).
     """
 
     relative_uncertainty: float = 0.02
@@ -215,6 +217,7 @@ class MatchingConfig:
     min_confidence: float = 0.2
     harmonic_tolerance_rel: float = 0.01
     receiver_distance_m: float = 7.5
+    audible_range_m: float = 30.0
 
     def __post_init__(self) -> None:
         check_real('matching.relative_uncertainty', self.relative_uncertainty, 0.0, 0.5, hi_open=True)
@@ -223,6 +226,7 @@ class MatchingConfig:
         check_real('matching.min_confidence', self.min_confidence, 0.0, 1.0)
         check_real('matching.harmonic_tolerance_rel', self.harmonic_tolerance_rel, 0.0, 0.1)
         check_real('matching.receiver_distance_m', self.receiver_distance_m, 0.0, 1000.0, lo_open=True, unit='m')
+        check_real('matching.audible_range_m', self.audible_range_m, 0.0, 10000.0, lo_open=True, unit='m')
 
 
 def doppler_band_hz(frequency_hz: float, speed_m_s: float, relative_uncertainty: float,

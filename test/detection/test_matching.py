@@ -154,12 +154,19 @@ def test_short_track_stationary_tone_and_onboard():
     t = np.arange(0.5, 3.5, 0.05)
     s = source_frequency(t, syn.passby_received_frequency(t, 2000.0, v, d, 0.0), 'wayside', v, d)
     assert s.method == 'doppler_window' and 'pass time' in s.note
-    # a steady tone over 3 s while the train moves: a stationary source (a bell), never a wheel
-    t = np.arange(0.0, 3.0, 0.05)
+    # a wheel still 30-15 m away: its approach frequency changes by 0.2 % over 1.8 s (less than a
+    # fifth of V/c): it cannot be told from a stationary source yet
+    t = np.arange(-3.6, -1.7, 0.05)
+    s = source_frequency(t, syn.passby_received_frequency(t, 2000.0, v, d, 0.0), 'wayside', v, d)
+    assert s.method == 'doppler_window' and 'distant wheel or a stationary source' in s.note
+    # a steady tone while a wheel would have crossed +-30 m (7.2 s at 8.33 m/s): a stationary
+    # source (a bell), never a wheel
+    t = np.arange(0.0, 7.5, 0.05)
     f = 3190.0 + np.random.default_rng(3).normal(0.0, 1.0, t.size)
     s = source_frequency(t, f, 'wayside', v, d)
     assert s.method == 'stationary' and 'stationary source' in s.note
     assert s.frequency_hz == pytest.approx(3190.0, abs=1.0) and abs(s.implied_speed_m_s) < 0.2
+    assert source_frequency(t[:130], f[:130], 'wayside', v, d).method == 'doppler_window'   # 6.5 s
     s = source_frequency(t, f, 'wayside', 0.0, d)
     assert s.method == 'glide' and 'speed unknown' in s.note
     assert source_frequency(t, f, 'onboard', v, d, peak_frequency_hz=3191.0).frequency_hz == 3191.0
@@ -170,7 +177,9 @@ def test_short_track_stationary_tone_and_onboard():
 def test_bell_near_predicted_metro_tones_never_matched_at_the_wayside():
     # The level-crossing bell (partials 1520, 2470, 3190, 4060 Hz) against the metro prediction at
     # 8.33 m/s in 100 m: 3190 Hz lies in the old window of (5,0) at 3061 Hz and 4060 Hz within 0.3 %
-    # of (4,1) at 4051 Hz. The partials ring steadily while the train passes: stationary sources.
+    # of (4,1) at 4051 Hz. The partials ring steadily for 9 s while the train passes: stationary
+    # sources once a wheel would have crossed +-30 m (7.2 s); before that, through the Doppler
+    # window, the least likely (4,1) scores 0.35, below the decision's 0.4.
     from squeal_ros.detection.detector import Detector, DetectorConfig
     from squeal_ros.detection.matching import tones_from_rows
     from squeal_ros.model.prediction import SquealPredictor
@@ -180,7 +189,7 @@ def test_bell_near_predicted_metro_tones_never_matched_at_the_wayside():
     tones = tones_from_rows(PREDICTED_COLUMNS, pred.rows())
     assert any(abs(t.frequency_hz / 4060.0 - 1) < 0.01 for t in tones)
     fs = 48000.0
-    x = syn.warning_bell(8.0, fs, 85.0, start_s=0.5, end_s=7.5) + syn.rolling_noise(8.0, fs, 70.0, 8)
+    x = syn.warning_bell(10.0, fs, 85.0, start_s=0.5, end_s=9.5) + syn.rolling_noise(10.0, fs, 70.0, 8)
     det = Detector(DetectorConfig())
     det.set_predicted(tones)
     det.set_speed(8.33)
@@ -222,3 +231,31 @@ def test_loud_second_harmonic_matches_only_with_its_fundamental_heard():
     alone = syn.tone(4.0, fs, 2 * f0, 86.0, start_s=1.0, end_s=3.0) + noise
     ev = events(alone)
     assert len(ev) == 1 and ev[0].matched_frequency_hz is None
+
+
+def test_passby_squeal_at_a_predicted_mode_requests_the_friction_modifier():
+    # A wheel squealing at the metro (4,0), 0.5 % above its predicted line, heard from 33 m before
+    # to 33 m after the pass (8.33 m/s, 7.5 m): its approach is nearly flat (a distant wheel), which
+    # must not be taken for a stationary source; the request comes after 2 s of matched squeal.
+    from squeal_ros.detection.detector import Detector, DetectorConfig
+    from squeal_ros.detection.matching import tones_from_rows
+    from squeal_ros.model.prediction import SquealPredictor
+    from squeal_ros.model.scenario import load_scenario
+    from squeal_ros.wire import PREDICTED_COLUMNS
+    pred = SquealPredictor(load_scenario('metro_wheel')).predict_for(8.33, 100.0)
+    f40 = next(t.frequency_hz for t in pred.fundamentals if t.mode == '(4,0)')
+    fs = 48000.0
+    x = syn.doppler_passby(8.0, fs, f40 * 1.005, 85.0, 8.33, 7.5, 4.0) + syn.rolling_noise(8.0, fs, 70.0, 1)
+    det = Detector(DetectorConfig())
+    det.set_predicted(tones_from_rows(PREDICTED_COLUMNS, pred.rows()))
+    det.set_speed(8.33)
+    events, requests = [], []
+    for i in range(0, x.size, 4800):
+        u = det.push(x[i:i + 4800])
+        events += u.events
+        requests += u.requests
+    events += det.finish().events
+    assert len(requests) == 1 and requests[0].fields['matched_frequency_hz'] == pytest.approx(f40, abs=1e-3)
+    e = max((e for e in events if e.kind == 'squeal'), key=lambda e: e.duration_s)
+    assert e.source_method == 'glide' and e.matched_frequency_hz == pytest.approx(f40)
+    assert e.frequency_error_percent == pytest.approx(0.5, abs=0.05)
