@@ -6,10 +6,11 @@ For ``metro_wheel`` at 8.33 m/s in a 100 m curve (wayside microphone at 7.5 m) p
    Doppler glide of a pass-by (synthetic audio, exact retarded-time kinematics,
    rolling noise; 3 pass-bys each) through the whole detector: the fraction
    matched to their tone (target >= 90 %), and the source-frequency error;
-2. stationary tones at random frequencies 1-8 kHz: through the detector (a
-   steady tone during a pass-by is a stationary source), and by their frequency
-   alone against the match windows of the source frequency, before and after
-   the site calibration (targets <= 20 % and <= 5 %);
+2. stationary tones at random frequencies 1-8 kHz: through the detector (4 s and
+   9 s tones: a steady tone is a stationary source only once a wheel would have
+   crossed the audible +-30 m, before that possibly a distant wheel: Doppler
+   window), and by their frequency alone against the match windows of the source
+   frequency, before and after the site calibration (targets <= 20 % and <= 5 %);
 3. the fraction of 400 Hz-10 kHz covered by the match windows, before and after
    calibration (targets <= 20 % and <= 5 %): the source-frequency windows (events
    whose glide is resolved, onboard) and the Doppler windows f (1 -/+ V/c) that
@@ -146,13 +147,17 @@ def main() -> int:
     rng = np.random.default_rng(5)
     n_audio = 6 if quick else 20
     f_rand = rng.uniform(1000.0, 8000.0, n_audio)
-    det_hits = 0
-    for i, f in enumerate(f_rand):
-        x = syn.tone(6.0, FS, f, 85.0, start_s=1.0, end_s=5.0) + syn.rolling_noise(6.0, FS, 72.0, 200 + i)
-        ev, req = detect(x, tones)
-        det_hits += any(e.matched_frequency_hz is not None for e in ev) or bool(req)
     print('\n2. stationary tones at random frequencies 1-8 kHz')
-    print(f'  through the detector during a pass-by at {V} m/s (4 s tones): {det_hits}/{n_audio} matched or requested')
+    for length in (4.0, 9.0):
+        matched = requested = 0
+        for i, f in enumerate(f_rand):
+            dur = length + 2.0
+            x = syn.tone(dur, FS, f, 85.0, start_s=1.0, end_s=1.0 + length) + syn.rolling_noise(dur, FS, 72.0, 200 + i)
+            ev, req = detect(x, tones)
+            matched += any(e.matched_frequency_hz is not None for e in ev)
+            requested += bool(req)
+        print(f'  through the detector during a pass-by at {V} m/s, {length:.0f} s tones: {matched}/{n_audio} events '
+              f'matched, {requested}/{n_audio} requests (stationary only after 2 r / V = {2 * 30.0 / V:.1f} s)')
     f_many = rng.uniform(1000.0, 8000.0, 4000)
     cfg = MatchingConfig()
     before = np.mean([match_source(f, None, tones, cfg) is not None for f in f_many])
