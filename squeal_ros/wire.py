@@ -6,7 +6,7 @@ result bag and the command-line tools cannot drift apart. Imports nothing
 of the package: the model, the detection library, the runtime cores and the
 nodes all read it.
 
-Tables (``/squeal/predicted_tones``, ``/squeal/detections``) are
+Tables (``squeal/predicted_tones``, ``squeal/detections``) are
 ``std_msgs/Float64MultiArray`` with a 2-D row-major layout: ``dim[0]``
 labelled :data:`ROW_LABEL` (size n rows), ``dim[1]`` labelled with the
 comma-joined column names (size m), ``data_offset`` 0, NaN where a value
@@ -15,30 +15,40 @@ does not apply. Zero rows when nothing is predicted or detected.
 from __future__ import annotations
 
 __all__ = [
-    'AUDIO_TOPIC', 'DETECTIONS_TOPIC', 'DETECTION_COLUMNS', 'EVENT_KEYS', 'FM_APPLY_SERVICE', 'FM_STATE_TOPIC',
+    'AUDIO_TOPIC', 'DETECTIONS_TOPIC', 'DETECTION_COLUMNS', 'EVENT_KEYS', 'EVENT_LEVEL_KEYS', 'FM_APPLY_SERVICE',
+    'FM_STATE_TOPIC',
     'IMU_TOPIC', 'PREDICTED_COLUMNS', 'RADIUS_TOPIC', 'REQUEST_TOPIC', 'ROW_LABEL', 'SPEED_TOPIC', 'TONES_TOPIC',
-    'column_label',
+    'absolute', 'column_label',
 ]
 
 # --- topics and services ---------------------------------------------------------------------
+# Names are relative, so that a node started in a namespace (``-r __ns:=/site1``) keeps every topic in
+# it (``/site1/mic/audio``); in the root namespace they resolve to ``/mic/audio`` and so on. Bags store
+# resolved (absolute) names: compare a bag's names with :func:`absolute` of these.
 #: Microphone audio, std_msgs/Float32MultiArray, one mono block per message.
-AUDIO_TOPIC = '/mic/audio'
+AUDIO_TOPIC = 'mic/audio'
 #: Train speed, std_msgs/Float64, m/s.
-SPEED_TOPIC = '/train/speed'
+SPEED_TOPIC = 'train/speed'
 #: Curve radius, std_msgs/Float64, m (+inf: tangent track).
-RADIUS_TOPIC = '/track/curve_radius'
+RADIUS_TOPIC = 'track/curve_radius'
 #: Onboard yaw rate for the curvature estimator, sensor_msgs/Imu.
-IMU_TOPIC = '/imu'
+IMU_TOPIC = 'imu'
 #: Friction modifier on the rail, std_msgs/Bool.
-FM_STATE_TOPIC = '/friction_modifier/state'
+FM_STATE_TOPIC = 'friction_modifier/state'
 #: Predicted squeal tones, std_msgs/Float64MultiArray table (:data:`PREDICTED_COLUMNS`).
-TONES_TOPIC = '/squeal/predicted_tones'
+TONES_TOPIC = 'squeal/predicted_tones'
 #: Detected tones, std_msgs/Float64MultiArray table (:data:`DETECTION_COLUMNS`).
-DETECTIONS_TOPIC = '/squeal/detections'
+DETECTIONS_TOPIC = 'squeal/detections'
 #: Friction-modifier request, std_msgs/Bool: True while requested, False on release or withdrawal.
-REQUEST_TOPIC = '/friction_modifier/request'
+REQUEST_TOPIC = 'friction_modifier/request'
 #: Service a lubrication controller offers, std_srvs/Trigger.
-FM_APPLY_SERVICE = '/friction_modifier/apply'
+FM_APPLY_SERVICE = 'friction_modifier/apply'
+
+
+def absolute(name: str) -> str:
+    """``name`` resolved in the root namespace: ``'mic/audio'`` and ``'/mic/audio'`` both give ``'/mic/audio'``."""
+    return '/' + name.lstrip('/')
+
 
 # --- tables ------------------------------------------------------------------------------------
 #: Label of the row dimension of the tables.
@@ -60,11 +70,16 @@ def column_label(columns: tuple[str, ...]) -> str:
 # --- events ------------------------------------------------------------------------------------
 #: Keys of one event in the JSON of squeal-detect and squeal-analyze and in the CSV, in this order:
 #: s, s, 'squeal' or 'flanging', Hz, dB, dB, [Hz], [Hz], Hz or null, label or null, harmonic number or null,
-#: Hz or null, dB or null, s, Hz, Hz, frames, then the source frequency and the match: Hz or null,
+#: Hz or null, dB or null, s, Hz, Hz, frames; the source frequency and the match: Hz or null,
 #: 'glide' / 'onboard' / 'doppler_window' / 'stationary' or null, note or null, m/s or null, rank or null,
-#: % or null, confidence [0, 1] or null.
+#: % or null, confidence [0, 1] or null; then :data:`EVENT_LEVEL_KEYS`.
 EVENT_KEYS = ('start_s', 'end_s', 'kind', 'frequency_hz', 'level_db', 'prominence_db', 'harmonics_hz',
               'partner_tones_hz', 'matched_frequency_hz', 'matched_label', 'matched_harmonic', 'frequency_error_hz',
               'level_difference_db', 'duration_s', 'frequency_min_hz', 'frequency_max_hz', 'n_frames',
               'source_frequency_hz', 'source_method', 'source_note', 'implied_speed_m_s', 'matched_rank',
-              'frequency_error_percent', 'match_confidence')
+              'frequency_error_percent', 'match_confidence',
+              'lafmax_db', 'band_hz', 'band_leq_db', 'level_reference')
+#: The last keys of an event, from the pass-by meter rather than the detector's event: LAFmax over
+#: the event (dB), the one-third-octave band holding its frequency (nominal Hz) and that band's Leq
+#: over the event (dB), and the reference of every level of the record ('dB re 20 uPa' or 'dBFS').
+EVENT_LEVEL_KEYS = EVENT_KEYS[-4:]

@@ -7,7 +7,7 @@ detector:
     sensitivity_pa_per_unit: 1.0   # Pa per input unit (1.0: samples in Pa)
     full_scale: 0.0                # input units; clipping threshold, 0 = no check
     mounting: wayside              # wayside: Doppler tolerance f/(1 -+ V/c); onboard: none
-    relative_uncertainty: 0.03     # relative frequency uncertainty of the predicted tones
+    relative_uncertainty: 0.02     # relative frequency uncertainty of predicted tones without their own
     policy: matched                # matched | any_tonal
     min_duration_s: 2.0            # s, squeal duration that requests friction modifier
     release_s: 5.0                 # s, absence that re-arms (hysteresis)
@@ -24,4 +24,5 @@ detector:
     gap_tolerance_s: 0.25          # s, lateness that counts as a gap in the audio
     max_block_s: 10.0              # s, longer blocks are refused
     use_apply_service: true        # call /friction_modifier/apply (std_srvs/Trigger) when offered
+    autostart: true                # configure and activate at start-up (false: wait for a lifecycle manager)
     hardware_id: ''

@@ -46,7 +46,7 @@ from pathlib import Path
 from typing import Any
 
 from squeal_ros.acoustics import SPEED_OF_SOUND_M_S
-from squeal_ros.validation import ParameterError, check_choice, check_int, check_real, join
+from squeal_ros.validation import ParameterError, check_choice, check_fields, check_int, check_real, join, spec
 
 __all__ = [
     'MOUNTINGS', 'WINDOW_CONFIDENCE', 'Match', 'MatchingConfig', 'PredictedTone', 'doppler_band_hz',
@@ -211,22 +211,22 @@ class MatchingConfig:
             is heard, m (a flat track lasting 2 r / V is a stationary source).
     """
 
-    relative_uncertainty: float = 0.02
-    mounting: str = 'wayside'
-    max_harmonic: int = 3
-    min_confidence: float = 0.2
-    harmonic_tolerance_rel: float = 0.01
-    receiver_distance_m: float = 7.5
-    audible_range_m: float = 30.0
+    relative_uncertainty: float = spec(0.02, 'relative frequency uncertainty of predicted tones that carry none of '
+                                             'their own', '', 0.0, 0.5, hi_open=True)
+    mounting: str = spec('wayside', 'microphone mounting: wayside (Doppler tolerance applies) or onboard',
+                         choices=MOUNTINGS)
+    max_harmonic: int = spec(3, 'harmonics 2..max_harmonic of each predicted fundamental are matched too, each only '
+                                'with its fundamental', '', 1, 20)
+    min_confidence: float = spec(0.2, 'a candidate scoring less is no match', '', 0.0, 1.0)
+    harmonic_tolerance_rel: float = spec(0.01, 'relative tolerance of f/k for the simultaneous fundamental', '',
+                                         0.0, 0.1)
+    receiver_distance_m: float = spec(7.5, 'closest distance of the wheels from a wayside microphone', 'm', 0.0,
+                                      1000.0, lo_open=True)
+    audible_range_m: float = spec(30.0, 'distance along the track within which a squealing wheel is heard', 'm',
+                                  0.0, 10000.0, lo_open=True)
 
     def __post_init__(self) -> None:
-        check_real('matching.relative_uncertainty', self.relative_uncertainty, 0.0, 0.5, hi_open=True)
-        check_choice('matching.mounting', self.mounting, MOUNTINGS)
-        check_int('matching.max_harmonic', self.max_harmonic, 1, 20)
-        check_real('matching.min_confidence', self.min_confidence, 0.0, 1.0)
-        check_real('matching.harmonic_tolerance_rel', self.harmonic_tolerance_rel, 0.0, 0.1)
-        check_real('matching.receiver_distance_m', self.receiver_distance_m, 0.0, 1000.0, lo_open=True, unit='m')
-        check_real('matching.audible_range_m', self.audible_range_m, 0.0, 10000.0, lo_open=True, unit='m')
+        check_fields(self, 'matching')
 
 
 def doppler_band_hz(frequency_hz: float, speed_m_s: float, relative_uncertainty: float,

@@ -20,7 +20,7 @@ from __future__ import annotations
 from collections import deque
 from dataclasses import dataclass
 
-from squeal_ros.validation import ParameterError, check_int, check_real
+from squeal_ros.validation import ParameterError, check_fields, check_real, spec
 
 __all__ = ['Application', 'Lubricator', 'LubricatorConfig']
 
@@ -37,14 +37,13 @@ class LubricatorConfig:
         max_per_hour: most applications started in any 3600 s.
     """
 
-    apply_duration_s: float = 30.0
-    lockout_s: float = 10.0
-    max_per_hour: int = 20
+    apply_duration_s: float = spec(30.0, 'time the friction modifier stays on the rail after a request', 's',
+                                   0.0, 3600.0, lo_open=True)
+    lockout_s: float = spec(10.0, 'minimum time from the end of an application to the next', 's', 0.0, 3600.0)
+    max_per_hour: int = spec(20, 'most applications in any 3600 s', '', 1, 3600)
 
     def __post_init__(self) -> None:
-        check_real('lubricator.apply_duration_s', self.apply_duration_s, 0.0, 3600.0, lo_open=True, unit='s')
-        check_real('lubricator.lockout_s', self.lockout_s, 0.0, 3600.0, unit='s')
-        check_int('lubricator.max_per_hour', self.max_per_hour, 1, 3600)
+        check_fields(self, 'lubricator')
 
 
 @dataclass(frozen=True)
@@ -90,8 +89,9 @@ class Lubricator:
 
     def remaining_s(self, now_s: float) -> float:
         """Time left of the running application, s (0 when off)."""
-        until = self._active_until
-        return max(0.0, until - now_s) if self.active(now_s) and until is not None else 0.0
+        if not self.active(now_s) or self._active_until is None:   # active() first: it ends an expired one
+            return 0.0
+        return max(0.0, self._active_until - now_s)
 
     def apply(self, now_s: float) -> Application:
         """Start an application at ``now_s`` unless busy, locked out or over the hourly limit."""

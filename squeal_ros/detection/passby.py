@@ -1,0 +1,560 @@
+"""Pass-by summary: the levels a railway noise engineer reports, streamed over blocks.
+
+:class:`PassByMeter` takes the calibrated pressure stream (Pa, or the
+pseudo-pressure of uncalibrated input that reads in dBFS, see
+:func:`squeal_ros.detection.wavio.level_calibration`) block by block and keeps,
+in bounded memory, what is needed to report any interval of it afterwards:
+
+- per slot of 10 ms: the A-weighted energy (LAeq), the maximum of the
+  F-time-weighted A level (LAFmax; IEC 61672-1 time weighting F, tau = 0.125 s,
+  exponential) and the largest C-weighted sample magnitude (LCpeak; the
+  sampled peak, without oversampling: a tone at f reads up to
+  20 lg cos(pi f / fs) low, 0.06 dB at 1 kHz and 0.3 dB at 4 kHz at 48 kHz);
+  the weighting filters are those of :mod:`squeal_ros.detection.levels`;
+- per analysis frame (about 85 ms): the unweighted energy in every IEC 61260-1
+  one-third-octave band from 100 Hz to 10 kHz.
+
+Band energies come from a sine-windowed FFT with 50 % overlap: the square of
+the sine window is the periodic Hann window, whose copies at half-length
+shifts add to exactly 1, so every sample's energy is counted once (Parseval):
+the band energies of a frame add up to its windowed energy, and the bands of a
+record add up to its unweighted energy, transients included. Bin k stands for
+[(k - 1/2) df, (k + 1/2) df] and gives each band the fraction of that interval
+inside the band (IEC 61260-1 band edges f_m 10^(-+1/20)). This is an FFT
+synthesis of the bands, not the IEC 61260-1 filter bank: energies are exact
+for broadband sound; a tone leaks less than 1 % of its energy (sine-window
+side lobes, -23 dB and falling 12 dB per octave) into the neighbouring band,
+and the frame length (df <= 6 Hz, 4 bins in the 100 Hz band) keeps tones
+inside their band down to 100 Hz.
+
+:func:`summarise` combines the meter with the detector's events into a
+:class:`PassBySummary`: LAeq, LAFmax, LCpeak, the band Leq spectrum, squeal and
+flanging durations (union of the events' spans) and their share of the
+interval, the dominant squeal tones with their levels, and per event its
+LAFmax and its one-third-octave band (the band holding its frequency, with
+that band's Leq over the event).
+
+No ROS imports.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Any, Protocol
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from squeal_ros.acoustics import (
+    P_REF_PA,
+    a_weighting_db,
+    nominal_third_octave_hz,
+    third_octave_centres_hz,
+    third_octave_edges_hz,
+)
+from squeal_ros.detection.levels import TimeWeightedLevel, WeightingFilter
+from squeal_ros.validation import ParameterError, check_real
+
+#: Frequency range of the band spectrum, Hz (nominal one-third-octave mid-band frequencies).
+BAND_RANGE_HZ = (100.0, 10000.0)
+#: Slot of the level history, s: interval ends are resolved to it.
+SLOT_S = 0.01
+#: Squeal events whose frequencies differ by less than this fraction count as one tone
+#: (a wayside pass-by at 30 m/s shifts a tone by about +-9 %; this groups the
+#: fragments of one steady tone, not the two Doppler plateaus).
+TONE_GROUP_FRACTION = 0.02
+
+_DB_P_REF = 10.0 * math.log10(P_REF_PA**2)
+#: IEC 61672-1 Annex E pole frequencies f2 and f3, Hz (the two poles A has beyond C).
+_F2, _F3 = 107.65265, 737.86223
+#: Lowest sample rate at which A is taken from the C cascade (:func:`a_from_c_sos`), Hz.
+SHARED_CASCADE_MIN_FS_HZ = 32000.0
+
+
+def _db(mean_square: float) -> float | None:
+    """dB of a mean square (Pa^2), None for no energy (JSON has no -inf)."""
+    return 10.0 * math.log10(mean_square) - _DB_P_REF if mean_square > 0.0 else None
+
+
+@lru_cache(maxsize=1)
+def _rfft() -> Any:
+    """scipy.fft.rfft, imported at first use (scipy.fft costs about 0.25 s at start-up)."""
+    from scipy import fft
+    return fft.rfft
+
+
+@lru_cache(maxsize=16)
+def _a_from_c_sos_cached(fs: float) -> NDArray[np.float64]:
+    from scipy import signal
+
+    w2, w3 = 2.0 * math.pi * _F2, 2.0 * math.pi * _F3
+    z, p, k = signal.bilinear_zpk([0.0, 0.0], [-w2, -w3], 1.0, fs)
+    sos = signal.zpk2sos(z, p, k)
+    c = WeightingFilter(fs, 'C')._sos
+    assert c is not None
+    _, h = signal.sosfreqz(np.vstack((c, sos)), worN=[1000.0], fs=fs)
+    sos[0, :3] *= 10.0 ** (float(a_weighting_db(1000.0)) / 20.0) / abs(h[0])
+    sos.flags.writeable = False
+    return sos
+
+
+def a_from_c_sos(sample_rate_hz: float) -> NDArray[np.float64]:
+    """The second-order section that turns C-weighted pressure into A-weighted pressure.
+
+    IEC 61672-1 Annex E: A(s) = C(s) s^2 / ((s + w2)(s + w3)) up to a gain, w2 and w3 the poles
+    at 107.7 Hz and 737.9 Hz. Mapped by the bilinear transform, scaled so that the C cascade of
+    :func:`~squeal_ros.detection.levels.a_weighting_filter` followed by it reads A(1 kHz) = 0 dB.
+    Above a few kHz the section is flat to within 0.03 dB, so the frequency warping of the
+    bilinear transform costs it little: the cascade follows IEC 61672-1 A within 0.02 dB from
+    10 Hz to fs/3 at 32 kHz and above (0.04 dB at 16 kHz, 0.16 dB at 8 kHz, where fs/3 comes
+    near f3; :class:`PassByMeter` uses it from :data:`SHARED_CASCADE_MIN_FS_HZ` up). The C
+    cascade's own equaliser handles the warping of C. One cascade for LCpeak and LAF saves
+    the eight sections of a separate A filter.
+    """
+    return _a_from_c_sos_cached(float(sample_rate_hz)).copy()
+
+
+def _frame_length(sample_rate_hz: float) -> int:
+    """Power of two giving a bin width of at most 6 Hz (4 bins in the 100 Hz band, 23 Hz wide)."""
+    return 1 << max(8, math.ceil(math.log2(sample_rate_hz / 6.0)))
+
+
+def band_weights(frequencies_hz: NDArray[np.float64], df_hz: float,
+                 edges_lo_hz: NDArray[np.float64], edges_hi_hz: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(n_bins, n_bands) fraction of each bin's interval [f - df/2, f + df/2] inside each band."""
+    lo = frequencies_hz[:, None] - df_hz / 2.0
+    hi = frequencies_hz[:, None] + df_hz / 2.0
+    return np.clip(np.minimum(hi, edges_hi_hz[None, :]) - np.maximum(lo, edges_lo_hz[None, :]), 0.0, None) / df_hz
+
+
+class PassByMeter:
+    """Streaming levels of a pressure stream for later interval summaries.
+
+    Args:
+        sample_rate_hz: sample rate, Hz (8000..96000).
+        history_s: stream time kept for interval queries, s; None keeps all
+            (memory: about 2.4 kB per second of stream at any sample rate).
+
+    Stream time counts the samples pushed, from 0 at the first sample.
+    """
+
+    def __init__(self, sample_rate_hz: float, history_s: float | None = None) -> None:
+        # One cascade for both weightings: C, then the section that turns C into A (see a_from_c_sos);
+        # the F average is fed the A-weighted pressure (its own weighting 'Z').
+        self.c_filter = WeightingFilter(sample_rate_hz, 'C')
+        self.sample_rate_hz = fs = self.c_filter.sample_rate_hz
+        shared = fs >= SHARED_CASCADE_MIN_FS_HZ
+        self.laf = TimeWeightedLevel(fs, 'Z' if shared else 'A', 'F')
+        self._a_sos = a_from_c_sos(fs) if shared else None
+        self._a_zi = None if self._a_sos is None else np.zeros((self._a_sos.shape[0], 2))
+        if history_s is not None:
+            check_real('history_s', history_s, 1.0, None, unit='s')
+        self.history_s = history_s
+        self.slot_samples = max(1, round(SLOT_S * fs))
+        self.nfft = _frame_length(fs)
+        self.hop = self.nfft // 2
+        self.window = np.sin(np.pi * np.arange(self.nfft) / self.nfft)  # squared: periodic Hann
+        self._window32 = self.window.astype(np.float32)
+        self._window_cum = np.concatenate(([0.0], np.cumsum(self.window**2)))
+        centres = third_octave_centres_hz(*BAND_RANGE_HZ)
+        lo, hi = third_octave_edges_hz(centres)
+        self.band_centres_hz = centres
+        self.band_nominal_hz = nominal_third_octave_hz(centres)
+        #: bands wholly below the Nyquist frequency (others are not reported)
+        self.band_valid = hi <= fs / 2.0
+        df = fs / self.nfft
+        k_lo = max(0, int(lo[0] / df) - 1)
+        k_hi = min(self.nfft // 2, int(hi[-1] / df) + 2)
+        f = np.arange(k_lo, k_hi + 1, dtype=np.float64) * df
+        self._bins = slice(k_lo, k_hi + 1)
+        # Parseval of the one-sided rfft: energy of bin k is c_k |X_k|^2 / N, c = 2 but 1 at DC and Nyquist.
+        c = np.where((f == 0.0) | (np.arange(k_lo, k_hi + 1) == self.nfft // 2), 1.0, 2.0)
+        self._bin_scale = (c / self.nfft).astype(np.float32)
+        # Band sums by the cumulative power (as band_weights, without a dense product): in u = f / df
+        # + 1/2 - k_lo, local bin j spans [j, j + 1); C(u) = sum_{j < floor u} P_j + frac(u) P_floor(u).
+        n_bins = k_hi + 1 - k_lo
+        u = np.clip(np.concatenate((lo, hi[-1:])) / df + 0.5 - k_lo, 0.0, float(n_bins))
+        self._edge_floor = np.minimum(np.floor(u).astype(np.intp), n_bins - 1)
+        self._edge_frac = u - self._edge_floor
+        self._slots = np.zeros((3, 1024))   # rows: sum pA^2, max LAF mean square, max |pC|
+        self._n_slots = 0
+        self._first_slot = 0
+        self._part = [0.0, 0.0, 0.0]
+        self._frames = np.zeros((1024, centres.size))   # band energy per frame, Pa^2 samples
+        self._n_frames = 0
+        self._first_frame = 0
+        # Frame j covers stream samples [(j - 1) hop, (j + 1) hop): frame 0 starts half a frame before
+        # the first sample so the first hop gets its second window copy too.
+        self._buf = np.zeros(self.hop)
+        self._n = 0
+        self._pending: list[NDArray[np.float64]] = []
+        self._pending_n = 0
+        self._flush_samples = int(fs)   # about 1 s
+        self._finished = False
+
+    @property
+    def duration_s(self) -> float:
+        """Stream time pushed so far, s."""
+        return (self._n + self._pending_n) / self.sample_rate_hz
+
+    def push(self, pressure_pa: ArrayLike) -> None:
+        """Append a block of pressure samples, Pa (any length, including 0).
+
+        Short blocks are gathered to about a second before they are processed (the filters'
+        per-call cost would dominate at 100 ms); every query processes what is pending first, so
+        results do not depend on the block size.
+        """
+        if self._finished:
+            raise ParameterError('pass-by meter', 'finished', 'push() before finish()')
+        x = np.array(pressure_pa, dtype=np.float64)   # a copy: the caller may reuse its buffer
+        if x.ndim != 1:
+            raise ParameterError('pressure_pa.shape', x.shape, 'a 1-D array')
+        if not np.isfinite(x).all():
+            raise ParameterError('pressure_pa', 'non-finite samples', 'finite values (condition the input first)')
+        if x.size == 0:
+            return
+        self._pending.append(x)
+        self._pending_n += x.size
+        if self._pending_n >= self._flush_samples:
+            self._process_pending()
+
+    def _process_pending(self) -> None:
+        if not self._pending:
+            return
+        x = self._pending[0] if len(self._pending) == 1 else np.concatenate(self._pending)
+        self._pending, self._pending_n = [], 0
+        from scipy.signal import sosfilt
+
+        pc = self.c_filter.push(x)
+        if self._a_sos is not None:
+            pa, self._a_zi = sosfilt(self._a_sos, pc, zi=self._a_zi)
+        else:
+            pa = x   # the meter's own A filter
+        e, y = self.laf.push_squares(pa)
+        self._push_slots(e, y, np.abs(pc))
+        self._push_frames(x)
+        self._n += e.size
+
+    def finish(self) -> None:
+        """Flush the last band frames (the stream is taken as silent afterwards)."""
+        self._process_pending()
+        if not self._finished and self._n:
+            self._push_frames(np.zeros(self.nfft))
+        self._finished = True
+
+    def _push_slots(self, e: NDArray, y: NDArray, c: NDArray) -> None:
+        m = self.slot_samples
+        pos = self._n % m
+        starts = np.arange((m - pos) % m, e.size, m)
+        if starts.size == 0 or starts[0] != 0:
+            starts = np.concatenate(([0], starts))
+        rows = np.vstack((np.add.reduceat(e, starts), np.maximum.reduceat(y, starts),
+                          np.maximum.reduceat(c, starts)))
+        rows[0, 0] += self._part[0]
+        rows[1:, 0] = np.maximum(rows[1:, 0], self._part[1:])
+        done = (self._n + e.size) % m == 0
+        n_done = starts.size if done else starts.size - 1
+        self._store_slots(rows[:, :n_done])
+        self._part = [0.0, 0.0, 0.0] if done else [float(v) for v in rows[:, -1]]
+
+    def _store_slots(self, rows: NDArray) -> None:
+        keep = None if self.history_s is None else int(self.history_s / SLOT_S) + 1
+        need = self._n_slots + rows.shape[1]
+        if keep is not None and need > 2 * keep:
+            drop = self._n_slots - keep
+            self._slots[:, :keep] = self._slots[:, drop:self._n_slots]
+            self._first_slot += drop
+            self._n_slots = keep
+            need = keep + rows.shape[1]
+        if need > self._slots.shape[1]:
+            grown = np.zeros((3, max(need, 2 * self._slots.shape[1])))
+            grown[:, :self._n_slots] = self._slots[:, :self._n_slots]
+            self._slots = grown
+        self._slots[:, self._n_slots:need] = rows
+        self._n_slots = need
+
+    def _push_frames(self, x: NDArray) -> None:
+        buf = np.concatenate((self._buf, x))
+        n_new = (buf.size - self.nfft) // self.hop + 1 if buf.size >= self.nfft else 0
+        if n_new > 0:
+            frames = np.lib.stride_tricks.sliding_window_view(buf, self.nfft)[::self.hop][:n_new]
+            for k in range(0, n_new, 32):   # bounded temporary memory for long blocks
+                # Single precision: its rounding noise lies some 140 dB under the frame's level.
+                seg = np.multiply(frames[k:k + 32], self._window32, dtype=np.float32)
+                spec = _rfft()(seg, axis=1)[:, self._bins]
+                power = ((spec.real**2 + spec.imag**2) * self._bin_scale).astype(np.float64)
+                cum = np.cumsum(power, axis=1)
+                below = np.concatenate((np.zeros((power.shape[0], 1)), cum), axis=1)[:, self._edge_floor]
+                c_edge = below + self._edge_frac * power[:, self._edge_floor]
+                self._store_frames(np.diff(c_edge, axis=1))
+        self._buf = buf[n_new * self.hop:]
+
+    def _store_frames(self, rows: NDArray) -> None:
+        keep = None if self.history_s is None else int(self.history_s * self.sample_rate_hz / self.hop) + 1
+        need = self._n_frames + rows.shape[0]
+        if keep is not None and need > 2 * keep:
+            drop = self._n_frames - keep
+            self._frames[:keep] = self._frames[drop:self._n_frames]
+            self._first_frame += drop
+            self._n_frames = keep
+            need = keep + rows.shape[0]
+        if need > self._frames.shape[0]:
+            grown = np.zeros((max(need, 2 * self._frames.shape[0]), self._frames.shape[1]))
+            grown[:self._n_frames] = self._frames[:self._n_frames]
+            self._frames = grown
+        self._frames[self._n_frames:need] = rows
+        self._n_frames = need
+
+    def _span(self, start_s: float, end_s: float | None) -> tuple[int, int]:
+        self._process_pending()
+        fs = self.sample_rate_hz
+        lo = max(self._first_slot * self.slot_samples, round(check_real('start_s', start_s, 0.0, unit='s') * fs))
+        hi = self._n if end_s is None else min(self._n, round(check_real('end_s', end_s, unit='s') * fs))
+        if hi <= lo:
+            raise ParameterError('end_s', end_s, f'an interval overlapping the recorded 0..{self._n / fs:g} s '
+                                 f'after start_s = {start_s:g} s (and inside the kept history)')
+        return lo, hi
+
+    def levels(self, start_s: float = 0.0, end_s: float | None = None) -> dict[str, Any]:
+        """LAeq, LAFmax, LCpeak and band Leq over [start_s, end_s), dB in the stream's reference.
+
+        Slot and frame boundaries resolve the interval: LAeq counts partial
+        slots pro rata (slots of 10 ms), LAFmax and LCpeak every slot touched,
+        band energies the frames by their window energy inside (frames of
+        about 170 ms; exact over the whole stream once :meth:`finish` ran).
+        """
+        lo, hi = self._span(start_s, end_s)
+        m = self.slot_samples
+        # Only the slots and frames that touch [lo, hi): an event's levels cost O(its length).
+        a = max(0, lo // m - self._first_slot)
+        b = min(self._n_slots + 1, -(-hi // m) - self._first_slot)
+        store = np.hstack((self._slots[:, :self._n_slots], np.array(self._part)[:, None]))[:, a:b] \
+            if b > self._n_slots else self._slots[:, a:b]
+        j = np.arange(self._first_slot + a, self._first_slot + a + store.shape[1])
+        s_lo = j * m
+        s_hi = np.minimum(s_lo + m, self._n)
+        width = np.maximum(s_hi - s_lo, 1)
+        overlap = np.clip(np.minimum(s_hi, hi) - np.maximum(s_lo, lo), 0, None)
+        touched = overlap > 0
+        energy = float(np.sum(store[0] * overlap / width))
+        lafmax = float(np.max(store[1, touched]))
+        peak = float(np.max(store[2, touched]))
+        # Frame j covers stream samples [s_j, s_j + N), s_j = (j - 1) hop. Its energy counts by the
+        # fraction of its window energy inside [lo, hi) among its window energy inside the stream
+        # (outside the stream it saw zeros): exact for the whole stream, and for an interval exact
+        # to the extent the sound is steady over one frame (about 170 ms).
+        fa = max(0, lo // self.hop - 1 - self._first_frame)
+        fb = min(self._n_frames, hi // self.hop + 2 - self._first_frame)
+        s_j = (np.arange(fa, max(fa, fb)) + self._first_frame - 1) * self.hop
+        cum = self._window_cum
+
+        def w(a: NDArray, b: NDArray) -> NDArray:
+            return cum[np.clip(b - s_j, 0, self.nfft)] - cum[np.clip(a - s_j, 0, self.nfft)]
+        inside = w(np.full_like(s_j, lo), np.full_like(s_j, hi))
+        whole = w(np.zeros_like(s_j), np.full_like(s_j, self._n))
+        frac = np.divide(inside, whole, out=np.zeros_like(inside), where=whole > 0)
+        band_ms = frac @ self._frames[fa:max(fa, fb)] / (hi - lo)
+        return {
+            'start_s': lo / self.sample_rate_hz, 'end_s': hi / self.sample_rate_hz,
+            'laeq_db': _db(energy / (hi - lo)), 'lafmax_db': _db(lafmax),
+            'lcpeak_db': _db(peak * peak),
+            'bands_leq_db': [(_db(float(v)) if ok else None) for v, ok in zip(band_ms, self.band_valid)],
+        }
+
+    def band_of(self, frequency_hz: float) -> int | None:
+        """Index of the band holding ``frequency_hz``, or None outside 100 Hz-10 kHz."""
+        lo, hi = third_octave_edges_hz(self.band_centres_hz)
+        k = np.nonzero((frequency_hz >= lo) & (frequency_hz < hi))[0]
+        return int(k[0]) if k.size else None
+
+
+class EventLike(Protocol):
+    """What the summary reads of an event (:class:`squeal_ros.detection.tracking.Event` has it)."""
+
+    @property
+    def start_s(self) -> float: ...
+    @property
+    def end_s(self) -> float: ...
+    @property
+    def kind(self) -> str: ...
+    @property
+    def frequency_hz(self) -> float: ...
+    @property
+    def level_db(self) -> float: ...
+
+
+@dataclass(frozen=True)
+class PassBySummary:
+    """Levels and squeal figures of one interval (a file or a train).
+
+    Levels are dB in :attr:`level_reference` ('dB re 20 uPa' or 'dBFS'):
+    ``laeq_db`` A-weighted equivalent level; ``lafmax_db`` maximum A level with
+    time weighting F; ``lcpeak_db`` C-weighted peak; ``bands_leq_db``
+    unweighted (Z) Leq per one-third-octave band at ``band_nominal_hz`` (None
+    above the Nyquist frequency or without energy). Durations in s; shares are
+    fractions of the interval. ``tones``: dominant squeal tones, longest first
+    (frequency Hz, the tone's highest level in the detector's reference,
+    duration s, events). ``events``: per event start/end s, kind, frequency
+    Hz, LAFmax and its one-third-octave band (nominal Hz, band Leq over the event).
+    """
+
+    label: str
+    level_reference: str
+    start_s: float
+    end_s: float
+    laeq_db: float | None
+    lafmax_db: float | None
+    lcpeak_db: float | None
+    band_nominal_hz: tuple[float, ...]
+    bands_leq_db: tuple[float | None, ...]
+    squeal_duration_s: float
+    squeal_share: float
+    flanging_duration_s: float
+    flanging_share: float
+    tones: tuple[dict[str, Any], ...]
+    events: tuple[dict[str, Any], ...]
+
+    @property
+    def duration_s(self) -> float:
+        return self.end_s - self.start_s
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON form; levels rounded to 0.01 dB, times to 1 ms."""
+        def r(v: float | None, nd: int = 2) -> float | None:
+            return None if v is None or not math.isfinite(v) else round(float(v), nd)
+        return {
+            'label': self.label, 'level_reference': self.level_reference,
+            'start_s': r(self.start_s, 3), 'end_s': r(self.end_s, 3), 'duration_s': r(self.duration_s, 3),
+            'laeq_db': r(self.laeq_db), 'lafmax_db': r(self.lafmax_db), 'lcpeak_db': r(self.lcpeak_db),
+            'third_octave_leq_db': {f'{f:g}': r(v) for f, v in zip(self.band_nominal_hz, self.bands_leq_db)},
+            'squeal_duration_s': r(self.squeal_duration_s, 3), 'squeal_share': r(self.squeal_share, 4),
+            'flanging_duration_s': r(self.flanging_duration_s, 3), 'flanging_share': r(self.flanging_share, 4),
+            'tones': [{k: (r(v, 1 if k == 'frequency_hz' else 2) if isinstance(v, float) else v)
+                       for k, v in t.items()} for t in self.tones],
+            'events': [{k: (r(v, 3) if isinstance(v, float) else v) for k, v in e.items()} for e in self.events],
+        }
+
+
+def union_duration_s(spans: Iterable[tuple[float, float]], start_s: float, end_s: float) -> float:
+    """Total time covered by the spans inside [start_s, end_s], s (overlaps counted once)."""
+    clipped = sorted((max(a, start_s), min(b, end_s)) for a, b in spans if b > start_s and a < end_s)
+    total, cur_a, cur_b = 0.0, None, None
+    for a, b in clipped:
+        if cur_b is None or a > cur_b:
+            if cur_b is not None and cur_a is not None:
+                total += cur_b - cur_a
+            cur_a, cur_b = a, b
+        else:
+            cur_b = max(cur_b, b)
+    if cur_b is not None and cur_a is not None:
+        total += cur_b - cur_a
+    return total
+
+
+def dominant_tones(events: Sequence[EventLike], start_s: float, end_s: float, n: int = 5) -> list[dict[str, Any]]:
+    """Squeal tones in the interval: events within TONE_GROUP_FRACTION of each other grouped.
+
+    Each tone: frequency (duration-weighted mean of its events, Hz), level (the
+    highest event level), duration (union of its events' spans in the
+    interval, s) and number of events; the ``n`` longest, longest first.
+    """
+    squeal = sorted((e for e in events if e.kind == 'squeal' and e.end_s > start_s and e.start_s < end_s),
+                    key=lambda e: e.frequency_hz)
+    groups: list[list[EventLike]] = []
+    for e in squeal:
+        if groups and e.frequency_hz <= groups[-1][-1].frequency_hz * (1.0 + TONE_GROUP_FRACTION):
+            groups[-1].append(e)
+        else:
+            groups.append([e])
+    tones = []
+    for g in groups:
+        w = np.array([max(min(e.end_s, end_s) - max(e.start_s, start_s), 1e-6) for e in g])
+        tones.append({'frequency_hz': float(np.sum(w * [e.frequency_hz for e in g]) / np.sum(w)),
+                      'level_db': float(max(e.level_db for e in g)),
+                      'duration_s': union_duration_s([(e.start_s, e.end_s) for e in g], start_s, end_s),
+                      'n_events': len(g)})
+    tones.sort(key=lambda t: (-t['duration_s'], -t['level_db']))
+    return tones[:n]
+
+
+def event_levels(meter: PassByMeter, e: EventLike, start_s: float = 0.0,
+                 end_s: float = math.inf) -> dict[str, Any] | None:
+    """An event's LAFmax and its one-third-octave band (nominal Hz, the band's Leq over the event).
+
+    The event's span is clipped to [start_s, end_s]; None when nothing of it is left.
+    """
+    try:
+        ev = meter.levels(max(e.start_s, start_s), min(e.end_s, end_s, meter.duration_s))
+    except ParameterError:   # an event shorter than a sample at the interval edge
+        return None
+    k = meter.band_of(e.frequency_hz)
+    return {'start_s': float(e.start_s), 'end_s': float(e.end_s), 'kind': e.kind,
+            'frequency_hz': float(e.frequency_hz), 'lafmax_db': ev['lafmax_db'],
+            'band_hz': None if k is None else float(meter.band_nominal_hz[k]),
+            'band_leq_db': None if k is None else ev['bands_leq_db'][k]}
+
+
+def summarise(meter: PassByMeter, events: Sequence[EventLike], level_reference: str, label: str = 'file',
+              start_s: float = 0.0, end_s: float | None = None, n_tones: int = 5) -> PassBySummary:
+    """The :class:`PassBySummary` of [start_s, end_s) of the metered stream (end None: all of it)."""
+    lv = meter.levels(start_s, end_s)
+    a, b = lv['start_s'], lv['end_s']
+    inside = [e for e in events if e.end_s > a and e.start_s < b]
+    per_event = [d for d in (event_levels(meter, e, a, b) for e in inside) if d is not None]
+    dur = b - a
+    squeal = union_duration_s([(e.start_s, e.end_s) for e in inside if e.kind == 'squeal'], a, b)
+    flanging = union_duration_s([(e.start_s, e.end_s) for e in inside if e.kind == 'flanging'], a, b)
+    return PassBySummary(
+        label=label, level_reference=level_reference, start_s=a, end_s=b,
+        laeq_db=lv['laeq_db'], lafmax_db=lv['lafmax_db'], lcpeak_db=lv['lcpeak_db'],
+        band_nominal_hz=tuple(float(f) for f in meter.band_nominal_hz), bands_leq_db=tuple(lv['bands_leq_db']),
+        squeal_duration_s=squeal, squeal_share=squeal / dur, flanging_duration_s=flanging,
+        flanging_share=flanging / dur, tones=tuple(dominant_tones(inside, a, b, n_tones)),
+        events=tuple(per_event))
+
+
+#: Columns of the CSV summary (one row per file or train); bands follow as L_<nominal Hz>.
+SUMMARY_COLUMNS = ('label', 'level_reference', 'start_s', 'end_s', 'duration_s', 'laeq_db', 'lafmax_db',
+                   'lcpeak_db', 'squeal_duration_s', 'squeal_share', 'flanging_duration_s', 'flanging_share',
+                   'tones')
+
+
+def summary_csv_rows(summaries: Sequence[PassBySummary]) -> list[list[Any]]:
+    """Header and one row per summary: the scalar figures, the tones, the band Leq spectrum."""
+    if not summaries:
+        return [list(SUMMARY_COLUMNS)]
+    bands = summaries[0].band_nominal_hz
+    rows: list[list[Any]] = [list(SUMMARY_COLUMNS) + [f'Leq_{f:g}Hz' for f in bands]]
+    for s in summaries:
+        d = s.to_dict()
+        tones = ' '.join(f'{t["frequency_hz"]:.1f}Hz@{t["level_db"]:.1f}dB/{t["duration_s"]:.2f}s' for t in d['tones'])
+        rows.append([('' if d[c] is None else d[c]) for c in SUMMARY_COLUMNS[:-1]] + [tones]
+                    + [('' if v is None else v) for v in d['third_octave_leq_db'].values()])
+    return rows
+
+
+def format_summary(s: PassBySummary) -> str:
+    """The printed table of one summary (levels with their reference and weighting).
+
+    Values are formatted from the unrounded figures (no double rounding against the JSON).
+    """
+    ref = s.level_reference
+
+    def f(v: float | None) -> str:
+        return '-' if v is None else f'{v:.1f}'
+    lines = [f'pass-by summary [{s.label}] {s.start_s:.2f}-{s.end_s:.2f} s, levels in {ref}:',
+             f'  LAeq {f(s.laeq_db)}  LAFmax {f(s.lafmax_db)}  LCpeak {f(s.lcpeak_db)}  '
+             f'(A/C weighted, F = 125 ms)',
+             f'  squeal {s.squeal_duration_s:.2f} s ({100 * s.squeal_share:.1f} %), '
+             f'flanging {s.flanging_duration_s:.2f} s ({100 * s.flanging_share:.1f} %)']
+    if s.tones:
+        lines.append('  dominant squeal tones: ' + ', '.join(
+            f'{t["frequency_hz"]:.0f} Hz at {t["level_db"]:.1f} ({t["duration_s"]:.1f} s)' for t in s.tones))
+    lines.append(f'  one-third-octave Leq (Z) [{ref}]:')
+    items = list(zip(s.band_nominal_hz, s.bands_leq_db))
+    for i in range(0, len(items), 7):
+        lines.append('   ' + ''.join(f'{k:>7g}' for k, _ in items[i:i + 7]))
+        lines.append('   ' + ''.join(f'{f(v):>7}' for _, v in items[i:i + 7]))
+    return '\n'.join(lines)
