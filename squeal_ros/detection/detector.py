@@ -425,8 +425,10 @@ class Detector:
         matched_any = False
         confidence = 0.0
         live = [tr for tr in self.tracker.open if tr.missed == 0 and self.tracker.confirmed(tr)]
+        # A track's own frequency among the simultaneous ones is harmless: f/k never equals f for k >= 2.
+        heard = [o.frequencies_hz[-1] for o in live] if len(live) > 1 else []
         for tr in live:
-            m = self._track_match(tr, [o.frequencies_hz[-1] for o in live if o is not tr])
+            m = self._track_match(tr, heard)
             matched_any |= m is not None
             confidence = max(confidence, 0.0 if m is None else m.confidence)
             # The loudest matched track describes the squeal; unmatched ones only if none matches.
