@@ -54,9 +54,10 @@ def absolute(name: str) -> str:
 #: Label of the row dimension of the tables.
 ROW_LABEL = 'tone'
 #: Columns of /squeal/predicted_tones: Hz, dB re 20 uPa, dB(A) re 20 uPa, dB re 1 pW, m/s, -, Hz
-#: (NaN for a fundamental).
+#: (NaN for a fundamental), rank (1 = most likely heard; a harmonic carries its fundamental's),
+#: likelihood [0, 1], dominant (1.0 or 0.0), relative frequency uncertainty (half-width, -).
 PREDICTED_COLUMNS = ('frequency_hz', 'spl_db', 'spl_dba', 'lw_db', 'slip_velocity_m_s', 'loop_gain',
-                     'harmonic_of_hz')
+                     'harmonic_of_hz', 'rank', 'likelihood', 'dominant', 'relative_uncertainty')
 #: Columns of /squeal/detections: Hz, dB re 20 uPa (dBFS uncalibrated), dB, Hz or NaN, s on the node clock.
 DETECTION_COLUMNS = ('frequency_hz', 'level_db', 'prominence_db', 'matched_frequency_hz', 'start_time_s')
 
@@ -69,10 +70,14 @@ def column_label(columns: tuple[str, ...]) -> str:
 # --- events ------------------------------------------------------------------------------------
 #: Keys of one event in the JSON of squeal-detect and squeal-analyze and in the CSV, in this order:
 #: s, s, 'squeal' or 'flanging', Hz, dB, dB, [Hz], [Hz], Hz or null, label or null, harmonic number or null,
-#: Hz or null, dB or null, s, Hz, Hz, frames; then :data:`EVENT_LEVEL_KEYS`.
+#: Hz or null, dB or null, s, Hz, Hz, frames; the source frequency and the match: Hz or null,
+#: 'glide' / 'onboard' / 'doppler_window' / 'stationary' or null, note or null, m/s or null, rank or null,
+#: % or null, confidence [0, 1] or null; then :data:`EVENT_LEVEL_KEYS`.
 EVENT_KEYS = ('start_s', 'end_s', 'kind', 'frequency_hz', 'level_db', 'prominence_db', 'harmonics_hz',
               'partner_tones_hz', 'matched_frequency_hz', 'matched_label', 'matched_harmonic', 'frequency_error_hz',
               'level_difference_db', 'duration_s', 'frequency_min_hz', 'frequency_max_hz', 'n_frames',
+              'source_frequency_hz', 'source_method', 'source_note', 'implied_speed_m_s', 'matched_rank',
+              'frequency_error_percent', 'match_confidence',
               'lafmax_db', 'band_hz', 'band_leq_db', 'level_reference')
 #: The last keys of an event, from the pass-by meter rather than the detector's event: LAFmax over
 #: the event (dB), the one-third-octave band holding its frequency (nominal Hz) and that band's Leq

@@ -4,7 +4,7 @@ Usage::
 
     squeal-analyze INPUT -o OUTDIR [--scenario FILE] [--speed M_PER_S --radius M] [--mounting wayside|onboard]
                    [--sample-rate HZ] [--sensitivity PA_PER_UNIT] [--full-scale UNITS] [--channel N]
-                   [--csv FILE.csv] [--wav OUT.wav]
+                   [--csv FILE.csv] [--wav OUT.wav] [--calibration SITE.yaml]
 
 INPUT is a rosbag2 bag directory (or its .mcap/.db3 file) or a WAV, RF64 or FLAC file (read in
 blocks). Levels: a bag's audio is Pa (dB re 20 uPa); a WAV file is dB re 20 uPa with
@@ -22,6 +22,10 @@ both). OUTDIR receives:
 
 ``--wav OUT.wav`` writes a bag's audio to a 32-bit float WAV file (Pa) to listen to; without ``-o``
 that is all it does.
+
+``--calibration SITE.yaml`` adds the recording's squeal events to the site calibration in that
+file (created if missing; :mod:`squeal_ros.runtime.calibration`): run over a set of bags, one
+after the other, it learns the site's mode frequencies offline.
 
 Exit codes: 0 success; 2 bad arguments or unreadable input (the message names the problem; what
 could be read is still analysed and written when the input is only truncated).
@@ -67,6 +71,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--channel', type=int, default=0, help='WAV channel')
     p.add_argument('--csv', type=Path, metavar='FILE.csv', help='also write the summary rows to FILE.csv')
     p.add_argument('--wav', type=Path, metavar='OUT.wav', help='write a bag\'s audio to a float WAV file (Pa)')
+    p.add_argument('--calibration', type=Path, metavar='SITE.yaml',
+                   help='add the squeal events to this site calibration (created if missing)')
     return p
 
 
@@ -119,10 +125,34 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(format_summary(s))
     if result.truth is not None:
         print(truth_table(compare_with_truth(result)))
+    if args.calibration is not None:
+        try:
+            n, cal = _calibrate(args.calibration, result, cfg, inp.name)
+        except (ParameterError, OSError) as exc:
+            print(f'squeal-analyze: error: {exc}', file=sys.stderr)
+            return 2
+        applied = [m.mode for m in cal.modes if m.applied]
+        print(f'calibration {args.calibration}: {n} events added; {cal.trains} trains, '
+              f'{len(applied)} modes calibrated' + (f' ({", ".join(applied)})' if applied else ''))
     written = [out / 'events.json', out / 'events.csv', out / 'summary.csv', out / 'result_bag', out / 'report.png']
     written += [p for p in (args.csv, args.wav) if p is not None]
     print('written: ' + ', '.join(map(str, written)))
     return 0
+
+
+def _calibrate(path: Path, result, cfg: AnalysisConfig, train: str):
+    """Add the result's events to the calibration at ``path``; (events added, new calibration)."""
+    from squeal_ros.model.prediction import SquealPredictor
+    from squeal_ros.model.scenario import load_scenario
+    from squeal_ros.runtime.calibration import CalibrationLearner, load_calibration, save_calibration
+    scenario = load_scenario(cfg.scenario)
+    learner = (CalibrationLearner.from_calibration(load_calibration(path)) if path.exists()
+               else CalibrationLearner(scenario.name))
+    predictor = SquealPredictor(scenario, receiver='wayside' if cfg.mounting == 'wayside' else 'onboard')
+    n = learner.observe_analysis(result, predictor, train, cfg.speed_m_s, cfg.radius_m)
+    cal = learner.calibration()
+    save_calibration(cal, path)
+    return n, cal
 
 
 if __name__ == '__main__':

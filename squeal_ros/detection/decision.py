@@ -62,6 +62,13 @@ class DecisionConfig:
         min_interval_s: minimum time between two requests, s.
         max_per_hour: maximum number of requests in any 3600 s.
         stale_after_s: input older than this (clock minus stream time) is stale, s.
+        min_match_confidence: with policy ``'matched'``, squeal counts only while
+            its match confidence (:mod:`squeal_ros.detection.matching`) is at least
+            this, [0, 1]. 0.4: through the Doppler window (factor 0.7: a live
+            track before its glide shows) a tone counts if it is at least about
+            a seventh as likely as the most likely one (0.7 (1 + p/p_max)/2 >= 0.4);
+            once the glide gives its source frequency, any predicted tone counts
+            within a third of its uncertainty (least likely: 0.5 exp(-z^2/2) >= 0.4).
     """
 
     policy: str = spec('matched', 'which squeal asks for friction modifier: matched or any_tonal', choices=POLICIES)
@@ -80,6 +87,8 @@ class DecisionConfig:
     max_per_hour: int = spec(10, 'most requests in any 3600 s', '', 1, 3600)
     stale_after_s: float = spec(2.0, 'audio that waited longer than this in the queue cannot cause a request', 's',
                                 0.0, 3600.0, lo_open=True)
+    min_match_confidence: float = spec(0.4, "with policy matched, squeal counts only from this match confidence "
+                                            "(detection/matching.py)", '', 0.0, 1.0)
 
     def __post_init__(self) -> None:
         check_fields(self, 'decision')
@@ -225,14 +234,16 @@ class FrictionModifierDecision:
 
     # --- observations ---------------------------------------------------------
     def observe(self, time_s: float, *, squeal: bool, matched: bool = False, activity: bool = False,
-                valid: bool = True, clipped: bool = False,
-                detail: Mapping[str, Any] | None = None) -> tuple[list[Request], list[Suppression]]:
+                valid: bool = True, clipped: bool = False, detail: Mapping[str, Any] | None = None,
+                match_confidence: float = 1.0) -> tuple[list[Request], list[Suppression]]:
         """Feed one observation (one analysed frame) and return new requests and suppressions.
 
         Args:
             time_s: stream time of the observation, s (non-decreasing).
             squeal: tonal squeal present (a confirmed tone).
             matched: the squeal matches a predicted tone.
+            match_confidence: confidence of that match, [0, 1] (policy ``'matched'``
+                counts it only from ``min_match_confidence`` on).
             activity: the site is active (e.g. level above the train threshold).
             valid: the input block was valid.
             clipped: the input block was clipped.
@@ -253,7 +264,8 @@ class FrictionModifierDecision:
             return self._evaluate(t)
         # A clipped block still shows the squeal (clipping means it is loud) but its levels are
         # wrong: it counts as evidence and blocks the request until the clipping stops.
-        relevant = bool(matched if cfg.policy == 'matched' else squeal)
+        relevant = bool(matched and match_confidence >= cfg.min_match_confidence if cfg.policy == 'matched'
+                        else squeal)
         if relevant:
             if self._last_relevant is None or t - self._last_relevant > cfg.bridge_gap_s:
                 self._run_start = t

@@ -159,6 +159,12 @@ class Event:
         matched_harmonic: k of the match, or ``None``.
         frequency_error_hz: measured minus predicted frequency, Hz, or ``None``.
         level_difference_db: measured minus predicted level, dB, or ``None``.
+        source_frequency_hz, source_method, source_note, implied_speed_m_s: the
+            source frequency of the tone (:mod:`squeal_ros.detection.doppler`), Hz,
+            how it was found, what limited it, and the speed its glide implies, m/s.
+        matched_rank, frequency_error_percent, match_confidence: rank of the matched
+            predicted tone, (source - predicted) / predicted in %, confidence [0, 1].
+        history: (times_s, frequencies_hz) of the dominant tone's tracks (not serialised).
     """
 
     start_s: float
@@ -178,6 +184,14 @@ class Event:
     matched_harmonic: int | None = None
     frequency_error_hz: float | None = None
     level_difference_db: float | None = None
+    source_frequency_hz: float | None = None
+    source_method: str | None = None
+    source_note: str | None = None
+    implied_speed_m_s: float | None = None
+    matched_rank: int | None = None
+    frequency_error_percent: float | None = None
+    match_confidence: float | None = None
+    history: tuple = field(default=(), repr=False, compare=False)
 
     @property
     def duration_s(self) -> float:
@@ -199,6 +213,10 @@ class Event:
             'level_difference_db': num(self.level_difference_db, 2),
             'duration_s': num(self.duration_s), 'frequency_min_hz': num(self.frequency_min_hz, 3),
             'frequency_max_hz': num(self.frequency_max_hz, 3), 'n_frames': self.n_frames,
+            'source_frequency_hz': num(self.source_frequency_hz, 3), 'source_method': self.source_method,
+            'source_note': self.source_note or None, 'implied_speed_m_s': num(self.implied_speed_m_s, 2),
+            'matched_rank': self.matched_rank, 'frequency_error_percent': num(self.frequency_error_percent, 3),
+            'match_confidence': num(self.match_confidence, 3),
         }
 
 
@@ -212,7 +230,7 @@ class Track:
             one entry per frame with a detection.
         n_strong: detections that passed the narrowband criterion.
         missed: consecutive frames without a detection.
-        match_cache: (frequency, match, epoch) of the last matching of the open
+        match_cache: (frequency, match, epoch, frames, source) of the last matching of the open
             track, kept by the detector to avoid matching every frame anew.
     """
 
@@ -509,7 +527,15 @@ class EventBuilder:
                      prominence_db=float(max(max(p.track.prominences_db) for p in members)),
                      harmonics_hz=tuple(sorted(harmonics)), partner_tones_hz=tuple(sorted(partners)),
                      frequency_min_hz=float(np.min(dom_f)), frequency_max_hz=float(np.max(dom_f)),
-                     n_frames=len(frames), track_id=tr.id)
+                     n_frames=len(frames), track_id=tr.id, history=_history([members[j].track for j in dom]))
+
+
+def _history(tracks: list[Track]) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """(times_s, frequencies_hz) of a tone's fragments, in time order."""
+    t = np.concatenate([tr.times_s for tr in tracks])
+    f = np.concatenate([tr.frequencies_hz for tr in tracks])
+    order = np.argsort(t, kind='stable')
+    return tuple(t[order].tolist()), tuple(f[order].tolist())
 
 
 def _overlap_ratio(fund: _Pending, other: _Pending, min_overlap: float) -> float | None:
