@@ -78,7 +78,7 @@ def format_table(pred: Prediction) -> str:
         cp = pred.curving
         lines.append(f'curve radius {cp.radius_m:.0f} m, speed {cp.speed_m_s:.2f} m/s: angle of attack '
                      f'{cp.angle_of_attack_rad * 1e3:.2f} mrad, inner wheel load {cp.normal_load_n / 1e3:.1f} kN')
-    if op is None:
+    if op is None or pred.stability is None or pred.receiver is None:
         lines.append(pred.note or 'no operating point')
         return '\n'.join(lines)
     lines.append(f'V = {op.speed_m_s:.2f} m/s, creepage = {op.creepage * 1e3:.2f} mrad, '
@@ -156,7 +156,7 @@ def plot_mobilities(path: Path, scenario: Scenario, f, parts, h, pred: Predictio
         ax.grid(True, which='both', alpha=0.3)
         ax.legend()
     ax = axes[2]
-    if pred is not None and pred.stability.contour is not None:
+    if pred is not None and pred.stability is not None and pred.stability.contour is not None:
         h = pred.stability.contour  # the resonance-resolving grid of the analysis
     ax.plot(h.real, h.imag, lw=0.7)
     ax.axvline(1.0, color='k', lw=0.5, ls='--')
@@ -185,7 +185,7 @@ def plot_prediction(path: Path, scenario: Scenario, pred: Prediction) -> None:
 
     fig, axes = plt.subplots(1, 3, figsize=(17, 5))
     ax = axes[0]
-    if pred.stability is not None:
+    if pred.stability is not None and pred.stability.contour is not None:
         h = pred.stability.contour
         ax.plot(h.real, h.imag, lw=0.7)
         for c in pred.stability.crossings:

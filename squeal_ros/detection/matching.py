@@ -45,6 +45,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+from numpy.typing import NDArray
+
 from squeal_ros.acoustics import SPEED_OF_SOUND_M_S
 from squeal_ros.validation import ParameterError, check_choice, check_fields, check_int, check_real, join, spec
 
@@ -102,7 +105,8 @@ class PredictedTone:
             check_real('tone.relative_uncertainty', self.relative_uncertainty, 0.0, 0.5, lo_open=True, hi_open=True)
 
 
-def tones_from_rows(columns: Sequence[str], rows: Sequence[Sequence[float]]) -> tuple[PredictedTone, ...]:
+def tones_from_rows(columns: Sequence[str],
+                    rows: Sequence[Sequence[float]] | NDArray[np.float64]) -> tuple[PredictedTone, ...]:
     """PredictedTone items from a /squeal/predicted_tones table (NaN -> None).
 
     The table is the predictor node's /squeal/predicted_tones layout (columns by name). Used by
