@@ -14,11 +14,14 @@ does not apply. Zero rows when nothing is predicted or detected.
 """
 from __future__ import annotations
 
+import math
+import re
+
 __all__ = [
     'AUDIO_TOPIC', 'DETECTIONS_TOPIC', 'DETECTION_COLUMNS', 'EVENT_KEYS', 'EVENT_LEVEL_KEYS', 'FM_APPLY_SERVICE',
     'FM_STATE_TOPIC',
     'IMU_TOPIC', 'PREDICTED_COLUMNS', 'RADIUS_TOPIC', 'REQUEST_TOPIC', 'ROW_LABEL', 'SPEED_TOPIC', 'TONES_TOPIC',
-    'absolute', 'column_label',
+    'absolute', 'column_label', 'mode_id', 'mode_label',
 ]
 
 # --- topics and services ---------------------------------------------------------------------
@@ -55,11 +58,50 @@ def absolute(name: str) -> str:
 ROW_LABEL = 'tone'
 #: Columns of /squeal/predicted_tones: Hz, dB re 20 uPa, dB(A) re 20 uPa, dB re 1 pW, m/s, -, Hz
 #: (NaN for a fundamental), rank (1 = most likely heard; a harmonic carries its fundamental's),
-#: likelihood [0, 1], dominant (1.0 or 0.0), relative frequency uncertainty (half-width, -).
+#: likelihood [0, 1], dominant (1.0 or 0.0), relative frequency uncertainty (half-width, -), the
+#: wheel mode of the tone (:func:`mode_id`, NaN for none; a harmonic carries its fundamental's) and the
+#: factor a site calibration applied to that mode's frequency (1.0: uncalibrated; the detector's
+#: calibration learner divides it out, so that it learns against the model and not against itself).
 PREDICTED_COLUMNS = ('frequency_hz', 'spl_db', 'spl_dba', 'lw_db', 'slip_velocity_m_s', 'loop_gain',
-                     'harmonic_of_hz', 'rank', 'likelihood', 'dominant', 'relative_uncertainty')
+                     'harmonic_of_hz', 'rank', 'likelihood', 'dominant', 'relative_uncertainty', 'mode_id',
+                     'calibration_ratio')
 #: Columns of /squeal/detections: Hz, dB re 20 uPa (dBFS uncalibrated), dB, Hz or NaN, s on the node clock.
 DETECTION_COLUMNS = ('frequency_hz', 'level_db', 'prominence_db', 'matched_frequency_hz', 'start_time_s')
+
+
+_FAMILY_CODES = {'': 1, 'R': 2, 'C': 3}
+_LABEL = re.compile(r'^\((\d{1,2}),(\d{1,2}|R|C)\)$')
+_RIGID = re.compile(r'^rigid@(\d{1,4})Hz$')
+
+
+def mode_id(label: str) -> float:
+    """The number that stands for a wheel mode label in a table, NaN for a label it cannot carry.
+
+    ``10000 family + 100 n + m`` with family 1 for an axial mode (n, m), 2 for a radial (n,R) and
+    3 for a circumferential (n,C) one (m = 0), n and m up to 99: (4,0) is 10400, (2,R) 20200;
+    ``40000 + f`` for a rigid mode labelled ``rigid@<f>Hz`` (f < 10000 Hz). :func:`mode_label` inverts it.
+    """
+    m = _LABEL.match(label or '')
+    if m is not None:
+        kind = m.group(2)
+        family = _FAMILY_CODES.get(kind if kind in ('R', 'C') else '', 1)
+        return float(10000 * family + 100 * int(m.group(1)) + (int(kind) if family == 1 else 0))
+    r = _RIGID.match(label or '')
+    return float(40000 + int(r.group(1))) if r is not None else math.nan
+
+
+def mode_label(value: float) -> str:
+    """The wheel mode label a :func:`mode_id` stands for ('' for NaN or a number that is none)."""
+    if not math.isfinite(value) or value != int(value) or not 10000 <= value < 50000:
+        return ''
+    v = int(value)
+    family, rest = divmod(v, 10000)
+    if family == 4:
+        return f'rigid@{rest}Hz'
+    n, m = divmod(rest, 100)
+    if family == 1:
+        return f'({n},{m})'
+    return f'({n},{"R" if family == 2 else "C"})' if m == 0 else ''
 
 
 def column_label(columns: tuple[str, ...]) -> str:

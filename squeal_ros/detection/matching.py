@@ -50,6 +50,7 @@ from numpy.typing import NDArray
 
 from squeal_ros.acoustics import SPEED_OF_SOUND_M_S
 from squeal_ros.validation import ParameterError, check_choice, check_fields, check_int, check_real, join, spec
+from squeal_ros.wire import mode_label
 
 __all__ = [
     'MOUNTINGS', 'WINDOW_CONFIDENCE', 'Match', 'MatchingConfig', 'PredictedTone', 'doppler_band_hz',
@@ -77,6 +78,8 @@ class PredictedTone:
         dominant: the tone is among those most likely heard.
         relative_uncertainty: relative half-width of the band of its real
             frequency; None: :attr:`MatchingConfig.relative_uncertainty`.
+        calibration_ratio: factor a site calibration applied to its mode's
+            frequency (the model's tone is at frequency_hz / calibration_ratio), or None.
     """
 
     frequency_hz: float
@@ -88,6 +91,7 @@ class PredictedTone:
     likelihood: float | None = None
     dominant: bool = False
     relative_uncertainty: float | None = None
+    calibration_ratio: float | None = None
 
     def __post_init__(self) -> None:
         check_real('tone.frequency_hz', self.frequency_hz, 0.0, 100000.0, lo_open=True, unit='Hz')
@@ -103,6 +107,8 @@ class PredictedTone:
             check_real('tone.likelihood', self.likelihood, 0.0, 1.0)
         if self.relative_uncertainty is not None:
             check_real('tone.relative_uncertainty', self.relative_uncertainty, 0.0, 0.5, lo_open=True, hi_open=True)
+        if self.calibration_ratio is not None:
+            check_real('tone.calibration_ratio', self.calibration_ratio, 0.5, 2.0)
 
 
 def tones_from_rows(columns: Sequence[str],
@@ -111,7 +117,9 @@ def tones_from_rows(columns: Sequence[str],
 
     The table is the predictor node's /squeal/predicted_tones layout (columns by name). Used by
     the detector node on received tables and by the offline analysis on the predictor's rows, so
-    that both match against the same tones.
+    that both match against the same tones. A ``mode_id`` column gives each tone its mode's label
+    (:func:`squeal_ros.wire.mode_label`), a ``calibration_ratio`` column its calibration factor;
+    a table without them (an older predictor) gives unlabelled, uncalibrated tones.
     """
     idx = {c: i for i, c in enumerate(columns)}
     if 'frequency_hz' not in idx:
@@ -130,7 +138,9 @@ def tones_from_rows(columns: Sequence[str],
         out.append(PredictedTone(frequency_hz=f, spl_db=col(row, 'spl_db'), lw_db=col(row, 'lw_db'),
                                  harmonic_of_hz=col(row, 'harmonic_of_hz'),
                                  rank=None if rank is None else int(rank), likelihood=col(row, 'likelihood'),
-                                 dominant=bool(col(row, 'dominant')), relative_uncertainty=u or None))
+                                 dominant=bool(col(row, 'dominant')), relative_uncertainty=u or None,
+                                 label=mode_label(col(row, 'mode_id') or math.nan),
+                                 calibration_ratio=col(row, 'calibration_ratio')))
     return tuple(out)
 
 

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from collections import OrderedDict
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -33,7 +33,7 @@ from squeal_ros.model.scenario import Scenario, friction_for
 from squeal_ros.model.stability import OperatingPoint, StabilityResult, find_crossings
 from squeal_ros.model.wheel import DEFAULT_FREQUENCY_UNCERTAINTY
 from squeal_ros.validation import ParameterError, check_radius, check_real, check_speed
-from squeal_ros.wire import PREDICTED_COLUMNS
+from squeal_ros.wire import PREDICTED_COLUMNS, mode_id
 
 #: Friction-modifier law used when a scenario does not give its own (a positive
 #: characteristic at 0.2, within the 0.1-0.35 of top-of-rail products).
@@ -141,12 +141,24 @@ class Prediction:
     def fundamentals(self) -> tuple[Tone, ...]:
         return tuple(t for t in self.tones if t.harmonic_of is None)
 
-    def rows(self, columns: Sequence[str] = PREDICTED_COLUMNS) -> NDArray[np.float64]:
-        """Tones as a (n_tones, n_columns) float array, NaN where a value does not apply."""
+    def rows(self, columns: Sequence[str] = PREDICTED_COLUMNS,
+             calibration_ratios: Mapping[str, float] | None = None) -> NDArray[np.float64]:
+        """Tones as a (n_tones, n_columns) float array, NaN where a value does not apply.
+
+        Args:
+            columns: the table's columns (attributes of :class:`Tone`, and ``mode_id``, the
+                tone's mode as :func:`squeal_ros.wire.mode_id`, and ``calibration_ratio``).
+            calibration_ratios: factor a site calibration applied to each mode's frequency, by
+                mode label (the ``calibration_ratio`` column; 1.0 for a mode not listed).
+        """
+        ratios = calibration_ratios or {}
         out = np.full((len(self.tones), len(columns)), np.nan)
         for i, t in enumerate(self.tones):
             for j, c in enumerate(columns):
-                v = getattr(t, c)
+                if c == 'mode_id':
+                    out[i, j] = mode_id(t.mode)
+                    continue
+                v = float(ratios.get(t.mode, 1.0)) if c == 'calibration_ratio' else getattr(t, c)
                 out[i, j] = np.nan if v is None else float(v)
         return out
 

@@ -42,13 +42,30 @@ Blocks that waited longer than ``stale_after_s`` in the queue cannot cause a
 request (the decision's staleness check runs on the queue delay). A late
 block is held until the intake knows a stall of this subscriber (a burst
 catches up: no loss) from lost time (a gap), at most ``gap_tolerance_s``.
+
+Site calibration: with ``calibration_file`` set, every squeal event with a
+resolved source frequency (a wayside glide, or onboard the tone itself) is
+given to a :class:`~squeal_ros.runtime.calibration.CalibrationLearner`
+(resumed from the file when it exists) with the predicted tones in use, their
+frequencies divided by the table's ``calibration_ratio`` so that it learns
+against the model even while the predictor applies the same file; the
+learner associates it with the fundamentals of its mode labels (``mode_id``)
+within 5 %, wider than the matching window, so that a wheel ringing outside
+the preset's 2 % is learnt at all. Events more than ``train_gap_s`` apart are
+different trains. The file is rewritten atomically when the estimate changed,
+at most every ``calibration_write_interval_s``; the service
+``<node>/reset_calibration`` (std_srvs/Trigger) forgets everything and
+rewrites it empty. A calibration file that does not load is reported and not
+overwritten: the node does not learn until it is fixed or removed.
 """
 from __future__ import annotations
 
+import os
 import threading
 import time
 from collections import deque
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -64,6 +81,13 @@ from squeal_ros.nodes.messages import decode_audio, decode_table, encode_table
 from squeal_ros.nodes.params import Param
 from squeal_ros.nodes.qos import EVENTS, LATCHED, SENSOR, Endpoint, sensor
 from squeal_ros.nodes.runner import spin_node
+from squeal_ros.runtime.calibration import (
+    MIN_MATCHES,
+    CalibrationLearner,
+    SiteCalibration,
+    load_calibration,
+    save_calibration,
+)
 from squeal_ros.runtime.detector_core import DetectorCore, RequestChange
 from squeal_ros.runtime.intake import AudioBlock, AudioIntake
 from squeal_ros.runtime.monitor import InputMonitor
@@ -81,6 +105,8 @@ from squeal_ros.wire import (
 __all__ = ['DetectorNode', 'PARAMS', 'main', 'tones_from_rows']
 
 _D, _M = DecisionConfig, MatchingConfig
+#: Private service (``<node>/reset_calibration``) that resets the site calibration.
+RESET_CALIBRATION_SERVICE = '~/reset_calibration'
 PARAMS = (
     Param('sample_rate_hz', 48000.0, 'sample rate of mic/audio', 'Hz', 8000.0, 96000.0),
     Param('sensitivity_pa_per_unit', 1.0, 'Pa per input unit (1 for samples in Pa)', 'Pa/unit', 0.0, 1.0e6,
@@ -88,6 +114,8 @@ PARAMS = (
     Param('full_scale', 0.0, 'clipping threshold in input units (0: no clipping check)', 'unit', 0.0, 1.0e9),
     Param.from_field(_M, 'mounting'),
     Param.from_field(_M, 'relative_uncertainty'),
+    Param.from_field(_M, 'receiver_distance_m'),
+    Param.from_field(_M, 'audible_range_m'),
     Param.from_field(_D, 'policy'),
     Param.from_field(_D, 'min_duration_s'),
     Param.from_field(_D, 'release_s'),
@@ -97,6 +125,8 @@ PARAMS = (
     Param.from_field(_D, 'min_interval_s'),
     Param.from_field(_D, 'max_per_hour'),
     Param.from_field(_D, 'stale_after_s'),
+    Param.from_field(_D, 'min_match_confidence'),
+    Param.from_field(_D, 'train_gap_s'),
     Param('audio_timeout_s', 1.0, 'no audio for this long: STALE, request withdrawn', 's', 0.0, 3600.0,
           lo_open=True),
     Param('predicted_timeout_s', 5.0, 'predicted tones older than this are dropped (no matched squeal)', 's',
@@ -108,6 +138,12 @@ PARAMS = (
           0.0, 60.0, lo_open=True),
     Param('max_block_s', 10.0, 'longer audio blocks are refused', 's', 0.0, 60.0, lo_open=True),
     Param('use_apply_service', True, 'call friction_modifier/apply (std_srvs/Trigger) on a request when offered'),
+    Param('calibration_file', '', "site calibration YAML learnt from the squeal events, resumed when it exists "
+                                  "('': do not learn)"),
+    Param('calibration_min_matches', MIN_MATCHES, 'consistent events a mode needs before it is calibrated', '',
+          1, 10000),
+    Param('calibration_write_interval_s', 10.0, 'the calibration file is rewritten at most this often', 's',
+          0.0, 86400.0, lo_open=True),
 )
 
 ENDPOINTS = (
@@ -122,6 +158,8 @@ ENDPOINTS = (
              'friction-modifier request: true while requested, false on release, stale audio, deactivation'),
     Endpoint('client', FM_APPLY_SERVICE, 'std_srvs/srv/Trigger', None,
              'called on every request when use_apply_service and a controller offers it'),
+    Endpoint('service', RESET_CALIBRATION_SERVICE, 'std_srvs/srv/Trigger', None,
+             'forget the learnt site calibration and rewrite calibration_file empty'),
 )
 
 _RECENT_S = 5.0
@@ -175,6 +213,20 @@ class DetectorNode(ManagedSquealNode):
                                                  sensor(p['queue_blocks']))
         self.make_subscription(Float64MultiArray, TONES_TOPIC, callback_or_log(self, self._on_tones))
         self.make_subscription(Float64, SPEED_TOPIC, callback_or_log(self, self._on_speed))
+        self._cal_lock = threading.Lock()
+        self.learner: CalibrationLearner | None = None
+        self.calibration: SiteCalibration | None = None
+        self.calibration_error = ''
+        self.calibration_writes = 0
+        self.calibration_events = 0
+        self._cal_pending = False
+        self._cal_written: tuple | None = None
+        self._cal_write_s = -float('inf')
+        self._cal_last_end: float | None = None   # stream time of the end of the latest learnt event, s
+        self._cal_train = ''
+        self._cal_trains = 0
+        self._open_calibration(p)
+        self.create_service(Trigger, RESET_CALIBRATION_SERVICE, self._on_reset_calibration)
         self.create_timer(0.1, self._watch)
         self._pub_req.publish(Bool(data=False))
         self._last_request_pub_s = self.now_s()
@@ -204,8 +256,10 @@ class DetectorNode(ManagedSquealNode):
         decision = DecisionConfig(policy=p['policy'], min_duration_s=p['min_duration_s'], release_s=p['release_s'],
                                   use_recurrence=p['use_recurrence'], recurrence_n=p['recurrence_n'],
                                   recurrence_m=p['recurrence_m'], min_interval_s=p['min_interval_s'],
-                                  max_per_hour=p['max_per_hour'], stale_after_s=p['stale_after_s'])
-        matching = MatchingConfig(relative_uncertainty=p['relative_uncertainty'], mounting=p['mounting'])
+                                  max_per_hour=p['max_per_hour'], stale_after_s=p['stale_after_s'],
+                                  min_match_confidence=p['min_match_confidence'], train_gap_s=p['train_gap_s'])
+        matching = MatchingConfig(relative_uncertainty=p['relative_uncertainty'], mounting=p['mounting'],
+                                  receiver_distance_m=p['receiver_distance_m'], audible_range_m=p['audible_range_m'])
         return DetectorConfig(sample_rate_hz=p['sample_rate_hz'], sensitivity_pa_per_unit=p['sensitivity_pa_per_unit'],
                               full_scale=p['full_scale'] or None, matching=matching, decision=decision)
 
@@ -216,6 +270,9 @@ class DetectorNode(ManagedSquealNode):
         self.audio_in.timeout_s = values['audio_timeout_s']
         self.tones_in.timeout_s = values['predicted_timeout_s']
         self.speed_in.timeout_s = values['speed_timeout_s']
+        if any(values[k] != old[k] for k in ('calibration_file', 'calibration_min_matches')):
+            self._flush_calibration()          # what was learnt goes to the old file first
+            self._open_calibration(values)
         with self._lock:
             if any(values[k] != old[k] for k in ('sample_rate_hz', 'queue_blocks', 'gap_tolerance_s')):
                 self.intake = AudioIntake(values['sample_rate_hz'], values['queue_blocks'], values['gap_tolerance_s'])
@@ -281,6 +338,126 @@ class DetectorNode(ManagedSquealNode):
             if now - self._last_request_pub_s >= REQUEST_REPUBLISH_S:
                 self._pub_req.publish(Bool(data=self.core.requested))
                 self._last_request_pub_s = now
+        self._write_calibration(now)
+
+    # --- site calibration -----------------------------------------------------------------
+    def _open_calibration(self, p: Mapping[str, Any]) -> None:
+        """A learner for ``calibration_file``, resumed from it when it exists; none for ''."""
+        path = p['calibration_file']
+        with self._cal_lock:
+            self.learner, self.calibration, self.calibration_error = None, None, ''
+            self._cal_pending, self._cal_written, self._cal_last_end = False, None, None
+            if not path:
+                return
+            kwargs = {'min_matches': p['calibration_min_matches']}
+            try:
+                if os.path.exists(path):
+                    self.learner = CalibrationLearner.from_calibration(load_calibration(path), **kwargs)
+                    self.calibration = self.learner.calibration()
+                    self._cal_written = _estimate(self.calibration)
+                else:
+                    self.learner = CalibrationLearner('', **kwargs)
+            except ParameterError as exc:
+                # Not overwritten: a file that the operator can still repair holds months of trains.
+                self.calibration_error = f'{exc}; not learning'
+                self.get_logger().error(f'calibration: {self.calibration_error}')
+                return
+        if self.calibration is not None:
+            self.get_logger().info(f'calibration {path}: resumed, {self.calibration.trains} trains')
+
+    def _learn(self, events: Sequence[Any]) -> None:
+        """Give the step's squeal events to the learner (worker thread)."""
+        if self.learner is None:
+            return
+        gap = self.params['train_gap_s']
+        # The learner compares with the model: a calibration the predictor applied is divided out.
+        tones = [replace(t, frequency_hz=t.frequency_hz / (t.calibration_ratio or 1.0), calibration_ratio=None)
+                 for t in self._active_tones if t.label]
+        with self._cal_lock:
+            if self.learner is None:
+                return
+            for e in events:
+                if e.kind != 'squeal':
+                    continue
+                if self._cal_last_end is None or e.start_s - self._cal_last_end > gap or e.end_s < self._cal_last_end - gap:
+                    self._cal_trains += 1
+                    self._cal_train = f'{self.get_fully_qualified_name()} {_utc_now()} #{self._cal_trains}'
+                self._cal_last_end = e.end_s if self._cal_last_end is None else max(self._cal_last_end, e.end_s)
+                if self.learner.observe_events([e], tones, self._cal_train):
+                    self.calibration_events += 1
+                    self._cal_pending = True
+
+    def _write_calibration(self, now: float, force: bool = False) -> None:
+        """Rewrite the file when the estimate changed, at most every calibration_write_interval_s."""
+        with self._cal_lock:
+            if self.learner is None or not self._cal_pending:
+                return
+            if not force and now - self._cal_write_s < self.params['calibration_write_interval_s']:
+                return
+            cal = self.learner.calibration()
+            self.calibration, self._cal_pending = cal, False
+            if _estimate(cal) == self._cal_written:
+                return
+            path = self.params['calibration_file']
+            try:
+                save_calibration(cal, path)
+            except OSError as exc:
+                self.calibration_error = f'cannot write {path}: {exc.strerror or exc}'
+                self._cal_pending = True   # tried again at the next interval
+                self._cal_write_s = now
+                return
+            self.calibration_error = ''
+            self._cal_written, self._cal_write_s = _estimate(cal), now
+            self.calibration_writes += 1
+
+    def _flush_calibration(self) -> None:
+        self._write_calibration(self.now_s(), force=True)
+
+    def _on_reset_calibration(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        path = self.params['calibration_file']
+        with self._cal_lock:
+            learner = self.learner
+            if learner is None:
+                response.success = False
+                response.message = ('calibration_file is empty: nothing is learnt' if not path
+                                    else f'calibration not in use: {self.calibration_error}')
+                return response
+            learner.reset()
+            self._cal_last_end = None
+            cal = learner.calibration()
+            try:
+                save_calibration(cal, path)
+            except OSError as exc:
+                self.calibration_error = f'cannot write {path}: {exc.strerror or exc}'
+                response.success, response.message = False, self.calibration_error
+                return response
+            self.calibration, self._cal_pending = cal, False
+            self._cal_written, self._cal_write_s = _estimate(cal), self.now_s()
+            self.calibration_writes += 1
+            self.calibration_error = ''
+        self.get_logger().info(f'calibration {path}: reset')
+        response.success, response.message = True, f'calibration {path} reset'
+        return response
+
+    def _calibration_values(self) -> dict[str, str]:
+        with self._cal_lock:
+            learning = self.learner is not None
+            cal = self.learner.calibration() if self.learner is not None and (
+                self._cal_pending or self.calibration is None) else self.calibration
+        applied = [m for m in cal.modes if m.applied] if cal is not None else []
+        others = [m for m in cal.modes if not m.applied] if cal is not None else []
+        return {
+            'calibration file': self.params['calibration_file'] or 'none',
+            'calibration learning': str(learning).lower(),
+            'calibration trains': 'n/a' if cal is None else str(cal.trains),
+            'calibrated modes': ', '.join(f'{m.mode} {m.ratio - 1.0:+.2%} (spread {m.spread:.2%}, {m.matches} '
+                                          f'events, {m.trains} trains)' for m in applied) or 'none',
+            'calibration modes learning': ', '.join(f'{m.mode}: {m.note}' for m in others) or 'none',
+            'calibration last update': 'n/a' if cal is None else cal.last_update or 'n/a',
+            'calibration events': str(self.calibration_events),
+            'calibration writes': str(self.calibration_writes),
+            'calibration error': self.calibration_error or 'none',
+        }
 
     # --- worker thread ----------------------------------------------------------------------
     def _stream_clock(self) -> float:
@@ -331,6 +508,8 @@ class DetectorNode(ManagedSquealNode):
         self.proc_s.append(dt)
         self.proc_total_s += dt
         self.blocks_processed += 1
+        if step.events:
+            self._learn(step.events)
         if step.rows is not None:
             self._pub_det.publish(encode_table(step.rows, DETECTION_COLUMNS))
             if self._first_detection_s is None and step.rows.shape[0] > 0:
@@ -393,6 +572,9 @@ class DetectorNode(ManagedSquealNode):
             h.raise_to(WARN, f'audio input: {core.last_issue}')
         if self.last_error:
             h.raise_to(ERROR, f'last error: {self.last_error}')
+        if self.calibration_error:
+            h.raise_to(WARN, f'calibration: {self.calibration_error}')
+        h.values.update(self._calibration_values())
         proc = np.asarray(self.proc_s) if self.proc_s else np.zeros(1)
         h.values.update({
             'audio samples/s': f'{rate:.0f}',
@@ -431,7 +613,17 @@ class DetectorNode(ManagedSquealNode):
         self._wake.set()
         if self._worker.is_alive():
             self._worker.join(5.0)
+        self._flush_calibration()
         super().destroy_node()
+
+
+def _estimate(cal: SiteCalibration) -> tuple:
+    """What of a calibration is worth a write: per mode its state, ratio and evidence."""
+    return tuple((m.mode, m.applied, round(m.ratio, 6), round(m.spread, 6), m.matches, m.trains) for m in cal.modes)
+
+
+def _utc_now() -> str:
+    return time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime())
 
 
 def main(args: Sequence[str] | None = None) -> int:

@@ -25,10 +25,20 @@ change and every ``1 / publish_rate_hz`` otherwise.
 Bad inputs (NaN, negative, speed > 150 m/s, radius <= 0) are rejected and
 diagnosed; the last good value is used until it is ``input_timeout_s`` old,
 then the status is STALE and the published table is empty.
+
+Site calibration: with ``calibration_file`` set, the calibrated modes of that
+file (:mod:`squeal_ros.runtime.calibration`) move to their measured
+frequencies, with the calibration's narrower uncertainty, before the model is
+built; the table's ``calibration_ratio`` column says by how much. The file is
+looked at every :data:`CALIBRATION_CHECK_S` and reloaded when its modification
+time changes (the detector node rewrites it as it learns). A file that is
+missing or bad is reported (WARN, one line naming the field) and the model runs
+uncalibrated until a good file appears.
 """
 from __future__ import annotations
 
 import math
+import os
 import time
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -44,9 +54,10 @@ from squeal_ros.nodes.messages import encode_table
 from squeal_ros.nodes.params import Param
 from squeal_ros.nodes.qos import LATCHED, SENSOR, Endpoint
 from squeal_ros.nodes.runner import spin_node
+from squeal_ros.runtime.calibration import SiteCalibration, apply_calibration, load_calibration
 from squeal_ros.runtime.monitor import InputMonitor
 from squeal_ros.runtime.predictor_core import PredictorCore
-from squeal_ros.validation import check_radius, check_speed
+from squeal_ros.validation import ParameterError, check_radius, check_speed
 from squeal_ros.wire import FM_STATE_TOPIC, PREDICTED_COLUMNS, RADIUS_TOPIC, SPEED_TOPIC, TONES_TOPIC
 
 __all__ = ['PARAMS', 'PredictorNode', 'main']
@@ -68,6 +79,8 @@ PARAMS = (
     Param('input_timeout_s', 2.0, 'a speed or radius older than this is stale (empty prediction)', 's',
           0.0, 3600.0, lo_open=True),
     Param('cache_size', 64, 'operating points whose predictions are kept', '', 1, 100000),
+    Param('calibration_file', '', "site calibration YAML whose calibrated modes move the prediction ('': none); "
+                                  'reloaded when it changes'),
 )
 
 ENDPOINTS = (
@@ -81,6 +94,8 @@ ENDPOINTS = (
 )
 
 _RECENT_S = 5.0
+#: Period of the look at the calibration file's modification time, s.
+CALIBRATION_CHECK_S = 2.0
 
 
 class PredictorNode(SquealNode):
@@ -100,6 +115,12 @@ class PredictorNode(SquealNode):
         self.radius_in = InputMonitor('radius', self.params['input_timeout_s'])
         self.fm_in = InputMonitor('friction_modifier_state', 3600.0)
         self.fm_in.value = False
+        self.calibration: SiteCalibration | None = None
+        self.calibration_error = ''
+        self.calibration_loads = 0
+        self._cal_stamp: tuple[str, int | None] = ('', None)  # (file, mtime) of the calibration in use
+        self._cal_checked_s = -math.inf
+        self._load_calibration(self.params['calibration_file'])
         self._build(self.params)
         self._pub = self.make_publisher(Float64MultiArray, TONES_TOPIC)
         self.make_subscription(Float64, SPEED_TOPIC, callback_or_log(self, self._on_speed))
@@ -120,8 +141,12 @@ class PredictorNode(SquealNode):
     # --- parameters -------------------------------------------------------------------
     def _build(self, p: Mapping[str, Any]) -> None:
         checked = getattr(self, '_checked', None)
-        self.scenario = checked[1] if checked is not None and checked[0] == p['scenario'] else load_scenario(
+        self.base_scenario = checked[1] if checked is not None and checked[0] == p['scenario'] else load_scenario(
             p['scenario'])
+        cal = self.calibration
+        self.scenario = self.base_scenario if cal is None else apply_calibration(self.base_scenario, cal)
+        labels = {m.label for m in self.base_scenario.wheel.modes}
+        self.calibrated = {} if cal is None else {m.mode: m.ratio for m in cal.modes if m.applied and m.mode in labels}
         self.predictor = SquealPredictor(self.scenario, receiver=p['mounting'])
         self.core = PredictorCore(self._predict, p['speed_tolerance_m_s'], p['radius_tolerance'], p['cache_size'])
         self.prediction: Prediction | None = None
@@ -132,7 +157,40 @@ class PredictorNode(SquealNode):
         self.compute_s.append(time.thread_time() - t0)
         del self.compute_s[:-200]
         self.prediction = pred
-        return pred.rows(PREDICTED_COLUMNS)
+        return pred.rows(PREDICTED_COLUMNS, self.calibrated)
+
+    def _load_calibration(self, path: str) -> None:
+        """Load the calibration file (none for ''); a bad file leaves the model uncalibrated and is reported."""
+        self._cal_checked_s = self.now_s()
+        mtime = _mtime(path)
+        self._cal_stamp = (path, mtime)
+        self.calibration, self.calibration_error = None, ''
+        if not path:
+            return
+        try:
+            if mtime is None:
+                raise ParameterError('calibration_file', path, 'an existing site calibration file',
+                                     'no such file')
+            self.calibration = load_calibration(path)
+        except ParameterError as exc:
+            self.calibration_error = str(exc)
+            self.get_logger().warning(f'{exc}: uncalibrated model')
+            return
+        self.calibration_loads += 1
+        modes = [m.mode for m in self.calibration.modes if m.applied]
+        self.get_logger().info(f'calibration {path}: {len(modes)} modes calibrated '
+                               f'({", ".join(modes) or "none"}), {self.calibration.trains} trains')
+
+    def _check_calibration(self, now: float) -> None:
+        """Reload the calibration when its file's modification time changed (at most every few seconds)."""
+        if now - self._cal_checked_s < CALIBRATION_CHECK_S:
+            return
+        self._cal_checked_s = now
+        path = self.params['calibration_file']
+        if (path, _mtime(path)) != self._cal_stamp:
+            self._load_calibration(path)
+            self._build(self.params)
+            self._last_pub_s = -math.inf
 
     def check_params(self, values: Mapping[str, Any]) -> None:
         # A scenario that does not load is refused here with the loader's reason.
@@ -142,7 +200,9 @@ class PredictorNode(SquealNode):
     def apply_params(self, values: Mapping[str, Any], old: Mapping[str, Any]) -> None:
         for monitor in (self.speed_in, self.radius_in):
             monitor.timeout_s = values['input_timeout_s']
-        model = ('scenario', 'mounting', 'speed_tolerance_m_s', 'radius_tolerance', 'cache_size')
+        model = ('scenario', 'mounting', 'speed_tolerance_m_s', 'radius_tolerance', 'cache_size', 'calibration_file')
+        if values['calibration_file'] != old['calibration_file']:
+            self._load_calibration(values['calibration_file'])
         if any(values[k] != old[k] for k in model):
             self._build(values)
         if values['update_rate_hz'] != old['update_rate_hz']:
@@ -167,6 +227,7 @@ class PredictorNode(SquealNode):
     # --- work ---------------------------------------------------------------------------------
     def _tick(self) -> None:
         now = self.now_s()
+        self._check_calibration(now)
         due = now - self._last_pub_s >= 1.0 / self.params['publish_rate_hz']
         radius = self._radius(now)
         if not self.speed_in.fresh(now) or radius is None:
@@ -217,6 +278,17 @@ class PredictorNode(SquealNode):
                 h.raise_to(WARN, f'{m.name} rejected: {err}')
         if self._prediction_error:
             h.raise_to(ERROR, f'model: {self._prediction_error}')
+        cal = self.calibration
+        if self.calibration_error:
+            h.raise_to(WARN, f'calibration: {self.calibration_error}; uncalibrated model')
+        h.values.update({
+            'calibration file': p['calibration_file'] or 'none',
+            'calibrated modes': ', '.join(f'{k} x{v:.4f}' for k, v in sorted(self.calibrated.items())) or 'none',
+            'calibration trains': 'n/a' if cal is None else str(cal.trains),
+            'calibration last update': 'n/a' if cal is None else cal.last_update or 'n/a',
+            'calibration loads': str(self.calibration_loads),
+            'calibration error': self.calibration_error or 'none',
+        })
         pred = self.prediction
         compute = np.asarray(self.compute_s) if self.compute_s else np.zeros(1)
         h.values.update({
@@ -241,6 +313,16 @@ class PredictorNode(SquealNode):
             'last error': self.last_error or 'none',
         })
         return h
+
+
+def _mtime(path: str) -> int | None:
+    """Modification time of ``path``, ns (None: '' or no such file)."""
+    if not path:
+        return None
+    try:
+        return os.stat(path).st_mtime_ns
+    except OSError:
+        return None
 
 
 def main(args: Sequence[str] | None = None) -> int:
