@@ -13,4 +13,5 @@ predictor:
     publish_rate_hz: 1.0           # Hz, republication of an unchanged prediction
     input_timeout_s: 2.0           # s, older speed/radius: STALE, empty prediction
     cache_size: 64                 # operating points kept
+    calibration_file: ''           # site calibration YAML applied to the model ('' = none); reloaded on change
     hardware_id: ''                # '' = host name

@@ -90,8 +90,10 @@ def test_site_file_sections_are_known_parameters():
 # node's check and the dataclass's own __post_init__.
 GENERATED = [(detector_node.DetectorNode, DecisionConfig, ('policy', 'min_duration_s', 'release_s', 'use_recurrence',
                                                              'recurrence_m', 'min_interval_s', 'max_per_hour',
-                                                             'stale_after_s')),
-             (detector_node.DetectorNode, MatchingConfig, ('mounting', 'relative_uncertainty')),
+                                                             'stale_after_s', 'min_match_confidence',
+                                                             'train_gap_s')),
+             (detector_node.DetectorNode, MatchingConfig, ('mounting', 'relative_uncertainty', 'receiver_distance_m',
+                                                           'audible_range_m')),
              (curvature_estimator_node.CurvatureEstimatorNode, CurvatureConfig,
               ('time_constant_s', 'min_speed_m_s', 'max_radius_m', 'hysteresis', 'max_yaw_rate_rad_s')),
              (lubricator_sim_node.LubricatorSimNode, LubricatorConfig, ('apply_duration_s', 'lockout_s',
