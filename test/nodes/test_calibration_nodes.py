@@ -138,7 +138,7 @@ def test_detector_learns_writes_and_resets_the_calibration(nodes, ros, probe, sp
     assert spin(node, lambda: path.exists() and load_calibration(path).trains == 4, 5.0)
     cal = load_calibration(path)
     m = cal.mode('(4,0)')
-    assert m.applied and m.matches == 4 and m.trains == 4
+    assert m is not None and m.applied and m.matches == 4 and m.trains == 4
     assert m.ratio == pytest.approx(SHIFT, abs=0.001)
     assert m.measured_frequency_hz == pytest.approx(SHIFT * f40, rel=0.001)
     assert seen and seen == sorted(seen)
