@@ -7,10 +7,11 @@ import pytest
 
 from squeal_ros.detection import synthetic as syn
 from squeal_ros.detection.doppler import source_frequency
-from squeal_ros.detection.matching import MatchingConfig, match_source, tones_from_rows
+from squeal_ros.detection.matching import MatchingConfig, PredictedTone, match_source, tones_from_rows
 from squeal_ros.model.prediction import SquealPredictor
 from squeal_ros.model.scenario import load_scenario
 from squeal_ros.runtime.calibration import (
+    MAX_OBSERVATIONS,
     MIN_UNCERTAINTY,
     UNCERTAINTY_SPREADS,
     CalibrationLearner,
@@ -19,7 +20,7 @@ from squeal_ros.runtime.calibration import (
     save_calibration,
 )
 from squeal_ros.validation import ParameterError
-from squeal_ros.wire import PREDICTED_COLUMNS
+from squeal_ros.wire import PREDICTED_COLUMNS, mode_id, mode_label
 
 V, R, D = 8.33, 100.0, 7.5
 SHIFT = 0.975
@@ -215,3 +216,33 @@ def test_squeal_analyze_learns_the_calibration_over_a_set_of_recordings(tmp_path
     moved = SquealPredictor(apply_calibration(load_scenario('metro_wheel'), cal)).predict_for(V, R)
     t40 = next(t for t in moved.fundamentals if t.mode == '(4,0)')
     assert t40.frequency_hz == pytest.approx(f40 * SHIFT, rel=0.002)
+
+
+def test_learner_keeps_the_latest_observations_and_resumes_as_it_was(tmp_path):
+    # A long-running detector node: 700 events of one mode of a wheel 1 % low. Only the latest
+    # MAX_OBSERVATIONS are kept (bounded memory and clustering), live as after a restart from the file.
+    tone = [PredictedTone(2000.0, label='(4,0)')]
+    learner = CalibrationLearner('metro_wheel')
+    for i in range(700):
+        learner.observe(2000.0 * 0.99 * (1 + 1e-4 * ((i % 7) - 3)), tone, i // 2)
+    cal = learner.calibration()
+    m = cal.mode('(4,0)')
+    assert MAX_OBSERVATIONS == 500 and m.matches == 500 and len(cal.observations) == 500
+    assert m.ratio == pytest.approx(0.99, abs=1e-4) and m.applied and m.trains == 250
+    resumed = CalibrationLearner.from_calibration(load_calibration(save_calibration(cal, tmp_path / 's.yaml')))
+    back = resumed.calibration().mode('(4,0)')
+    assert (back.matches, back.trains, back.applied) == (m.matches, m.trains, m.applied)
+    assert back.ratio == pytest.approx(m.ratio, abs=1e-6) and back.spread == pytest.approx(m.spread, rel=1e-4)
+
+
+def test_mode_ids_on_the_wire_round_trip_the_labels():
+    labels = ['(4,0)', '(0,0)', '(12,3)', '(2,R)', '(6,C)', 'rigid@180Hz']
+    ids = [mode_id(label) for label in labels]
+    assert ids == [10400.0, 10000.0, 11203.0, 20200.0, 30600.0, 40180.0]
+    assert [mode_label(i) for i in ids] == labels
+    assert math.isnan(mode_id('track')) and mode_label(math.nan) == '' and mode_label(20201.0) == ''
+    # every mode of the preset crosses the table with its label
+    pred = SquealPredictor(load_scenario('metro_wheel')).compute(V, R)
+    tones = tones_from_rows(PREDICTED_COLUMNS, pred.rows())
+    assert [t.label for t in tones] == [t.mode for t in pred.tones]
+    assert all(t.calibration_ratio == 1.0 for t in tones)

@@ -80,7 +80,8 @@ UNCERTAINTY_SPREADS = 3.0
 MIN_UNCERTAINTY = 0.003
 #: Half-width of a ratio cluster (relative): twice the floor of the uncertainty.
 CLUSTER_WIDTH = 0.004
-#: Associations kept per mode in the file (the latest).
+#: Associations kept per mode, in the learner and in the file (the latest): a node that learns for
+#: months stays bounded in memory and in the O(n^2) clustering, and resumes from its file as it was.
 MAX_OBSERVATIONS = 500
 _FORMAT = 1
 _MAD_TO_SIGMA = 1.4826
@@ -212,7 +213,9 @@ class CalibrationLearner:
         if not cands:
             return None
         for _, label, fp in cands:
-            self._obs.setdefault(label, []).append((f / fp, fp, train))
+            obs = self._obs.setdefault(label, [])
+            obs.append((f / fp, fp, train))
+            del obs[:-MAX_OBSERVATIONS]
         return min(cands)[1]
 
     def observe_events(self, events: Iterable[Any], tones: Sequence[Any], train: Any = None) -> int:
