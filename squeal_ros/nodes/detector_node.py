@@ -271,7 +271,7 @@ class DetectorNode(ManagedSquealNode):
         self.tones_in.timeout_s = values['predicted_timeout_s']
         self.speed_in.timeout_s = values['speed_timeout_s']
         if any(values[k] != old[k] for k in ('calibration_file', 'calibration_min_matches')):
-            self._flush_calibration()          # what was learnt goes to the old file first
+            self._flush_calibration(old['calibration_file'])   # what was learnt goes to the old file first
             self._open_calibration(values)
         with self._lock:
             if any(values[k] != old[k] for k in ('sample_rate_hz', 'queue_blocks', 'gap_tolerance_s')):
@@ -387,8 +387,14 @@ class DetectorNode(ManagedSquealNode):
                     self.calibration_events += 1
                     self._cal_pending = True
 
-    def _write_calibration(self, now: float, force: bool = False) -> None:
-        """Rewrite the file when the estimate changed, at most every calibration_write_interval_s."""
+    def _write_calibration(self, now: float, force: bool = False, path: str | None = None) -> None:
+        """Rewrite the file when the estimate changed, at most every calibration_write_interval_s.
+
+        Args:
+            now: node clock, s.
+            force: write a pending change now, whatever the interval.
+            path: the file (default: calibration_file; the old one when that parameter changes).
+        """
         with self._cal_lock:
             if self.learner is None or not self._cal_pending:
                 return
@@ -398,7 +404,7 @@ class DetectorNode(ManagedSquealNode):
             self.calibration, self._cal_pending = cal, False
             if _estimate(cal) == self._cal_written:
                 return
-            path = self.params['calibration_file']
+            path = self.params['calibration_file'] if path is None else path
             try:
                 save_calibration(cal, path)
             except OSError as exc:
@@ -410,8 +416,8 @@ class DetectorNode(ManagedSquealNode):
             self._cal_written, self._cal_write_s = _estimate(cal), now
             self.calibration_writes += 1
 
-    def _flush_calibration(self) -> None:
-        self._write_calibration(self.now_s(), force=True)
+    def _flush_calibration(self, path: str | None = None) -> None:
+        self._write_calibration(self.now_s(), force=True, path=path)
 
     def _on_reset_calibration(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         path = self.params['calibration_file']

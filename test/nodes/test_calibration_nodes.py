@@ -9,6 +9,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float32MultiArray, Float64, Float64MultiArray
 from std_srvs.srv import Trigger
@@ -157,12 +159,29 @@ def test_detector_learns_writes_and_resets_the_calibration(nodes, ros, probe, sp
     assert spin(node, lambda: probe.values('/detector').get('calibrated modes') == 'none', 5.0)
 
     # The predictor now applies a calibration of 0.975: the learner divides it out and learns against the
-    # model again (0.975), not against the calibrated line (1.0).
+    # model again (0.975), not against the calibrated line (1.0). A long write interval holds the new
+    # estimate back (the file is not rewritten on every event) until calibration_file changes: then
+    # what was learnt goes to the old file, and the node learns anew for the new one.
+    params = AsyncParameterClient(node, 'detector')
+    assert params.wait_for_services(20.0)
+    fut = params.set_parameters([Parameter('calibration_write_interval_s', Parameter.Type.DOUBLE, 3600.0)])
+    assert spin(node, fut.done, 20.0) and fut.result().results[0].successful
+    writes = int(probe.values('/detector')['calibration writes'])
     calibrated = SquealPredictor(apply_calibration(sc, load_calibration(site_file(tmp_path / 'applied.yaml'))),
                                  receiver='onboard').compute(V, R)
     table = encode_table(calibrated.rows(PREDICTED_COLUMNS, {'(4,0)': SHIFT}), PREDICTED_COLUMNS)
     tones.publish(table)
     streamer(node, mic, bursts(3, fs, SHIFT * f40, 11), 4800, fs, on_block=on_block)
-    assert spin(node, lambda: path.exists() and load_calibration(path).trains == 3, 10.0), probe.values('/detector')
-    again = load_calibration(path).mode('(4,0)')
-    assert again is not None and again.applied and again.ratio == pytest.approx(SHIFT, abs=0.001)
+    assert spin(node, lambda: probe.values('/detector').get('calibration events') == '7', 10.0)
+    assert spin(node, lambda: '(4,0)' in probe.values('/detector').get('calibrated modes', ''), 5.0)
+    assert int(probe.values('/detector')['calibration writes']) == writes
+    assert load_calibration(path).trains == 0            # held back by the interval
+    other = tmp_path / 'other.yaml'
+    fut = params.set_parameters([Parameter('calibration_file', Parameter.Type.STRING, str(other))])
+    assert spin(node, fut.done, 20.0) and fut.result().results[0].successful
+    again = load_calibration(path)
+    m = again.mode('(4,0)')
+    assert again.trains == 3 and m is not None and m.applied and m.ratio == pytest.approx(SHIFT, abs=0.001)
+    assert not other.exists()
+    assert spin(node, lambda: probe.values('/detector').get('calibration file') == str(other), 5.0)
+    assert probe.values('/detector')['calibrated modes'] == 'none'
