@@ -98,6 +98,15 @@ def test_predictor_applies_and_reloads_the_calibration(nodes, ros, probe, spin, 
     assert spin(node, lambda: shows(again.rows(PREDICTED_COLUMNS, {'(4,0)': 0.98})), 15.0)
     assert spin(node, lambda: probe.level('/predictor') == 0, 5.0)
 
+    # The parameter: '' is the uncalibrated model at once, a path is loaded at once.
+    client = AsyncParameterClient(node, 'predictor')
+    assert client.wait_for_services(20.0)
+    for value, table in (('', plain), (str(path), again.rows(PREDICTED_COLUMNS, {'(4,0)': 0.98}))):
+        fut = client.set_parameters([Parameter('calibration_file', Parameter.Type.STRING, value)])
+        assert spin(node, fut.done, 20.0) and fut.result().results[0].successful
+        assert spin(node, lambda: shows(table), 5.0)
+        assert spin(node, lambda: probe.values('/predictor').get('calibration file') == (value or 'none'), 5.0)
+
 
 def bursts(n, fs, f, seed):
     """n trains: a 1.5 s squeal at f (a 0.05 % wheel-to-wheel scatter) then 1.5 s of rolling noise."""
