@@ -274,7 +274,8 @@ class CalibrationLearner:
             result: a :class:`squeal_ros.runtime.analysis.AnalysisResult`.
             predictor: a :class:`squeal_ros.model.prediction.SquealPredictor` of the analysis'
                 scenario: each event is associated with the fundamentals predicted for the speed
-                and radius in force at its middle (the table on the wire has no mode labels).
+                and radius in force at its middle (the model's, so that an analysis run with a
+                calibrated scenario does not learn against its own correction).
             train: identifier of the recording's train (default: the result's source).
             speed_m_s, radius_m: the fixed speed (m/s) and radius (m) of a recording without
                 those topics (a WAV file analysed with --speed and --radius).
