@@ -10,9 +10,10 @@ Topics (relative names: resolved in the node's namespace; remappable; QoS overri
   and sensor-QoS publishers alike.
 - publishes ``squeal/predicted_tones`` std_msgs/Float64MultiArray,
   reliable, transient-local, depth 1, columns
-  ``frequency_hz,spl_db,spl_dba,lw_db,slip_velocity_m_s,loop_gain,harmonic_of_hz``
-  (Hz, dB re 20 uPa, dB(A) re 20 uPa, dB re 1 pW, m/s, -, Hz or NaN for a
-  fundamental); zero rows when nothing squeals or the inputs are stale.
+  :data:`~squeal_ros.wire.PREDICTED_COLUMNS` (``frequency_hz,spl_db,spl_dba,lw_db,slip_velocity_m_s,
+  loop_gain,harmonic_of_hz``: Hz, dB re 20 uPa, dB(A) re 20 uPa, dB re 1 pW, m/s, -, Hz or NaN for a
+  fundamental; then rank, likelihood, dominant, relative_uncertainty, mode_id and calibration_ratio);
+  zero rows when nothing squeals or the inputs are stale.
 - ``/diagnostics`` at 1 Hz.
 
 Work is coalesced: the subscriptions only store the newest value; a timer
