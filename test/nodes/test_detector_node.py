@@ -20,7 +20,6 @@ BEST_EFFORT = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
 
 def predicted(f0=F0, spl=LEVEL):
     row = [f0, spl, spl, spl + 26.5, 0.01, 1.2, math.nan]
-    row += [math.nan] * (len(PREDICTED_COLUMNS) - len(row))   # no rank, uncertainty, mode: the defaults
     return encode_table(np.array([row]), PREDICTED_COLUMNS)
 
 

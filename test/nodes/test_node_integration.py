@@ -32,9 +32,7 @@ SENSOR_QOS = QoSProfile(depth=5, reliability=ReliabilityPolicy.BEST_EFFORT)
 
 
 def predicted(f0=F0, spl=LEVEL):
-    row = [f0, spl, spl, spl + 26.5, 0.01, 1.2, math.nan]
-    row += [math.nan] * (len(PREDICTED_COLUMNS) - len(row))   # no rank, uncertainty, mode: the defaults
-    return encode_table(np.array([row]), PREDICTED_COLUMNS)
+    return encode_table(np.array([[f0, spl, spl, spl + 26.5, 0.01, 1.2, math.nan]]), PREDICTED_COLUMNS)
 
 
 def block_msg(x):
