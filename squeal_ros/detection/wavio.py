@@ -348,6 +348,18 @@ def level_calibration(file_format: str, bits: int, sensitivity_pa_per_unit: floa
     return LevelCalibration(math.sqrt(2.0) * 20e-6 / ref_fs, clip, UNCALIBRATED)
 
 
+def _check_output_format(sample_rate_hz: float, bits: int, format: str) -> float:
+    """The sample rate of a WAV to write, after checking it (whole Hz) and the sample format."""
+    check_choice('format', format, ('int', 'float'))
+    allowed = (8, 16, 24, 32) if format == 'int' else (32, 64)
+    if bits not in allowed:
+        raise ParameterError('bits', bits, 'one of ' + ', '.join(map(str, allowed)))
+    rate = check_real('sample_rate_hz', sample_rate_hz, 1.0, 2.0**32 - 1, unit='Hz')
+    if rate != int(rate):
+        raise ParameterError('sample_rate_hz', sample_rate_hz, 'a whole number of Hz')
+    return rate
+
+
 class WavWriter:
     """A WAV file written block by block (32-bit float or integer PCM), sizes patched on close.
 
@@ -360,13 +372,7 @@ class WavWriter:
 
     def __init__(self, path: str | os.PathLike, sample_rate_hz: float, n_channels: int = 1, bits: int = 32,
                  format: str = 'float') -> None:
-        check_choice('format', format, ('int', 'float'))
-        allowed = (8, 16, 24, 32) if format == 'int' else (32, 64)
-        if bits not in allowed:
-            raise ParameterError('bits', bits, 'one of ' + ', '.join(map(str, allowed)))
-        rate = check_real('sample_rate_hz', sample_rate_hz, 1.0, 2.0**32 - 1, unit='Hz')
-        if rate != int(rate):
-            raise ParameterError('sample_rate_hz', sample_rate_hz, 'a whole number of Hz')
+        rate = _check_output_format(sample_rate_hz, bits, format)
         self.n_channels = check_int('n_channels', n_channels, 1, 65535)
         self.bits, self.format = bits, format
         block = bits // 8 * self.n_channels
@@ -442,13 +448,7 @@ def write_wav(path: str | os.PathLike, samples: ArrayLike, sample_rate_hz: float
         format: 'int' or 'float'.
         extensible: write a WAVE_FORMAT_EXTENSIBLE header.
     """
-    check_choice('format', format, ('int', 'float'))
-    allowed = (8, 16, 24, 32) if format == 'int' else (32, 64)
-    if bits not in allowed:
-        raise ParameterError('bits', bits, 'one of ' + ', '.join(map(str, allowed)))
-    rate = check_real('sample_rate_hz', sample_rate_hz, 1.0, 2.0**32 - 1, unit='Hz')
-    if rate != int(rate):
-        raise ParameterError('sample_rate_hz', sample_rate_hz, 'a whole number of Hz')
+    rate = _check_output_format(sample_rate_hz, bits, format)
     x = np.asarray(samples, dtype=np.float64)
     if x.ndim == 1:
         x = x[:, None]
