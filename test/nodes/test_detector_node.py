@@ -19,8 +19,9 @@ BEST_EFFORT = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
 
 
 def predicted(f0=F0, spl=LEVEL):
+    # The first seven columns: a table without the ranking columns is read by name as well.
     row = [f0, spl, spl, spl + 26.5, 0.01, 1.2, math.nan]
-    return encode_table(np.array([row]), PREDICTED_COLUMNS)
+    return encode_table(np.array([row]), PREDICTED_COLUMNS[:len(row)])
 
 
 def squeal(duration_s, fs=48000.0, f=F0, level=LEVEL, seed=1):

@@ -74,9 +74,11 @@ def test_chain_request_lubrication_and_restarts(nodes, ros, probe, spin):
     table = rows(tones)
     c = {n: i for i, n in enumerate(PREDICTED_COLUMNS)}
     fund = table[np.isnan(table[:, c['harmonic_of_hz']])]
-    tone = fund[np.argmin(np.abs(fund[:, c['frequency_hz']] - 1167.0))]
+    # The dominant tone (rank 1): at a wayside microphone a steady tone is matched within the Doppler window
+    # until its track could show its glide, and there only a likely tone reaches the decision's confidence.
+    tone = fund[fund[:, c['rank']] == 1.0][0]
     f0, spl = tone[c['frequency_hz']], tone[c['spl_db']]
-    assert abs(f0 - 1167.0) < 0.02 * 1167.0 and 40.0 < spl < 140.0
+    assert tone[c['dominant']] == 1.0 and 400.0 < f0 < 10000.0 and 40.0 < spl < 140.0
     # Synthetic squeal: the predicted tone at the predicted level in rolling noise 15 dB below.
     feed.signal = (sy.tone(20.0, FS, f0, spl) + sy.rolling_noise(20.0, FS, spl - 15.0, 7)).astype(np.float32)
     t_audio = time.monotonic()

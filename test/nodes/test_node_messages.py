@@ -12,13 +12,16 @@ from squeal_ros.wire import PREDICTED_COLUMNS
 
 
 def test_table_layout_and_round_trip():
-    rows = np.array([[1170.4, 85.0, 84.9, 101.2, 0.02, 1.3, math.nan],
-                     [2340.8, 70.0, 71.2, 86.0, 0.001, math.nan, 1170.4]])
+    m = len(PREDICTED_COLUMNS)
+    rows = np.full((2, m), math.nan)
+    rows[:, :7] = [[1170.4, 85.0, 84.9, 101.2, 0.02, 1.3, math.nan],
+                   [2340.8, 70.0, 71.2, 86.0, 0.001, math.nan, 1170.4]]
+    rows[0, 7:] = np.arange(1, m - 6)
     msg = encode_table(rows, PREDICTED_COLUMNS)
     d0, d1 = msg.layout.dim
-    assert (d0.label, d0.size, d0.stride) == ('tone', 2, 14)
-    assert (d1.label, d1.size, d1.stride) == (','.join(PREDICTED_COLUMNS), 7, 7)
-    assert msg.layout.data_offset == 0 and len(msg.data) == 14
+    assert (d0.label, d0.size, d0.stride) == ('tone', 2, 2 * m)
+    assert (d1.label, d1.size, d1.stride) == (','.join(PREDICTED_COLUMNS), m, m)
+    assert msg.layout.data_offset == 0 and len(msg.data) == 2 * m
     cols, back = decode_table(msg)
     assert cols == PREDICTED_COLUMNS
     np.testing.assert_array_equal(back, rows)   # NaN positions included
