@@ -53,15 +53,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
+from functools import cache
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.interpolate import PchipInterpolator
-from scipy.optimize import brentq
-from scipy.special import ellipe, ellipkm1
 
 from squeal_ros.validation import ParameterError, check_choice, check_real
+
+if TYPE_CHECKING:
+    from scipy.interpolate import PchipInterpolator
 
 DIRECTIONS = ('lateral', 'longitudinal')
 
@@ -119,6 +120,8 @@ def _elliptic(k2: float) -> tuple[float, float, float]:
     very slender ellipses (k2 -> 0, K ~ ln(4/k)); the series of (K - E)/e^2
     avoids the cancellation of the nearly circular contact (e^2 < 0.1).
     """
+    from scipy.special import ellipe, ellipkm1  # where used: scipy.special costs ~0.3 s at start-up
+
     m = 1.0 - k2
     big_k = float(ellipkm1(k2))
     big_e = float(ellipe(m))
@@ -262,6 +265,8 @@ def hertz_contact(
     if ratio - 1.0 < 1e-13:
         k = 1.0
     else:
+        from scipy.optimize import brentq  # where used: scipy.optimize is slow to import
+
         # B/A grows monotonically from 1 (k = 1) as k -> 0; bracket in ln k.
         lo = -1.0
         while _curvature_ratio(math.exp(lo)) < ratio:
@@ -424,10 +429,13 @@ def kalker_asymptotes(a_over_b: ArrayLike, poisson_ratio: float) -> KalkerCoeffi
         np.where(narrow, c11_n, c11_l), np.where(narrow, c22_n, c22_l), np.where(narrow, c23_n, c23_l))
 
 
-_KALKER_INTERPOLANTS = tuple(
-    tuple(PchipInterpolator(np.log(_KALKER_A_OVER_B), row) for row in table)
-    for table in (_KALKER_C11, _KALKER_C22, _KALKER_C23)
-)
+@cache
+def _kalker_interpolants() -> tuple[tuple[PchipInterpolator, ...], ...]:
+    """PCHIP in ln(a/b) of each Kalker table row, [C11, C22, C23][nu row], built on first use."""
+    from scipy.interpolate import PchipInterpolator  # built on first use: scipy.interpolate costs ~0.5 s at start-up
+
+    return tuple(tuple(PchipInterpolator(np.log(_KALKER_A_OVER_B), row) for row in table)
+                 for table in (_KALKER_C11, _KALKER_C22, _KALKER_C23))
 
 
 def kalker_coefficients(a_over_b: ArrayLike, poisson_ratio: float) -> KalkerCoefficients:
@@ -454,7 +462,7 @@ def kalker_coefficients(a_over_b: ArrayLike, poisson_ratio: float) -> KalkerCoef
     w = (nu - _KALKER_POISSON[j]) / (_KALKER_POISSON[j + 1] - _KALKER_POISSON[j])
     clipped = np.clip(ratio, _G_MIN, _G_MAX)
     log_g = np.log(clipped)
-    values = [(1.0 - w) * rows[j](log_g) + w * rows[j + 1](log_g) for rows in _KALKER_INTERPOLANTS]
+    values = [(1.0 - w) * rows[j](log_g) + w * rows[j + 1](log_g) for rows in _kalker_interpolants()]
     outside = (ratio < _G_MIN) | (ratio > _G_MAX)
     if np.any(outside):
         asym = kalker_asymptotes(ratio, nu)

@@ -85,7 +85,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.special import expit, gammaln
 
 from squeal_ros.acoustics import AIR_DENSITY_KG_M3, SPEED_OF_SOUND_M_S, a_weighting_db, power_level_db
 from squeal_ros.model.presets import load_source, resolve_preset
@@ -106,12 +105,16 @@ AMPLITUDES = ('peak', 'rms')
 
 def _log_axial_coefficient(n: NDArray[np.float64]) -> NDArray[np.float64]:
     """ln C_n of the unbaffled disk, sigma -> C_n (ka)^(2n+4) (module docstring)."""
+    from scipy.special import gammaln  # where used: scipy.special costs ~0.3 s at start-up
+
     return (np.log(n + 1.0) + 3.0 * gammaln(n + 1.0) + 0.5 * math.log(math.pi)
             - (2.0 * n + 5.0) * math.log(2.0) - 2.0 * gammaln(n + 1.5) - 3.0 * gammaln(n + 2.5))
 
 
 def _log_radial_coefficient(n: NDArray[np.float64], width_ratio: float) -> NDArray[np.float64]:
     """ln C'_n of the ring of monopoles, sigma -> C'_n (ka)^(2n+2)."""
+    from scipy.special import gammaln  # where used: scipy.special costs ~0.3 s at start-up
+
     return math.log(width_ratio / 2.0) - gammaln(2.0 * n + 2.0)
 
 
@@ -203,6 +206,8 @@ def radiation_efficiency(
     ka = 2.0 * np.pi * f * a / c
     with np.errstate(divide='ignore'):
         log_x = log_c + p * np.log(ka)
+    from scipy.special import expit  # where used: scipy.special costs ~0.3 s at start-up
+
     return expit(log_x)
 
 

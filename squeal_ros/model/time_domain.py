@@ -76,8 +76,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.integrate import solve_ivp
-from scipy.optimize import brentq
 
 from squeal_ros.model.contact import rotation_vl_to_nt
 from squeal_ros.model.mobility import ContactSystem
@@ -400,6 +398,8 @@ def simulate(
     if abs(system.lateral_offset_m - op.lateral_offset_m) > 0.0:
         raise ParameterError('operating_point.lateral_offset_m', op.lateral_offset_m,
                              f'the system lateral offset {system.lateral_offset_m:g} m')
+    from scipy.integrate import solve_ivp  # where used: scipy.integrate pulls in scipy.optimize, slow to import
+
     model = _assemble(system, friction, op, normal_law, tangential)
     block_periods = check_int('time_domain.block_periods', block_periods, 2, 10000)
     max_periods = check_int('time_domain.max_periods', max_periods, block_periods, 10**7)
@@ -579,6 +579,8 @@ def stick_slip_cycle(beta: float, damping_ratio: float = 0.0, samples: int = 400
     up = np.nonzero((v[:-1] < 1.0) & (v[1:] >= 1.0))[0]
     if up.size == 0:
         return StickSlipCycle(b, z, False, math.nan, math.nan, 0.0, xb, np.empty(0), np.empty(0))
+    from scipy.optimize import brentq  # where used: scipy.optimize is slow to import
+
     i = int(up[0])
     t_slip = brentq(lambda s: float(_damped(xb, 1.0, z, np.array([s]))[1][0]) - 1.0, tau[i], tau[i + 1],
                     xtol=1e-14)

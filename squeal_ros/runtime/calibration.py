@@ -58,7 +58,6 @@ from typing import Any
 
 import numpy as np
 import yaml
-from scipy.stats import chi2
 
 from squeal_ros.validation import ParameterError, check_int, check_keys, check_real, join
 
@@ -117,6 +116,8 @@ class ModeCalibration:
         """Relative frequency uncertainty of the calibrated mode: UNCERTAINTY_SPREADS times the
         one-sided 90 % upper confidence bound of the spread, ``s sqrt((n-1) / chi2_0.1(n-1))``
         (a spread from five matches may be half the true one), at least MIN_UNCERTAINTY."""
+        from scipy.stats import chi2  # where used: scipy.stats costs ~0.4 s at start-up
+
         n = max(self.matches, 2)
         upper = self.spread * math.sqrt((n - 1) / float(chi2.ppf(0.1, n - 1)))
         return max(UNCERTAINTY_SPREADS * upper, MIN_UNCERTAINTY)
