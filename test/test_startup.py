@@ -36,6 +36,7 @@ def test_entry_points_are_found():
 def test_command_imports_no_heavy_library(module):
     probe = (f'import sys, {module}\n'
              f'print("\\n".join(sorted(m for m in sys.modules if m.split(".")[0] in {HEAVY!r})))')
-    out = subprocess.run([sys.executable, '-c', probe], cwd=ROOT, capture_output=True, text=True, check=True)
+    out = subprocess.run([sys.executable, '-c', probe], cwd=ROOT, capture_output=True, text=True)
+    assert out.returncode == 0, f'importing {module} failed: {out.stderr.strip()[-500:]}'
     loaded = out.stdout.split()
     assert loaded == [], f'importing {module} loads {", ".join(loaded[:8])}: import them where used'
