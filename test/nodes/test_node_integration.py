@@ -5,7 +5,6 @@ import math
 import time
 
 import numpy as np
-import pytest
 from lifecycle_msgs.msg import State, Transition
 from lifecycle_msgs.srv import ChangeState, GetState
 from rcl_interfaces.msg import ParameterType
