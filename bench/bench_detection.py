@@ -160,6 +160,20 @@ def main() -> None:
           f'(goal >= {GOAL_RTF:.0f}x: ratio {cpu_1s / GOAL_RTF:.2f} CPU, {min_1s / GOAL_RTF:.2f} per-block minima)')
     print(f'real-time factor, 100 ms blocks (busy scene): {rtf_100:5.0f}x wall, {cpu_100:6.0f}x CPU time, '
           f'{min_100:6.0f}x from the per-block minima')
+    # squeal-detect and squeal-analyze also run the pass-by meter (LAeq, LAFmax, LCpeak, band Leq) on every block.
+    from squeal_ros.detection.passby import PassByMeter
+    meter_cpu = []
+    for _ in range(repeats):
+        meter = PassByMeter(FS)
+        t0 = time.process_time()
+        for i in range(0, x.size, 48000):
+            meter.push(x[i:i + 48000])
+        meter.finish()
+        meter_cpu.append(time.process_time() - t0)
+    meter_rtf = duration / min(meter_cpu)
+    both = 1.0 / (1.0 / cpu_1s + 1.0 / meter_rtf)
+    print(f'pass-by meter alone, 1 s blocks: {meter_rtf:6.0f}x CPU time; detector and meter together: {both:6.0f}x '
+          f'(goal >= {GOAL_RTF:.0f}x: ratio {both / GOAL_RTF:.2f})')
     quiet = syn.rolling_noise(duration, FS, 75.0, 2)
     rtf_q, cpu_q, min_q, _ = throughput(quiet, 48000, repeats)
     print(f'real-time factor, 1 s blocks, rolling noise only: {rtf_q:5.0f}x wall, {cpu_q:6.0f}x CPU time, '
