@@ -17,6 +17,8 @@ from numpy.typing import NDArray
 
 #: Highest plausible train speed, m/s (540 km/h, above every train in service); above it the input is a fault.
 MAX_SPEED_M_S = 150.0
+#: Sample-rate range of the microphone input, Hz (telephone-band recorders to 96 kHz sound level meters).
+SAMPLE_RATE_RANGE_HZ = (8000.0, 96000.0)
 
 
 class ParameterError(ValueError):
@@ -191,6 +193,11 @@ def build_rooted(cls: type, kwargs: Mapping[str, Any], root: str, fld: str) -> A
 def check_speed(value: Any, field: str = 'speed_m_s') -> float:
     """Train speed in m/s, finite and in [0, :data:`MAX_SPEED_M_S`]; :class:`ParameterError` otherwise."""
     return check_real(field, value, 0.0, MAX_SPEED_M_S, unit='m/s')
+
+
+def check_sample_rate(value: Any, field: str = 'sample_rate_hz') -> float:
+    """A microphone sample rate in Hz within :data:`SAMPLE_RATE_RANGE_HZ`; :class:`ParameterError` otherwise."""
+    return check_real(field, value, *SAMPLE_RATE_RANGE_HZ, unit='Hz')
 
 
 def check_radius(value: Any, field: str = 'radius_m') -> float:

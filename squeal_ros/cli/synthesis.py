@@ -30,7 +30,7 @@ from squeal_ros.detection import synthetic
 from squeal_ros.model import presets
 from squeal_ros.model.prediction import Prediction, SquealPredictor
 from squeal_ros.model.scenario import load_scenario
-from squeal_ros.validation import ParameterError, check_choice, check_int, check_keys, check_real, join
+from squeal_ros.validation import ParameterError, check_choice, check_int, check_keys, check_real, check_sample_rate, join
 
 EVENT_KINDS = ('train', 'flanging', 'bell')
 #: Rolling noise at 7.5 m of a train at 10 m/s, dB re 20 uPa (unweighted): metro vehicles at
@@ -143,7 +143,7 @@ def load_site(source: str | Path | Mapping[str, Any]) -> Mapping[str, Any]:
     check_keys('site', data, _SITE_REQUIRED, _SITE_OPTIONAL)
     check_choice('site.mounting', data['mounting'], ('wayside', 'onboard'))
     check_real('site.duration_s', data['duration_s'], 1.0, 3600.0, unit='s')
-    check_real('site.sample_rate_hz', data.get('sample_rate_hz', 24000.0), 8000.0, 96000.0, unit='Hz')
+    check_sample_rate(data.get('sample_rate_hz', 24000.0), 'site.sample_rate_hz')
     events = data['events']
     if not isinstance(events, Sequence) or isinstance(events, str):
         raise ParameterError('site.events', events, 'a list of events')

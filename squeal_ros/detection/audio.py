@@ -30,8 +30,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from squeal_ros.acoustics import P_REF_PA
-from squeal_ros.detection.spectrum import SAMPLE_RATE_RANGE_HZ
-from squeal_ros.validation import ParameterError, check_real
+from squeal_ros.validation import ParameterError, check_real, check_sample_rate
 
 
 class IssueKind(str, enum.Enum):
@@ -130,7 +129,7 @@ class AudioConfig:
     highpass_hz: float = 2.0
 
     def __post_init__(self) -> None:
-        check_real('audio.sample_rate_hz', self.sample_rate_hz, *SAMPLE_RATE_RANGE_HZ, unit='Hz')
+        check_sample_rate(self.sample_rate_hz, 'audio.sample_rate_hz')
         check_real('audio.sensitivity_pa_per_unit', self.sensitivity_pa_per_unit, 0.0, None,
                    lo_open=True, unit='Pa per unit')
         if self.full_scale is not None:
@@ -320,7 +319,7 @@ def sensitivity_from_calibrator(samples: ArrayLike, sample_rate_hz: float, level
         ParameterError: not a 1-D finite recording of at least 0.1 s, or no
             dominant tone (less than half the power) near ``frequency_hz``.
     """
-    fs = check_real('sample_rate_hz', sample_rate_hz, *SAMPLE_RATE_RANGE_HZ, unit='Hz')
+    fs = check_sample_rate(sample_rate_hz)
     level = check_real('level_db', level_db, 40.0, 160.0, unit='dB re 20 uPa')
     f0 = check_real('frequency_hz', frequency_hz, 20.0, fs / 2.2, unit='Hz')
     arr, problem = _as_samples(samples)

@@ -32,10 +32,10 @@ from squeal_ros.detection.decision import DecisionConfig, FrictionModifierDecisi
 from squeal_ros.detection.doppler import glide_duration_s, source_frequency
 from squeal_ros.detection.flanging import FlangingAnalyzer, FlangingConfig, FlangingSegmenter
 from squeal_ros.detection.matching import Match, MatchingConfig, PredictedTone, match_frequency, match_source
-from squeal_ros.detection.spectrum import SAMPLE_RATE_RANGE_HZ, SpectrumConfig, StreamingSpectrum
+from squeal_ros.detection.spectrum import SpectrumConfig, StreamingSpectrum
 from squeal_ros.detection.tonal import TonalAnalyzer, TonalConfig
 from squeal_ros.detection.tracking import Event, EventBuilder, ToneTracker, Track, TrackingConfig, edge_power_fraction
-from squeal_ros.validation import ParameterError, check_real, check_speed
+from squeal_ros.validation import SAMPLE_RATE_RANGE_HZ, ParameterError, check_real, check_speed
 
 __all__ = ['Detector', 'DetectorConfig', 'DetectorUpdate', 'FrameResult', 'TrackState']
 

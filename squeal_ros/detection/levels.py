@@ -31,8 +31,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from squeal_ros.acoustics import P_REF_PA, a_weighting_db, c_weighting_db
-from squeal_ros.detection.spectrum import SAMPLE_RATE_RANGE_HZ
-from squeal_ros.validation import ParameterError, check_choice, check_real
+from squeal_ros.validation import ParameterError, check_choice, check_real, check_sample_rate
 
 #: IEC 61672-1 Annex E pole frequencies, Hz (eqs E.2-E.5; same values as squeal_ros.acoustics).
 _F1, _F2, _F3, _F4 = 20.598997, 107.65265, 737.86223, 12194.217
@@ -47,7 +46,7 @@ _DB_P_REF = 10.0 * math.log10(P_REF_PA**2)
 
 
 def _check_fs(fs: float) -> float:
-    return check_real('sample_rate_hz', fs, *SAMPLE_RATE_RANGE_HZ, unit='Hz')
+    return check_sample_rate(fs)
 
 
 def _analogue_zpk(weighting: str) -> tuple[list[float], list[float]]:

@@ -43,7 +43,7 @@ from squeal_ros.acoustics import (
     third_octave_centres_hz,
     third_octave_edges_hz,
 )
-from squeal_ros.validation import ParameterError, check_choice, check_int, check_real
+from squeal_ros.validation import ParameterError, check_choice, check_int, check_real, check_sample_rate
 
 
 @lru_cache(maxsize=1)
@@ -62,8 +62,6 @@ def _get_window(window: str, n: int, fftbins: bool = True) -> NDArray[np.float64
 #: Windows accepted by :class:`SpectrumConfig` (scipy.signal.get_window names).
 WINDOWS = ('hann', 'hamming', 'blackman', 'blackmanharris', 'flattop')
 
-#: Sample-rate range of the detector input, Hz (telephone-band recorders to 96 kHz sound level meters).
-SAMPLE_RATE_RANGE_HZ = (8000.0, 96000.0)
 
 # Frames transformed per rfft call: bounds the temporary memory for huge
 # blocks (64 x 16384 float64 = 8 MB) while keeping the batch large.
@@ -105,7 +103,7 @@ class SpectrumConfig:
     precision: str = 'single'
 
     def __post_init__(self) -> None:
-        fs = check_real('spectrum.sample_rate_hz', self.sample_rate_hz, *SAMPLE_RATE_RANGE_HZ, unit='Hz')
+        fs = check_sample_rate(self.sample_rate_hz, 'spectrum.sample_rate_hz')
         check_real('spectrum.resolution_hz', self.resolution_hz, 0.0, 6.0, lo_open=True, unit='Hz')
         check_real('spectrum.hop_s', self.hop_s, 0.0, 0.05, lo_open=True, unit='s')
         f_lo = check_real('spectrum.f_min_hz', self.f_min_hz, 0.0, fs / 2.0, hi_open=True, unit='Hz')

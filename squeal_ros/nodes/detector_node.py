@@ -67,7 +67,7 @@ from squeal_ros.nodes.runner import spin_node
 from squeal_ros.runtime.detector_core import DetectorCore, RequestChange
 from squeal_ros.runtime.intake import AudioBlock, AudioIntake
 from squeal_ros.runtime.monitor import InputMonitor
-from squeal_ros.validation import ParameterError, check_speed
+from squeal_ros.validation import SAMPLE_RATE_RANGE_HZ, ParameterError, check_speed
 from squeal_ros.wire import (
     AUDIO_TOPIC,
     DETECTION_COLUMNS,
@@ -82,7 +82,7 @@ __all__ = ['DetectorNode', 'PARAMS', 'main', 'tones_from_rows']
 
 _D, _M = DecisionConfig, MatchingConfig
 PARAMS = (
-    Param('sample_rate_hz', 48000.0, 'sample rate of mic/audio', 'Hz', 8000.0, 96000.0),
+    Param('sample_rate_hz', 48000.0, 'sample rate of mic/audio', 'Hz', *SAMPLE_RATE_RANGE_HZ),
     Param('sensitivity_pa_per_unit', 1.0, 'Pa per input unit (1 for samples in Pa)', 'Pa/unit', 0.0, 1.0e6,
           lo_open=True),
     Param('full_scale', 0.0, 'clipping threshold in input units (0: no clipping check)', 'unit', 0.0, 1.0e9),

@@ -30,7 +30,7 @@ from squeal_ros.detection.wavio import CALIBRATED, AudioStream, LevelCalibration
 from squeal_ros.runtime.detector_core import CoreStep, DetectorCore
 from squeal_ros.runtime.predictor_core import PredictorCore
 from squeal_ros.runtime.recording import detector_config, event_json
-from squeal_ros.validation import MAX_SPEED_M_S, ParameterError, check_choice, check_real, check_speed
+from squeal_ros.validation import MAX_SPEED_M_S, ParameterError, check_choice, check_real, check_sample_rate, check_speed
 from squeal_ros.wire import AUDIO_TOPIC, FM_STATE_TOPIC, IMU_TOPIC, PREDICTED_COLUMNS, RADIUS_TOPIC, SPEED_TOPIC, absolute
 
 #: Spectrogram of the report: frames pooled (max) over this time, s, on log-spaced frequency bins.
@@ -309,7 +309,7 @@ def _bag_topics(reader) -> dict[str, str]:
 
 def _bag_sample_rate(reader, cfg: AnalysisConfig) -> float:
     if cfg.sample_rate_hz is not None:
-        return check_real('sample_rate_hz', cfg.sample_rate_hz, 8000.0, 96000.0, unit='Hz')
+        return check_sample_rate(cfg.sample_rate_hz)
     custom = reader.custom_data
     if 'squeal_ros.sample_rate_hz' in custom:
         return float(custom['squeal_ros.sample_rate_hz'])

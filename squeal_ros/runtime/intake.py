@@ -8,7 +8,7 @@ from typing import Any
 
 from numpy.typing import NDArray
 
-from squeal_ros.validation import check_int, check_real
+from squeal_ros.validation import check_int, check_real, check_sample_rate
 
 __all__ = ['AudioBlock', 'AudioIntake']
 
@@ -65,7 +65,7 @@ class AudioIntake:
     """
 
     def __init__(self, sample_rate_hz: float, max_blocks: int = 32, gap_tolerance_s: float = 0.25) -> None:
-        self.sample_rate_hz = check_real('sample_rate_hz', sample_rate_hz, 8000.0, 96000.0, unit='Hz')
+        self.sample_rate_hz = check_sample_rate(sample_rate_hz)
         self.max_blocks = check_int('max_blocks', max_blocks, 1, 100000)
         self.gap_tolerance_s = check_real('gap_tolerance_s', gap_tolerance_s, 0.0, 60.0, lo_open=True, unit='s')
         self._queue: deque[AudioBlock] = deque()
