@@ -22,7 +22,7 @@
 # about 80 kg for (n,0), n >= 2 (phi_lateral = 1/sqrt(80) = 0.112); the
 # vertical participation of axial modes about 0.2 of the lateral one; the
 # tyre rotation about 5 rad/m times the lateral amplitude (the web's slope at
-# the rim over a 0.2 m lever). These are what MODEL_NOTES calls phi_n0,
+# the rim over a 0.2 m lever). These are what doc/model.md calls phi_n0,
 # phi_t0 and phi_rot. Sign of phi_rot: the lateral offset x is positive
 # towards the field side (De Beer 2003; squeal_ros.model.curving), and De
 # Beer's measurements squeal for field-side offsets (x s0 > 0, his Fig. 12):
