@@ -273,12 +273,12 @@ class _Pipeline:
         if meter.duration_s <= 0.0:
             return
         res.summaries.append(summarise(meter, res.events, res.level_reference, label=Path(res.source).name))
-        for t in (res.truth or {}).get('events', []):
+        for n, t in enumerate((res.truth or {}).get('events', []), start=1):
             if t.get('kind') not in ('squeal_train', 'quiet_train'):
                 continue
-            try:
+            try:   # numbered as the rows of the ground-truth table (every truth event counts)
                 res.summaries.append(summarise(meter, res.events, res.level_reference,
-                                               label=f'train {t.get("index", len(res.summaries))} ({t["kind"]})',
+                                               label=f'train {n} ({t["kind"]})',
                                                start_s=max(0.0, float(t['start_s'])), end_s=float(t['end_s'])))
             except (ParameterError, KeyError, TypeError, ValueError) as exc:
                 res.problems.append(f'ground-truth train {t!r:.60} not summarised: {exc}')
