@@ -212,10 +212,13 @@ def format_table(result: dict[str, Any]) -> str:
     else:
         lines.append(f'{"start [s]":>9} {"end [s]":>8} {"kind":>8} {"freq [Hz]":>10} {"level":>7} '
                      f'{"prom [dB]":>9} {"LAFmax":>7} {"band [Hz]":>9} {"band Leq":>8} {"matched [Hz]":>12}  '
-                     f'harmonics [Hz]')
+                     f'harmonics; partner tones [Hz]')
         for e in result['events']:
             matched = '-' if e['matched_frequency_hz'] is None else f'{e["matched_frequency_hz"]:.1f}'
             harm = ', '.join(f'{h:.1f}' for h in e['harmonics_hz']) or '-'
+            partners = ', '.join(f'{h:.1f}' for h in e.get('partner_tones_hz') or ())
+            if partners:
+                harm += f'; {partners}'
 
             def opt(v: float | None, fmt: str = '.1f') -> str:
                 return '-' if v is None else format(v, fmt)
