@@ -52,7 +52,7 @@ class DetectorConfig:
         sensitivity_pa_per_unit: Pa per input unit (1.0 for samples in Pa).
         full_scale: clipping threshold in input units, or None (see
             :class:`~squeal_ros.detection.audio.AudioConfig`).
-        resolution_hz: narrowband resolution bound, Hz (<= 6).
+        resolution_hz: narrowband resolution bound, Hz (<= 6; see :class:`~squeal_ros.detection.spectrum.SpectrumConfig`).
         hop_s: frame hop, s (<= 0.05).
         precision: FFT precision of the spectrum, ``'single'`` or ``'double'``.
         highpass_hz: corner of the conditioner's DC-removing first-order
@@ -76,7 +76,7 @@ class DetectorConfig:
     sample_rate_hz: float = 48000.0
     sensitivity_pa_per_unit: float = 1.0
     full_scale: float | None = None
-    resolution_hz: float = 6.0
+    resolution_hz: float = 48000.0 / 8192
     hop_s: float = 0.05
     precision: str = 'single'
     highpass_hz: float = 0.0

@@ -74,6 +74,25 @@ _DB_P_REF = 10.0 * math.log10(P_REF_PA**2)
 _KERNEL_OVERSAMPLING = 64
 
 
+def _fast_length_at_least(n: int) -> int:
+    """The smallest 2^a 3^b 5^c 7^d >= n: an FFT length pocketfft transforms about as fast as a power of two."""
+    best = 1 << max(0, (n - 1).bit_length())
+    p7 = 1
+    while p7 < best:
+        p5 = p7
+        while p5 < best:
+            p3 = p5
+            while p3 < best:
+                m = p3
+                while m < n:
+                    m *= 2
+                best = min(best, m)
+                p3 *= 3
+            p5 *= 5
+        p7 *= 7
+    return best
+
+
 @dataclass(frozen=True)
 class SpectrumConfig:
     """Parameters of the streaming spectrum.
@@ -81,9 +100,14 @@ class SpectrumConfig:
     Attributes:
         sample_rate_hz: sample rate of the pressure stream, Hz, 8000..96000.
         resolution_hz: upper bound of the bin spacing, Hz, (0, 6]; the FFT
-            length is the next power of two >= sample_rate_hz / resolution_hz
-            and equals the window length (no zero padding). 6 Hz gives
-            5.86 Hz bins and 171 ms frames at 48 kHz.
+            length is the smallest 2^a 3^b 5^c 7^d >= sample_rate_hz /
+            resolution_hz (lengths pocketfft transforms about as fast as a
+            power of two) and equals the window length (no zero padding).
+            The default, 48000 / 8192 = 5.86 Hz, gives frames of 0.171 s at
+            every sample rate from 8 to 96 kHz (5.83-5.86 Hz bins): a squeal
+            with its frequency and amplitude modulation is resolved alike
+            whatever the recorder's rate (a power of two would make the
+            frames 0.17-0.26 s long depending on the rate).
         hop_s: time between frame starts, s, (0, 0.05]; rounded to whole samples.
         f_min_hz: lowest bin frequency kept in :attr:`Frame.power_pa2`, Hz.
         f_max_hz: end of the analysis band, Hz; bins and bands above the
@@ -95,7 +119,7 @@ class SpectrumConfig:
     """
 
     sample_rate_hz: float
-    resolution_hz: float = 6.0
+    resolution_hz: float = 48000.0 / 8192
     hop_s: float = 0.05
     f_min_hz: float = 20.0
     f_max_hz: float = 10000.0
@@ -114,7 +138,7 @@ class SpectrumConfig:
     @property
     def nfft(self) -> int:
         """FFT and window length, samples."""
-        return 1 << math.ceil(math.log2(self.sample_rate_hz / self.resolution_hz))
+        return _fast_length_at_least(math.ceil(self.sample_rate_hz / self.resolution_hz - 1e-9))
 
     @property
     def hop_samples(self) -> int:

@@ -1,6 +1,8 @@
 """Tests of squeal_ros.detection.spectrum against closed forms and independent sums."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -253,12 +255,27 @@ def test_push_refuses_bad_arrays():
 
 
 def test_resolution_rule():
-    """nfft = next power of two >= fs / resolution; bins never coarser than requested."""
-    for fs, res, nfft in ((48000.0, 6.0, 8192), (48000.0, 3.0, 16384), (44100.0, 6.0, 8192),
-                          (8000.0, 6.0, 2048), (96000.0, 6.0, 16384)):
+    """nfft = the smallest 2^a 3^b 5^c 7^d >= fs / resolution: bins never coarser than asked, frames alike."""
+    for fs, res, nfft in ((48000.0, 6.0, 8000), (48000.0, 3.0, 16000), (44100.0, 6.0, 7350),
+                          (8000.0, 6.0, 1344), (96000.0, 6.0, 16000), (48000.0, 48000.0 / 8192, 8192)):
         spec = StreamingSpectrum(SpectrumConfig(fs, resolution_hz=res))
         assert spec.nfft == nfft
         assert spec.bin_spacing_hz <= res
+        # no smaller length with only the factors 2, 3, 5, 7 would do
+        smooth = [n for n in range(int(math.ceil(fs / res - 1e-9)), nfft)
+                  if _seven_smooth(n)]
+        assert smooth == []
+    # the default: 0.171 s frames (5.83-5.86 Hz bins) at every sample rate from 8 to 96 kHz
+    for fs in (8000.0, 11025.0, 16000.0, 22050.0, 32768.0, 44100.0, 48000.0, 96000.0):
+        spec = StreamingSpectrum(SpectrumConfig(fs))
+        assert 5.83 <= spec.bin_spacing_hz <= 48000.0 / 8192 and 0.1706 <= spec.nfft / fs <= 0.1716
+
+
+def _seven_smooth(n: int) -> bool:
+    for p in (2, 3, 5, 7):
+        while n % p == 0:
+            n //= p
+    return n == 1
 
 
 def test_huge_block_then_tiny_blocks():
