@@ -36,6 +36,8 @@ from squeal_ros.wire import AUDIO_TOPIC, FM_STATE_TOPIC, IMU_TOPIC, PREDICTED_CO
 #: Spectrogram of the report: frames pooled (max) over this time, s, on log-spaced frequency bins.
 SPECTROGRAM_POOL_S = 0.25
 SPECTROGRAM_BINS = 240
+#: Longest block the offline analysis joins from consecutive audio messages of a bag, s.
+BATCH_S = 0.5
 
 
 @dataclass(frozen=True)
@@ -302,6 +304,44 @@ class _Pipeline:
         return res
 
 
+class _AudioBatch:
+    """Consecutive audio messages of a bag joined into blocks of up to :data:`BATCH_S` for the analysis.
+
+    The detector's results do not depend on how the stream is cut into blocks (a tested property of
+    the detection library), but its cost per block does: 100 ms messages cost about three times as
+    much as 0.5 s blocks. A block is analysed before any other message is taken into account, and a
+    message with non-finite samples is analysed alone (refused alone, as the live node refuses it);
+    with a clipping threshold every message is analysed alone, since the clipped frames are those
+    overlapping a clipped block. The block carries the time of its last message (the latch changes
+    of :class:`~squeal_ros.runtime.detector_core.DetectorCore` are stamped with it: at most
+    BATCH_S - one message late).
+    """
+
+    def __init__(self, pipe: Any, sample_rate_hz: float, join: bool) -> None:
+        self.pipe = pipe
+        self.limit = int(round(BATCH_S * sample_rate_hz)) if join else 0
+        self.parts: list[NDArray] = []
+        self.n = 0
+        self.t_s = 0.0
+
+    def add(self, t_s: float, samples: NDArray) -> None:
+        if not np.isfinite(samples).all() or samples.size == 0 or self.limit == 0:
+            self.flush()
+            self.pipe.audio(t_s, samples)
+            return
+        self.parts.append(samples)
+        self.n += samples.size
+        self.t_s = t_s
+        if self.n >= self.limit:
+            self.flush()
+
+    def flush(self) -> None:
+        if self.parts:
+            block = self.parts[0] if len(self.parts) == 1 else np.concatenate(self.parts)
+            self.parts, self.n = [], 0
+            self.pipe.audio(self.t_s, block)
+
+
 def _bag_topics(reader) -> dict[str, str]:
     """The bag's topic names by their absolute form (bags store '/mic/audio'; 'mic/audio' is accepted too)."""
     return {absolute(t): t for t in reader.topics}
@@ -396,6 +436,7 @@ def analyze_bag(path: str | Path, cfg: AnalysisConfig | None = None,
         wanted = [names[t] for t in (audio, speed, radius_topic, imu, fm_state) if t in names]
         t0 = reader.start_ns
         last_t = 0.0
+        batch = _AudioBatch(pipe, fs, cfg.full_scale is None)
         for m in reader.messages(wanted):
             t_s = (m.timestamp_ns - t0) * 1e-9
             last_t = t_s
@@ -403,10 +444,12 @@ def analyze_bag(path: str | Path, cfg: AnalysisConfig | None = None,
             topic = absolute(m.topic)
             if topic == audio:
                 samples = np.asarray(msg.data, dtype=np.float64)
-                pipe.audio(t_s, samples)
+                batch.add(t_s, samples)
                 if wav_out is not None:
                     wav_out.write(np.nan_to_num(samples))
-            elif topic == speed:
+                continue
+            batch.flush()   # the audio before an input change is analysed before the change, as live
+            if topic == speed:
                 pipe.operating_point(t_s, speed=float(msg.data))
             elif topic == radius_topic:
                 pipe.operating_point(t_s, radius=float(msg.data))
@@ -416,6 +459,7 @@ def analyze_bag(path: str | Path, cfg: AnalysisConfig | None = None,
                 radius = curv.update(t_s, float(msg.angular_velocity.z), pipe.speed)
                 if radius is not None:
                     pipe.operating_point(t_s, radius=radius)
+        batch.flush()
         pipe.result.problems += list(getattr(reader, 'problems', []))
         if wav_out is not None:
             wav_out.close()
