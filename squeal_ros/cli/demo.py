@@ -35,13 +35,30 @@ from squeal_ros.model import presets
 from squeal_ros.nodes.messages import decode_table
 from squeal_ros.runtime.analysis import AnalysisConfig, analyze_bag
 from squeal_ros.validation import ParameterError
-from squeal_ros.wire import DETECTION_COLUMNS, PREDICTED_COLUMNS
+from squeal_ros.wire import (
+    AUDIO_TOPIC,
+    DETECTION_COLUMNS,
+    DETECTIONS_TOPIC,
+    FM_STATE_TOPIC,
+    IMU_TOPIC,
+    PREDICTED_COLUMNS,
+    RADIUS_TOPIC,
+    REQUEST_TOPIC,
+    SPEED_TOPIC,
+    TONES_TOPIC,
+    absolute,
+)
+
+# The bag names of the nodes' topics (bags store absolute names; squeal_ros.wire holds the relative ones).
+AUDIO, SPEED, RADIUS, FM_STATE, IMU, TONES, DETECTIONS, REQUEST = map(absolute, (
+    AUDIO_TOPIC, SPEED_TOPIC, RADIUS_TOPIC, FM_STATE_TOPIC, IMU_TOPIC, TONES_TOPIC, DETECTIONS_TOPIC, REQUEST_TOPIC))
+
 
 REPO = Path(__file__).resolve().parents[2]
-LIVE_TOPICS = ('/squeal/predicted_tones', '/squeal/detections', '/friction_modifier/request', '/train/speed',
+LIVE_TOPICS = (TONES, DETECTIONS, REQUEST, SPEED,
                '/diagnostics')
 #: Node inputs replayed when the bag has them; the first two are required.
-PLAYED_TOPICS = ('/mic/audio', '/train/speed', '/track/curve_radius', '/friction_modifier/state', '/imu')
+PLAYED_TOPICS = (AUDIO, SPEED, RADIUS, FM_STATE, IMU)
 REQUIRED_TOPICS = PLAYED_TOPICS[:2]
 
 
@@ -69,7 +86,7 @@ def inspect_bag(path: Path) -> tuple[list[str], dict, str]:
         truth = json.loads(custom.get('squeal_ros.ground_truth', '{}'))
     except ValueError:
         truth = {}
-    mounting = custom.get('squeal_ros.mounting') or ('onboard' if '/imu' in topics else 'wayside')
+    mounting = custom.get('squeal_ros.mounting') or ('onboard' if IMU in topics else 'wayside')
     if mounting not in ('wayside', 'onboard'):
         mounting = 'wayside'
     return [t for t in PLAYED_TOPICS if t in topics], truth, mounting
@@ -100,13 +117,13 @@ def live_summary(live_bag: Path, truth: dict, rate: float) -> tuple[list[dict], 
     with BagReader(live_bag) as r:
         for m in r.messages():
             t = m.timestamp_ns * 1e-9
-            if m.topic == '/train/speed':
+            if m.topic == SPEED:
                 speed.append((t, float(m.message.data)))
-            elif m.topic == '/squeal/predicted_tones':
+            elif m.topic == TONES:
                 tones.append((t, decode_table(m.message)[1]))
-            elif m.topic == '/squeal/detections':
+            elif m.topic == DETECTIONS:
                 detections.append((t, decode_table(m.message)[1]))
-            elif m.topic == '/friction_modifier/request':
+            elif m.topic == REQUEST:
                 requests.append((t, bool(m.message.data)))
     if not speed:
         return [], 0
@@ -153,9 +170,9 @@ def live_request_sequence(live_bag: Path, rate: float) -> list[tuple[float, bool
     with BagReader(live_bag) as r:
         for m in r.messages():
             t = m.timestamp_ns * 1e-9
-            if m.topic == '/train/speed' and t0 is None:
+            if m.topic == SPEED and t0 is None:
                 t0 = t
-            elif m.topic == '/friction_modifier/request' and bool(m.message.data) != state:
+            elif m.topic == REQUEST and bool(m.message.data) != state:
                 state = bool(m.message.data)
                 changes.append((t, state))
     origin = t0 if t0 is not None else 0.0
@@ -192,7 +209,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     t_start = time.monotonic()
     print(f'squeal-demo: nodes on ROS_DOMAIN_ID={args.domain_id} (DDS on this machine only)')
     # Onboard: the curve radius is estimated from the yaw rate unless the bag also has it.
-    curvature = ['--with-curvature'] if '/imu' in played and '/track/curve_radius' not in played else []
+    curvature = ['--with-curvature'] if IMU in played and RADIUS not in played else []
     nodes = _start(['squeal_ros.nodes.run_all', '--no-lubricator', *curvature, '--ros-args', '--params-file',
                     str(presets.config_dir() / 'nodes' / f'demo_{mounting}.yaml')], env, out / 'nodes.log')
     recorder = _start(['squeal_ros.cli.record', '-o', str(live), *LIVE_TOPICS], env, out / 'record.log')

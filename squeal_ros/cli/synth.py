@@ -35,12 +35,28 @@ from squeal_ros.bags.writer import BagWriter
 from squeal_ros.cli.errors import check_text_file
 from squeal_ros.cli.synthesis import Recording, synthesise
 from squeal_ros.validation import ParameterError
+from squeal_ros.wire import (
+    AUDIO_TOPIC,
+    DETECTIONS_TOPIC,
+    FM_STATE_TOPIC,
+    IMU_TOPIC,
+    RADIUS_TOPIC,
+    REQUEST_TOPIC,
+    SPEED_TOPIC,
+    TONES_TOPIC,
+    absolute,
+)
 
 #: 2026-01-01T00:00:00Z, the default start time of synthetic bags (deterministic files).
 DEFAULT_START_NS = 1_767_225_600_000_000_000
 TRUTH_FILE = 'ground_truth.json'
 TRUTH_KEY = 'squeal_ros.ground_truth'
 RATE_KEY = 'squeal_ros.sample_rate_hz'
+
+# The bag names of the nodes' topics (bags store absolute names; squeal_ros.wire holds the relative ones).
+AUDIO, SPEED, RADIUS, FM_STATE, IMU, TONES, DETECTIONS, REQUEST = map(absolute, (
+    AUDIO_TOPIC, SPEED_TOPIC, RADIUS_TOPIC, FM_STATE_TOPIC, IMU_TOPIC, TONES_TOPIC, DETECTIONS_TOPIC, REQUEST_TOPIC))
+
 
 
 def write_recording(rec: Recording, path: Path, storage: str = 'mcap', start_ns: int = DEFAULT_START_NS,
@@ -51,36 +67,36 @@ def write_recording(rec: Recording, path: Path, storage: str = 'mcap', start_ns:
     block = int(round(rec.block_s * rec.sample_rate_hz))
     fm_on = _fm_state(rec)
     with BagWriter(path, storage=storage, custom_data=custom, overwrite=overwrite, meta_topic=True) as bag:
-        bag.add_topic('/mic/audio', 'std_msgs/msg/Float32MultiArray', qos=[make_qos(reliable=False)])
-        bag.add_topic('/train/speed', 'std_msgs/msg/Float64')
+        bag.add_topic(AUDIO, 'std_msgs/msg/Float32MultiArray', qos=[make_qos(reliable=False)])
+        bag.add_topic(SPEED, 'std_msgs/msg/Float64')
         if rec.mounting == 'wayside':
-            bag.add_topic('/track/curve_radius', 'std_msgs/msg/Float64')
-            bag.add_topic('/friction_modifier/state', 'std_msgs/msg/Bool',
+            bag.add_topic(RADIUS, 'std_msgs/msg/Float64')
+            bag.add_topic(FM_STATE, 'std_msgs/msg/Bool',
                           qos=[make_qos(transient_local=True, depth=1)])
         else:
-            bag.add_topic('/imu', 'sensor_msgs/msg/Imu')
+            bag.add_topic(IMU, 'sensor_msgs/msg/Imu')
         items: list[tuple[int, int, str, Any]] = []  # (time, order, topic, message) merged in time order
         for k in range(rec.audio_pa.size // block):
             # Stamp at the end of the block: a microphone driver publishes a block once it is complete.
             t_ns = start_ns + int(round((k + 1) * block / rec.sample_rate_hz * 1e9))
-            items.append((t_ns, 0, '/mic/audio', rec.audio_pa[k * block:(k + 1) * block]))
+            items.append((t_ns, 0, AUDIO, rec.audio_pa[k * block:(k + 1) * block]))
         dt_ns = 1e9 / rec.signal_rate_hz
         for i in range(rec.speed_m_s.size):
             t_ns = start_ns + int(round(i * dt_ns))
-            items.append((t_ns, 1, '/train/speed', float(rec.speed_m_s[i])))
+            items.append((t_ns, 1, SPEED, float(rec.speed_m_s[i])))
             if rec.mounting == 'wayside':
-                items.append((t_ns, 2, '/track/curve_radius', float(rec.radius_m[i])))
+                items.append((t_ns, 2, RADIUS, float(rec.radius_m[i])))
             else:
-                items.append((t_ns, 2, '/imu', float(rec.yaw_rate_rad_s[i])))
+                items.append((t_ns, 2, IMU, float(rec.yaw_rate_rad_s[i])))
         for t_s, state in fm_on:
-            items.append((start_ns + int(round(t_s * 1e9)), 3, '/friction_modifier/state', state))
+            items.append((start_ns + int(round(t_s * 1e9)), 3, FM_STATE, state))
         items.sort(key=lambda x: (x[0], x[1]))
         for t_ns, _, topic, value in items:
-            if topic == '/mic/audio':
+            if topic == AUDIO:
                 msg = messages.float32_multi_array(value)
-            elif topic == '/imu':
+            elif topic == IMU:
                 msg = messages.imu(t_ns, 'imu_link', (0.0, 0.0, value), (0.0, 0.0, 9.80665))
-            elif topic == '/friction_modifier/state':
+            elif topic == FM_STATE:
                 msg = messages.boolean(value)
             else:
                 msg = messages.float64(value)
