@@ -89,7 +89,7 @@ from squeal_ros.runtime.calibration import (
     save_calibration,
 )
 from squeal_ros.runtime.detector_core import DetectorCore, RequestChange
-from squeal_ros.runtime.intake import AudioBlock, AudioIntake
+from squeal_ros.runtime.intake import AudioBlock, AudioIntake, IntakeConfig
 from squeal_ros.runtime.monitor import InputMonitor
 from squeal_ros.validation import SAMPLE_RATE_RANGE_HZ, ParameterError, check_speed
 from squeal_ros.wire import (
@@ -133,9 +133,8 @@ PARAMS = (
           0.0, 3600.0, lo_open=True),
     Param('speed_timeout_s', 5.0, 'older speed counts as unknown (Doppler tolerance off)', 's', 0.0, 3600.0,
           lo_open=True),
-    Param('queue_blocks', 32, 'audio blocks queued at most; the oldest is dropped beyond', '', 1, 10000),
-    Param('gap_tolerance_s', 0.25, 'an audio block later than the samples received explain by this is a gap', 's',
-          0.0, 60.0, lo_open=True),
+    Param.from_field(IntakeConfig, 'max_blocks', 'queue_blocks'),
+    Param.from_field(IntakeConfig, 'gap_tolerance_s'),
     Param('max_block_s', 10.0, 'longer audio blocks are refused', 's', 0.0, 60.0, lo_open=True),
     Param('use_apply_service', True, 'call friction_modifier/apply (std_srvs/Trigger) on a request when offered'),
     Param('calibration_file', '', "site calibration YAML learnt from the squeal events, resumed when it exists "

@@ -57,7 +57,7 @@ from squeal_ros.nodes.qos import LATCHED, SENSOR, Endpoint
 from squeal_ros.nodes.runner import spin_node
 from squeal_ros.runtime.calibration import SiteCalibration, apply_calibration, load_calibration
 from squeal_ros.runtime.monitor import InputMonitor
-from squeal_ros.runtime.predictor_core import PredictorCore
+from squeal_ros.runtime.predictor_core import PredictorCore, PredictorCoreConfig
 from squeal_ros.validation import ParameterError, check_radius, check_speed
 from squeal_ros.wire import FM_STATE_TOPIC, PREDICTED_COLUMNS, RADIUS_TOPIC, SPEED_TOPIC, TONES_TOPIC
 
@@ -71,15 +71,13 @@ PARAMS = (
           choices=('topic', 'parameter')),
     Param('curve_radius_m', 150.0, 'curve radius of a fixed wayside site (radius_source = parameter), inf: tangent',
           'm', 0.0, None, lo_open=True, allow_inf=True),
-    Param('speed_tolerance_m_s', 0.25, 'speed change that triggers a new prediction', 'm/s', 0.0, 10.0,
-          lo_open=True),
-    Param('radius_tolerance', 0.02, 'relative change of curvature 1/R that triggers a new prediction', '',
-          0.0, 1.0, lo_open=True),
+    Param.from_field(PredictorCoreConfig, 'speed_tolerance_m_s'),
+    Param.from_field(PredictorCoreConfig, 'radius_tolerance'),
     Param('update_rate_hz', 20.0, 'rate at which the newest inputs are looked at', 'Hz', 0.1, 1000.0),
     Param('publish_rate_hz', 1.0, 'republication rate of an unchanged prediction', 'Hz', 0.01, 100.0),
     Param('input_timeout_s', 2.0, 'a speed or radius older than this is stale (empty prediction)', 's',
           0.0, 3600.0, lo_open=True),
-    Param('cache_size', 64, 'operating points whose predictions are kept', '', 1, 100000),
+    Param.from_field(PredictorCoreConfig, 'cache_size'),
     Param('calibration_file', '', "site calibration YAML whose calibrated modes move the prediction ('': none); "
                                   'reloaded when it changes'),
 )

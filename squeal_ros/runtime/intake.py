@@ -8,9 +8,9 @@ from typing import Any
 
 from numpy.typing import NDArray
 
-from squeal_ros.validation import check_int, check_real, check_sample_rate
+from squeal_ros.validation import check_fields, check_sample_rate, spec
 
-__all__ = ['AudioBlock', 'AudioIntake']
+__all__ = ['AudioBlock', 'AudioIntake', 'IntakeConfig']
 
 
 @dataclass(frozen=True)
@@ -26,6 +26,21 @@ class AudioBlock:
     samples: NDArray[Any]
     first_sample: int
     arrival_s: float
+
+
+@dataclass(frozen=True)
+class IntakeConfig:
+    """Bounds of the audio intake (the detector node's ``queue_blocks`` and ``gap_tolerance_s``)."""
+
+    max_blocks: int = spec(32, 'audio blocks queued at most; the oldest is dropped beyond', '', 1, 10000)
+    gap_tolerance_s: float = spec(0.25, 'an audio block later than the samples received explain by this is a gap',
+                                  's', 0.0, 60.0, lo_open=True)
+
+    def __post_init__(self) -> None:
+        check_fields(self, 'intake')
+
+
+_DEFAULT = IntakeConfig()
 
 
 class AudioIntake:
@@ -64,10 +79,12 @@ class AudioIntake:
         gap_tolerance_s: lateness that counts as lost time, s.
     """
 
-    def __init__(self, sample_rate_hz: float, max_blocks: int = 32, gap_tolerance_s: float = 0.25) -> None:
+    def __init__(self, sample_rate_hz: float, max_blocks: int = _DEFAULT.max_blocks,
+                 gap_tolerance_s: float = _DEFAULT.gap_tolerance_s) -> None:
         self.sample_rate_hz = check_sample_rate(sample_rate_hz)
-        self.max_blocks = check_int('max_blocks', max_blocks, 1, 100000)
-        self.gap_tolerance_s = check_real('gap_tolerance_s', gap_tolerance_s, 0.0, 60.0, lo_open=True, unit='s')
+        cfg = IntakeConfig(max_blocks, gap_tolerance_s)   # checks the ranges
+        self.max_blocks = int(cfg.max_blocks)
+        self.gap_tolerance_s = float(cfg.gap_tolerance_s)
         self._queue: deque[AudioBlock] = deque()
         self._held: list[tuple[float, NDArray[Any]]] = []
         self._origin_s: float | None = None

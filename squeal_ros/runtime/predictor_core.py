@@ -8,13 +8,31 @@ from __future__ import annotations
 import math
 from collections import OrderedDict
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
-from squeal_ros.validation import check_int, check_real
+from squeal_ros.validation import check_fields, spec
 
-__all__ = ['PredictorCore']
+__all__ = ['PredictorCore', 'PredictorCoreConfig']
+
+
+@dataclass(frozen=True)
+class PredictorCoreConfig:
+    """When a new prediction is made, and how many are kept (the predictor node's parameters of the same names)."""
+
+    speed_tolerance_m_s: float = spec(0.25, 'speed change that triggers a new prediction', 'm/s', 0.0, 10.0,
+                                      lo_open=True)
+    radius_tolerance: float = spec(0.02, 'relative change of curvature 1/R that triggers a new prediction', '',
+                                   0.0, 1.0, lo_open=True)
+    cache_size: int = spec(64, 'operating points whose predictions are kept', '', 1, 100000)
+
+    def __post_init__(self) -> None:
+        check_fields(self, 'predictor')
+
+
+_DEFAULT = PredictorCoreConfig()
 
 
 def _curvature(radius_m: float) -> float:
@@ -40,12 +58,13 @@ class PredictorCore:
     """
 
     def __init__(self, predict: Callable[[float, float, bool], NDArray[np.float64]],
-                 speed_tolerance_m_s: float = 0.25, radius_tolerance: float = 0.02, cache_size: int = 64) -> None:
+                 speed_tolerance_m_s: float = _DEFAULT.speed_tolerance_m_s,
+                 radius_tolerance: float = _DEFAULT.radius_tolerance, cache_size: int = _DEFAULT.cache_size) -> None:
         self._predict = predict
-        self.speed_tolerance_m_s = check_real('speed_tolerance_m_s', speed_tolerance_m_s, 0.0, 10.0,
-                                              lo_open=True, unit='m/s')
-        self.radius_tolerance = check_real('radius_tolerance', radius_tolerance, 0.0, 1.0, lo_open=True)
-        self.cache_size = check_int('cache_size', cache_size, 1, 100000)
+        cfg = PredictorCoreConfig(speed_tolerance_m_s, radius_tolerance, cache_size)   # checks the ranges
+        self.speed_tolerance_m_s = float(cfg.speed_tolerance_m_s)
+        self.radius_tolerance = float(cfg.radius_tolerance)
+        self.cache_size = int(cfg.cache_size)
         self._cache: OrderedDict[tuple, NDArray[np.float64]] = OrderedDict()
         self.point: tuple[float, float, bool] | None = None
         self.rows: NDArray[np.float64] | None = None
