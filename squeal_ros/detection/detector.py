@@ -32,7 +32,7 @@ from squeal_ros.detection.decision import DecisionConfig, FrictionModifierDecisi
 from squeal_ros.detection.doppler import glide_duration_s, source_frequency
 from squeal_ros.detection.flanging import FlangingAnalyzer, FlangingConfig, FlangingSegmenter
 from squeal_ros.detection.matching import Match, MatchingConfig, PredictedTone, match_frequency, match_source
-from squeal_ros.detection.spectrum import SpectrumConfig, StreamingSpectrum
+from squeal_ros.detection.spectrum import FrameBatch, SpectrumConfig, StreamingSpectrum
 from squeal_ros.detection.tonal import TonalAnalyzer, TonalConfig
 from squeal_ros.detection.tracking import Event, EventBuilder, ToneTracker, Track, TrackingConfig, edge_power_fraction
 from squeal_ros.validation import SAMPLE_RATE_RANGE_HZ, ParameterError, check_real, check_speed
@@ -289,7 +289,7 @@ class Detector:
             return self._update(report, (), events, requests, suppressed)
         if report.clipped:
             self._clipped.append((report.start_sample, report.start_sample + report.n_samples))
-        frames = self.spectrum.push(pressure, start_sample=report.start_sample)
+        frames = self.spectrum.push_batch(pressure, start_sample=report.start_sample)
         results = self._process(frames, events, requests, suppressed)
         return self._update(report, results, events, requests, suppressed)
 
@@ -371,16 +371,16 @@ class Detector:
         self._clipped = [c for c in self._clipped if c[1] > lo - self.spectrum.nfft]
         return any(a < hi and b > lo for a, b in self._clipped)
 
-    def _process(self, frames, events: list[Event], requests: list[Request],
+    def _process(self, frames: FrameBatch, events: list[Event], requests: list[Request],
                  suppressed: list[Suppression]) -> tuple[FrameResult, ...]:
-        if not frames:
+        n_frames = len(frames)
+        if not n_frames:
             return ()
         cfg = self.config
-        power = np.vstack([f.power_pa2 for f in frames])
-        bands = np.vstack([f.band_levels_db for f in frames])
-        cands = self.tonal.analyse(power, bands)
+        power = frames.power_pa2
+        cands = self.tonal.analyse(power, frames.band_levels_db)
         fl = self.flanging_analyzer.push(power)
-        bounds = np.searchsorted(cands.row, np.arange(len(frames) + 1)).tolist()
+        bounds = np.searchsorted(cands.row, np.arange(n_frames + 1)).tolist()
         # Python lists: the per-frame loop below slices them many times.
         f_all, l_all = cands.frequency_hz.tolist(), cands.level_db.tolist()
         w_all, p_all = cands.power_pa2.tolist(), cands.prominence_db.tolist()
@@ -393,12 +393,15 @@ class Detector:
         starts, holds, ratios = fl.start.tolist(), fl.hold.tolist(), fl.ratio_db.tolist()
         highs, centroids = fl.high_level_db.tolist(), fl.centroid_hz.tolist()
         activity_db = cfg.activity_level_db
+        la_all = frames.la_db.tolist()
+        index0 = frames.first_index
         out = []
-        for j, frame in enumerate(frames):
-            t = self._time_base + frame.time_s
+        for j, time_s in enumerate(frames.times_s.tolist()):
+            t = self._time_base + time_s
+            la = la_all[j]
             a, b = bounds[j], bounds[j + 1]
             freqs, levels, proms = tuple(f_all[a:b]), tuple(l_all[a:b]), tuple(p_all[a:b])
-            for tr in self.tracker.update(frame.index, t, freqs, levels, w_all[a:b], proms, s_all[a:b]):
+            for tr in self.tracker.update(index0 + j, t, freqs, levels, w_all[a:b], proms, s_all[a:b]):
                 self.builder.add(tr)
             new, flag = self.flanging.update(t - self.flanging_analyzer.delay_s, starts[j], ratios[j], highs[j],
                                              centroids[j], holds[j])
@@ -407,7 +410,7 @@ class Detector:
                 events += self._matched_all(new)
             squeal, matched, detail, confidence = self._squeal_state(t)
             clipped = bool(self._clipped) and self._frame_clipped((t - self._time_base) * self.sample_rate_hz)
-            active = flag or (activity_db is not None and frame.la_db >= activity_db)
+            active = flag or (activity_db is not None and la >= activity_db)
             r, s = self.decision.observe(t, squeal=squeal, matched=matched, activity=active, valid=True,
                                          clipped=clipped, detail=detail, match_confidence=confidence)
             if r:
@@ -415,7 +418,7 @@ class Detector:
             if s:
                 suppressed += s
             self._last_time = t
-            out.append(FrameResult(t, frame.la_db, freqs, levels, proms, flag, ratios[j], squeal, matched, clipped))
+            out.append(FrameResult(t, la, freqs, levels, proms, flag, ratios[j], squeal, matched, clipped))
         return tuple(out)
 
     def _squeal_state(self, t: float) -> tuple[bool, bool, dict, float]:

@@ -170,6 +170,35 @@ class Frame:
     la_db: float
 
 
+@dataclass(frozen=True)
+class FrameBatch:
+    """Consecutive analysed frames as arrays (row j is frame ``first_index + j``).
+
+    Attributes:
+        first_index: stream frame number of the first row.
+        times_s: frame centres, s from the first sample of the stream, (n_frames,).
+        power_pa2: (n_frames, n_bins) mean-square pressure per bin, Pa^2 (read-only;
+            precision as :attr:`Frame.power_pa2`).
+        band_levels_db: (n_frames, n_bands) one-third-octave levels, dB re 20 uPa, unweighted (read-only).
+        la_db: (n_frames,) A-weighted frame levels, dB re 20 uPa.
+    """
+
+    first_index: int
+    times_s: NDArray[np.float64]
+    power_pa2: NDArray[np.floating]
+    band_levels_db: NDArray[np.float64]
+    la_db: NDArray[np.float64]
+
+    def __len__(self) -> int:
+        return int(self.times_s.size)
+
+    def frames(self) -> list[Frame]:
+        """The rows as :class:`Frame` objects (views of the batch's arrays)."""
+        times, la = self.times_s.tolist(), self.la_db.tolist()
+        return [Frame(self.first_index + j, times[j], self.power_pa2[j], self.band_levels_db[j], la[j])
+                for j in range(len(times))]
+
+
 @lru_cache(maxsize=16)
 def _window_kernel(window: str) -> NDArray[np.float64]:
     """|W(d)| / |W(0)| of the periodic window for d = 0..2 bins, fine grid.
@@ -382,6 +411,13 @@ class StreamingSpectrum:
     def push(self, pressure_pa: ArrayLike, start_sample: int | None = None) -> list[Frame]:
         """Append a block of pressure samples and return the frames it completes.
 
+        As :meth:`push_batch`, the frames one by one.
+        """
+        return self.push_batch(pressure_pa, start_sample).frames()
+
+    def push_batch(self, pressure_pa: ArrayLike, start_sample: int | None = None) -> FrameBatch:
+        """Append a block of pressure samples and return the frames it completes, as arrays.
+
         Args:
             pressure_pa: 1-D finite samples, Pa (any length, also 0).
             start_sample: stream index of the block's first sample; when it
@@ -389,8 +425,8 @@ class StreamingSpectrum:
                 frames restart at ``start_sample`` (as :meth:`reset`).
 
         Returns:
-            The completed frames in stream order; the same frames for any
-            cutting of the stream into blocks.
+            The completed frames in stream order (possibly none); the same
+            frames for any cutting of the stream into blocks.
 
         Raises:
             ParameterError: samples not 1-D or not finite.
@@ -411,7 +447,8 @@ class StreamingSpectrum:
         self._fill = need
         n_frames = 0 if need < self.nfft else (need - self.nfft) // self.hop + 1
         if n_frames == 0:
-            return []
+            return FrameBatch(self._index, np.zeros(0), np.zeros((0, self.frequencies_hz.size), self._dtype),
+                              np.zeros((0, self.band_centres_hz.size)), np.zeros(0))
         frames = self._analyse(self._buf[:need], n_frames)
         used = n_frames * self.hop
         rest = need - used
@@ -422,13 +459,14 @@ class StreamingSpectrum:
             self._buf = np.concatenate((self._buf[:rest], np.zeros(self._base_size - rest, self._dtype)))
         return frames
 
-    def _analyse(self, data: NDArray[np.floating], n_frames: int) -> list[Frame]:
+    def _analyse(self, data: NDArray[np.floating], n_frames: int) -> FrameBatch:
         # 2-D strided frame view (as sliding_window_view(data, nfft)[::hop],
         # built directly: the helper costs more than the FFT for small pushes).
         step = data.strides[0]
         view = np.ndarray((n_frames, self.nfft), data.dtype, data, 0, (self.hop * step, step))
-        out: list[Frame] = []
-        fs, half = self.sample_rate_hz, self.nfft / 2.0
+        kept = np.empty((n_frames, self._k1 - self._k0), self._dtype)
+        bands = np.empty((n_frames, self.band_centres_hz.size))
+        la = np.empty(n_frames)
         for c0 in range(0, n_frames, self._chunk):
             c1 = min(n_frames, c0 + self._chunk)
             spec = _rfft()(view[c0:c1] * self._window, axis=1, overwrite_x=True)
@@ -438,20 +476,19 @@ class StreamingSpectrum:
             power[:, -1] *= 0.5
             # einsum's row-wise sum of products, not BLAS gemv/gemm: the same bits whatever the
             # batch size (a test holds it to that), accumulated in the spectrum's precision.
-            la = np.einsum('ij,j->i', power, self._a_w).astype(np.float64)
-            bands = self._bands(power)
-            kept = power[:, self._k0:self._k1].copy()
-            with np.errstate(divide='ignore'):
-                la = 10.0 * np.log10(la) - _DB_P_REF
-                bands = 10.0 * np.log10(bands) - _DB_P_REF
-            kept.flags.writeable = False
-            bands.flags.writeable = False
-            start = self._buf_start + c0 * self.hop
-            for j in range(c1 - c0):
-                out.append(Frame(self._index, (start + half) / fs, kept[j], bands[j], float(la[j])))
-                self._index += 1
-                start += self.hop
-        return out
+            la[c0:c1] = np.einsum('ij,j->i', power, self._a_w)
+            bands[c0:c1] = self._bands(power)
+            kept[c0:c1] = power[:, self._k0:self._k1]
+        with np.errstate(divide='ignore'):
+            la = 10.0 * np.log10(la) - _DB_P_REF
+            bands = 10.0 * np.log10(bands) - _DB_P_REF
+        kept.flags.writeable = False
+        bands.flags.writeable = False
+        # Integer sample indices, then one division each: the times of push() frame by frame.
+        times = (self._buf_start + self.hop * np.arange(n_frames, dtype=np.int64) + self.nfft / 2.0) / self.sample_rate_hz
+        batch = FrameBatch(self._index, times, kept, bands, la)
+        self._index += n_frames
+        return batch
 
     def interpolate_peak(self, power_pa2: ArrayLike, k: ArrayLike
                          ) -> tuple[NDArray[np.float64] | float, NDArray[np.float64] | float]:

@@ -295,3 +295,31 @@ def test_empty_analysis_range_is_refused():
     with pytest.raises(ParameterError) as err:
         StreamingSpectrum(SpectrumConfig(FS, f_min_hz=1100.0, f_max_hz=1200.0))
     assert err.value.field == 'spectrum.f_max_hz'
+
+
+def test_push_batch_rows_are_the_frames_of_push():
+    # The detector takes the frames as arrays: row j of push_batch must be, bit for bit, the
+    # j-th Frame that push returns, also across the chunked FFT of a huge block and small blocks.
+    fs = 48000.0
+    cfg = SpectrumConfig(sample_rate_hz=fs)
+    x = np.random.default_rng(3).normal(0.0, 0.2, int(12.3 * fs))
+    frames = StreamingSpectrum(cfg).push(x)
+    batch = StreamingSpectrum(cfg).push_batch(x)
+    assert len(frames) == len(batch) == (x.size - cfg.nfft) // cfg.hop_samples + 1
+    sp = StreamingSpectrum(cfg)
+    assert sp._chunk < len(frames)  # the huge block really takes several FFT chunks
+    pieces = [sp.push_batch(x[i:i + 3001]) for i in range(0, x.size, 3001)]
+    assert [p.first_index for p in pieces if len(p)] == np.cumsum([0] + [len(p) for p in pieces if len(p)])[:-1].tolist()
+    for b in (batch, pieces):
+        power = np.vstack([p.power_pa2 for p in b]) if isinstance(b, list) else b.power_pa2
+        bands = np.vstack([p.band_levels_db for p in b]) if isinstance(b, list) else b.band_levels_db
+        times = np.concatenate([p.times_s for p in b]) if isinstance(b, list) else b.times_s
+        la = np.concatenate([p.la_db for p in b]) if isinstance(b, list) else b.la_db
+        assert np.array_equal(power, np.array([f.power_pa2 for f in frames]))
+        assert np.array_equal(bands, np.array([f.band_levels_db for f in frames]))
+        assert times.tolist() == [f.time_s for f in frames]
+        assert la.tolist() == [f.la_db for f in frames]
+    assert [f.index for f in frames] == list(range(len(frames)))
+    # frame centres: (k hop + nfft / 2) / fs
+    assert batch.times_s[7] == (7 * cfg.hop_samples + cfg.nfft / 2.0) / fs
+    assert not batch.power_pa2.flags.writeable and not batch.band_levels_db.flags.writeable
