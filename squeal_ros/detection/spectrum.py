@@ -484,8 +484,9 @@ class StreamingSpectrum:
             bands = 10.0 * np.log10(bands) - _DB_P_REF
         kept.flags.writeable = False
         bands.flags.writeable = False
-        # Integer sample indices, then one division each: the times of push() frame by frame.
-        times = (self._buf_start + self.hop * np.arange(n_frames, dtype=np.int64) + self.nfft / 2.0) / self.sample_rate_hz
+        # Integer sample indices of the frame starts (exact), plus half a frame, over the rate.
+        starts = self._buf_start + self.hop * np.arange(n_frames, dtype=np.int64)
+        times = np.divide(starts + self.nfft / 2.0, self.sample_rate_hz, dtype=np.float64)
         batch = FrameBatch(self._index, times, kept, bands, la)
         self._index += n_frames
         return batch
