@@ -124,11 +124,16 @@ def _tnr_core(power: NDArray[np.floating], rows: NDArray[np.intp], bins: NDArray
     n_t = 2 * half_width + 1
     n_bins = power.shape[1]
     flat = power.reshape(-1)
-    base = rows * n_bins
-    idx = np.stack((base + cb_lo, base + cb_hi, base + bins - half_width, base + bins + half_width + 1), axis=1)
-    if idx.size == 0:
+    if rows.size == 0:
         e = np.zeros(0)
         return e, e, e
+    base = rows * n_bins
+    idx = np.empty((rows.size, 4), np.intp)
+    np.add(base, cb_lo, out=idx[:, 0])
+    np.add(base, cb_hi, out=idx[:, 1])
+    base += bins
+    np.subtract(base, half_width, out=idx[:, 2])
+    np.add(base, half_width + 1, out=idx[:, 3])
     if idx.max() >= flat.size:
         flat = np.append(flat, 0.0)      # a band ending on the last bin of the last row
     sums = np.add.reduceat(flat, idx.reshape(-1), dtype=np.float64).reshape(-1, 4)
@@ -339,9 +344,12 @@ class TonalAnalyzer:
         # rule alone holds half its band and stands higher still. Noise maxima pass with
         # probability about 1/121 (two exponential ratios above 10), 1/121^2 with the second pair
         # of guard bins 3 bins further out: pure noise then rarely reaches the sums below.
-        tenth = 0.1 * core
-        for o in (self._guard, self._guard + 3):
-            is_max &= (p[:, b0 - o:b1 - o] < tenth) & (p[:, b0 + o:b1 + o] < tenth)
+        # All four guard bins below a tenth of the peak: their maximum is (no NaN in a power spectrum).
+        g, g3 = self._guard, self._guard + 3
+        guard = np.maximum(p[:, b0 - g:b1 - g], p[:, b0 + g:b1 + g])
+        np.maximum(guard, p[:, b0 - g3:b1 - g3], out=guard)
+        np.maximum(guard, p[:, b0 + g3:b1 + g3], out=guard)
+        is_max &= guard < 0.1 * core
         # flatnonzero and divmod: np.nonzero on a 2-D mask costs several times more.
         rows, bins = np.divmod(np.flatnonzero(is_max), b1 - b0)
         if rows.size == 0:
@@ -401,13 +409,33 @@ class TonalAnalyzer:
         # side by side, peak i at index 3i+1, and take the offset d back out. d is rounded to 1e-6
         # bin so that the rounding of 3i+1+d (which depends on i, i.e. on how the stream was cut
         # into blocks) cannot change the result.
-        triplets = p[rows[:, None], bins[:, None] + np.array([-1, 0, 1])].ravel().astype(np.float64)
-        at = 3 * np.arange(rows.size) + 1
-        pos, _ = interpolate_peak(triplets, at, 1.0, 0.0, self.window)
-        freq = self.frequencies_hz[0] + (bins + np.round(np.asarray(pos) - at, 6)) * self.df
+        if self.window == 'hann':
+            # Only the offset is needed here: Grandke's estimate of interpolate_peak, from the peaks' bins.
+            offset = _hann_offset_bins(p[rows, bins - 1], p[rows, bins], p[rows, bins + 1])
+        else:
+            triplets = p[rows[:, None], bins[:, None] + np.array([-1, 0, 1])].ravel().astype(np.float64)
+            at = 3 * np.arange(rows.size) + 1
+            pos, _ = interpolate_peak(triplets, at, 1.0, 0.0, self.window)
+            offset = np.asarray(pos) - at
+        freq = self.frequencies_hz[0] + (bins + np.round(offset, 6)) * self.df
         out = ToneCandidates(rows, freq, level[idx], tone[idx], tnr[idx], tnr_crit[idx], excess[idx], band_crit[idx],
                              (tnr if cfg.use_tnr else excess)[idx])
         return _limit_per_frame(out, cfg.max_tones_per_frame)
+
+
+def _hann_offset_bins(left: NDArray[np.floating], centre: NDArray[np.floating], right: NDArray[np.floating]
+                      ) -> NDArray[np.float64]:
+    """Offset of a Hann-windowed sine from its peak bin, bins, from the powers of the bins k-1, k, k+1.
+
+    The arithmetic of :func:`~squeal_ros.detection.spectrum.interpolate_peak` (Grandke: d = +-(2 r - 1) /
+    (r + 1), r the amplitude ratio of the larger neighbour to the peak), in float64.
+    """
+    pl, pr = left.astype(np.float64), right.astype(np.float64)
+    pc = np.maximum(centre.astype(np.float64), np.finfo(float).tiny)
+    up = pr >= pl
+    r = np.sqrt(np.where(up, pr, pl) / pc)
+    d = np.clip((2.0 * r - 1.0) / (r + 1.0), 0.0, 1.0)
+    return np.where(up, d, -d)
 
 
 def _empty() -> ToneCandidates:
