@@ -336,36 +336,41 @@ class ToneTracker:
         flags = [True] * len(freqs) if strong is None else [bool(v) for v in strong]
         peaks = list(zip(freqs, map(float, levels_db), map(float, powers_pa2), map(float, prominences_db), flags))
         max_gap = cfg.max_gap_frames
-        closed: list[Track] = []
+        hop = self.hop_s
+        # Frames each open track missed before this one (see _skipped), once per track.
+        skipped = [round((time_s - tr.times_s[-1]) / hop) - 1 for tr in self.open]
         pairs = []
-        for ti, tr in enumerate(self.open):
-            if self._skipped(tr, time_s) > max_gap:
-                continue
-            fp = tr.predict(time_s)
-            gate = cfg.gate_hz + cfg.glide_rel_per_s * fp * (time_s - tr.times_s[-1])
-            for ci, f in enumerate(freqs):
-                d = abs(f - fp)
-                if d <= gate:
-                    pairs.append((d, ti, ci))
-        pairs.sort()
-        used_t: set[int] = set()
-        used_c: set[int] = set()
-        for _, ti, ci in pairs:
-            if ti in used_t or ci in used_c:
-                continue
-            used_t.add(ti)
-            used_c.add(ci)
-            self.open[ti].add(frame, time_s, *peaks[ci])
+        if freqs:
+            gate_hz, glide = cfg.gate_hz, cfg.glide_rel_per_s
+            for ti, tr in enumerate(self.open):
+                if skipped[ti] > max_gap:
+                    continue
+                fp = tr.predict(time_s)
+                gate = gate_hz + glide * fp * (time_s - tr.times_s[-1])
+                for ci, f in enumerate(freqs):
+                    d = abs(f - fp)
+                    if d <= gate:
+                        pairs.append((d, ti, ci))
+        used_t = [False] * len(self.open)
+        used_c = [False] * len(freqs)
+        if pairs:
+            pairs.sort()
+            for _, ti, ci in pairs:
+                if used_t[ti] or used_c[ci]:
+                    continue
+                used_t[ti] = used_c[ci] = True
+                self.open[ti].add(frame, time_s, *peaks[ci])
+        closed: list[Track] = []
         still = []
         for ti, tr in enumerate(self.open):
-            if ti not in used_t:
-                tr.missed = self._skipped(tr, time_s) + 1
-                if tr.missed > cfg.max_gap_frames:
+            if not used_t[ti]:
+                tr.missed = skipped[ti] + 1
+                if tr.missed > max_gap:
                     closed.append(tr)
                     continue
             still.append(tr)
         for ci, peak in enumerate(peaks):
-            if ci not in used_c:
+            if not used_c[ci]:
                 tr = Track(self._next_id)
                 self._next_id += 1
                 tr.add(frame, time_s, *peak)
@@ -390,6 +395,20 @@ class _Pending:
     track: Track
     start_s: float
     end_s: float
+
+
+@dataclass
+class _Plan:
+    """The pending tracks split into strong and weak ones, the strong ones chained into episodes
+    (with each episode's latest edge, s, and last detection plus one hop, s), and per weak track
+    whether a pending strong one overlaps it."""
+
+    strong: list[_Pending]
+    weak: list[_Pending]
+    episodes: list[list[_Pending]]
+    ends: list[float]
+    lasts: list[float]
+    weak_overlapped: list[bool]
 
 
 class EventBuilder:
@@ -417,6 +436,9 @@ class EventBuilder:
         self.hop_s = hop_s
         self.edge_fraction = edge_fraction
         self._pending: list[_Pending] = []
+        # What settle() derives from the pending tracks alone (closed tracks do not change), kept
+        # until the pending list changes: settle() runs every frame, the list changes seldom.
+        self._plan: _Plan | None = None
 
     def add(self, track: Track) -> None:
         """Queue a closed track; tracks shorter than the minimum duration are dropped."""
@@ -424,38 +446,47 @@ class EventBuilder:
         if len(track.frames) < 2 or end - start < self.config.min_duration_s - 1e-9:
             return
         self._pending.append(_Pending(track, start, end))
+        self._plan = None
+
+    def _planned(self) -> _Plan:
+        if self._plan is None:
+            strong, weak = self._split(self._pending)
+            episodes = _chain(strong, self.config.episode_gap_s, self.hop_s)
+            # A dropout is the time between detections, less the hop: frames missing.
+            self._plan = _Plan(strong, weak, episodes, [max(p.end_s for p in ep) for ep in episodes],
+                               [max(p.track.times_s[-1] for p in ep) + self.hop_s for ep in episodes],
+                               [any(p.start_s < w.end_s and p.end_s > w.start_s for p in strong) for w in weak])
+        return self._plan
 
     def settle(self, now_s: float, open_tracks: list[Track], flush: bool = False) -> list[Event]:
         """Events of the episodes that can no longer grow (or all with ``flush``)."""
         if not self._pending:
             return []
         cfg = self.config
-        strong, weak = self._split(self._pending)
-        episodes = _chain(strong, cfg.episode_gap_s, self.hop_s)
+        plan = self._planned()
         # Strong open tracks started before an episode's end plus the gap will chain with it.
         first_open = min((tr.times_s[0] for tr in open_tracks if tr.n_strong > 0), default=math.inf)
         out: list[Event] = []
         done: set[int] = set()
-        for ep in episodes:
-            end = max(p.end_s for p in ep)
-            # A dropout is the time between detections, less the hop: frames missing.
-            last = max(p.track.times_s[-1] for p in ep) + self.hop_s
+        for ep, end, last in zip(plan.episodes, plan.ends, plan.lasts):
             growing = first_open - last <= cfg.episode_gap_s or now_s - last <= cfg.episode_gap_s
             if not flush and growing and now_s - end <= cfg.max_event_delay_s:
                 continue
             start = min(p.start_s for p in ep)
-            members = ep + [w for w in weak if w.start_s < end and w.end_s > start]
+            members = ep + [w for w in plan.weak if w.start_s < end and w.end_s > start]
             done.update(id(p) for p in members)
             if sum(p.track.n_strong for p in ep) * self.hop_s >= cfg.min_strong_s - 1e-9:
                 out.append(self._event(ep, members))
         # A weak track that no strong tone overlaps, pending or open, is no squeal.
-        for w in weak:
+        for w, overlapped in zip(plan.weak, plan.weak_overlapped):
             if id(w) in done:
                 continue
-            reached = first_open < w.end_s or any(p.start_s < w.end_s and p.end_s > w.start_s for p in strong)
+            reached = first_open < w.end_s or overlapped
             if flush or (not reached and now_s - w.end_s > cfg.episode_gap_s):
                 done.add(id(w))
-        self._pending = [p for p in self._pending if id(p) not in done]
+        if done:
+            self._pending = [p for p in self._pending if id(p) not in done]
+            self._plan = None
         return sorted(out, key=lambda e: (e.start_s, e.frequency_hz))
 
     def _split(self, items: list[_Pending]) -> tuple[list[_Pending], list[_Pending]]:
