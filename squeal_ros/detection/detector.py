@@ -222,6 +222,9 @@ class Detector:
         self.flanging_analyzer = FlangingAnalyzer(cfg.flanging, sp.frequencies_hz, self.hop_s)
         self._clipped: list[tuple[int, int]] = []
         self._rebased = False
+        # Ids of open tracks found confirmed: a track's span, detections and strong detections only
+        # grow while it is open, so once confirmed it stays so (ToneTracker.confirmed is not re-run).
+        self._confirmed: set[int] = set()
 
     def set_predicted(self, tones: Sequence[PredictedTone]) -> None:
         """Replace the predicted tones used for matching."""
@@ -319,6 +322,7 @@ class Detector:
     def _close_all(self, events: list[Event]) -> None:
         for tr in self.tracker.reset():
             self.builder.add(tr)
+        self._confirmed.clear()
         events += self.builder.settle(self._last_time, [], flush=True)
         events += self.flanging.finish()
         events[:] = self._matched_all(events)
@@ -403,6 +407,7 @@ class Detector:
             freqs, levels, proms = tuple(f_all[a:b]), tuple(l_all[a:b]), tuple(p_all[a:b])
             for tr in self.tracker.update(index0 + j, t, freqs, levels, w_all[a:b], proms, s_all[a:b]):
                 self.builder.add(tr)
+                self._confirmed.discard(tr.id)
             new, flag = self.flanging.update(t - self.flanging_analyzer.delay_s, starts[j], ratios[j], highs[j],
                                              centroids[j], holds[j])
             new += self.builder.settle(t, self.tracker.open)
@@ -427,7 +432,8 @@ class Detector:
         best: tuple[tuple, Track, Match | None] | None = None
         matched_any = False
         confidence = 0.0
-        live = [tr for tr in self.tracker.open if tr.missed == 0 and self.tracker.confirmed(tr)]
+        known = self._confirmed
+        live = [tr for tr in self.tracker.open if tr.missed == 0 and (tr.id in known or self._confirm(tr))]
         # A track's own frequency among the simultaneous ones is harmless: f/k never equals f for k >= 2.
         heard = [o.frequencies_hz[-1] for o in live] if len(live) > 1 else []
         for tr in live:
@@ -447,6 +453,13 @@ class Detector:
             detail.update(matched_frequency_hz=round(m.predicted_frequency_hz, 3), label=m.tone.label,
                           harmonic=m.harmonic, confidence=round(m.confidence, 3))
         return True, matched_any, detail, confidence
+
+    def _confirm(self, tr: Track) -> bool:
+        """Whether an open track is confirmed (remembered once it is)."""
+        if self.tracker.confirmed(tr):
+            self._confirmed.add(tr.id)
+            return True
+        return False
 
     def _track_match(self, tr: Track, simultaneous_hz: Sequence[float] = ()) -> Match | None:
         """Match of an open track's latest frequency.
@@ -493,7 +506,8 @@ class Detector:
         for tr in self.tracker.open:
             m = self._track_match(tr)
             out.append(TrackState(tr.id, tr.times_s[0], tr.times_s[-1], tr.frequencies_hz[-1], tr.levels_db[-1],
-                                  self.tracker.confirmed(tr), None if m is None else m.predicted_frequency_hz))
+                                  tr.id in self._confirmed or self._confirm(tr),
+                                  None if m is None else m.predicted_frequency_hz))
         return tuple(out)
 
     def _update(self, report, frames, events, requests, suppressed) -> DetectorUpdate:
