@@ -213,6 +213,9 @@ class FlangingAnalyzer:
         self.delay_s = 0.0 if hop_s is None else 0.5 * (self.n_smooth - 1) * hop_s
         self._history: NDArray[np.float64] | None = None
         self._seen = 0
+        f = self.frequencies_hz
+        # Sub-band width of the floor, bins sampled (odd, at least 9).
+        self._width = max(9, int(round(config.floor_width_hz / (_STEP * (f[1] - f[0])))) | 1) if f.size > 1 else 9
 
     def push(self, power_pa2: ArrayLike) -> FlangingFeatures:
         """Features of a batch of spectra, (n_frames, n_bins) bin powers in Pa^2."""
@@ -222,7 +225,7 @@ class FlangingAnalyzer:
             p = p.astype(np.float64)
         f = self.frequencies_hz
         n = p.shape[0]
-        width = max(9, int(round(config.floor_width_hz / (_STEP * (f[1] - f[0])))) | 1)
+        width = self._width
         low, _, _ = _floor(p, f, config.low_hz, config.split_hz, width)
         high, centres, high_total = _floor(p, f, config.split_hz, config.high_hz * (1 + 1e-12), width)
         if low.shape[1] < 1 or high.shape[1] < 2:
@@ -250,8 +253,9 @@ class FlangingAnalyzer:
         # Slope: mean floor of the upper half of the sub-bands over that of the lower half, per octave
         # between the halves' geometric centres.
         h = high.shape[1] // 2
-        d_lo = np.maximum(high[:, :h].mean(axis=1), tiny)
-        d_hi = np.maximum(high[:, -h:].mean(axis=1), tiny)
+        # sum / h: np.mean's arithmetic without its wrapper.
+        d_lo = np.maximum(high[:, :h].sum(axis=1) / h, tiny)
+        d_hi = np.maximum(high[:, -h:].sum(axis=1) / h, tiny)
         octaves = math.log2(math.sqrt(centres[-1] * centres[-h]) / math.sqrt(centres[0] * centres[h - 1]))
         slope = 10.0 * np.log10(d_hi / d_lo) / octaves
         tonal = np.clip(1.0 - p_high / np.maximum(high_total, tiny), 0.0, 1.0)
