@@ -45,7 +45,7 @@ STAGES: list[tuple[Any, str, str]] = [
     (analysis._Pipeline, 'operating_point', 'operating points and predictions'),
     (detector_core.DetectorCore, 'push', 'detector'),
     (AudioConditioner, 'push', '  audio checks and conditioning'),
-    (spectrum.StreamingSpectrum, 'push', '  streaming spectrum (FFT, bands)'),
+    (spectrum.StreamingSpectrum, 'push_batch', '  streaming spectrum (FFT, bands)'),
     (tonal.TonalAnalyzer, 'analyse', '  tonal candidates'),
     (flanging.FlangingAnalyzer, 'push', '  flanging analysis'),
     (tracking.ToneTracker, 'update', '  tone tracking'),
