@@ -139,3 +139,21 @@ def test_max_tones_per_frame_keeps_the_loudest():
     assert set(np.round(c.frequency_hz, -1)) == {3500.0, 4000.0, 4500.0}
     assert np.all(np.diff(c.row) >= 0)
     assert c.level_db.max() < 10 * np.log10(syn.amplitude_from_level(67.5) ** 2 / 2 / P_REF_PA**2)
+
+
+def test_hann_offset_of_the_candidates_is_interpolate_peaks():
+    # The tonal analyser takes the peak offset from its own Grandke estimate: the same numbers as
+    # interpolate_peak on the spectrum, and the true frequency of on- and off-bin sines.
+    from squeal_ros.detection.tonal import _hann_offset_bins
+
+    fs = 48000.0
+    sp = StreamingSpectrum(SpectrumConfig(sample_rate_hz=fs, precision='double'))
+    t = np.arange(sp.nfft) / fs
+    for f0 in (1000.0 + sp.bin_spacing_hz * d for d in (0.0, 0.13, 0.5, 0.77, -0.31)):
+        p = sp.push(np.sin(2 * np.pi * f0 * t))[0].power_pa2
+        sp.reset()
+        k = np.array([int(np.argmax(p))])
+        d = _hann_offset_bins(p[k - 1], p[k], p[k + 1])
+        freq, _ = sp.interpolate_peak(p, k)
+        assert d[0] == pytest.approx((freq[0] - sp.frequencies_hz[0]) / sp.bin_spacing_hz - k[0], abs=1e-9)
+        assert sp.frequencies_hz[k[0]] + d[0] * sp.bin_spacing_hz == pytest.approx(f0, abs=0.01 * sp.bin_spacing_hz)

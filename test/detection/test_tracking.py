@@ -145,3 +145,40 @@ def test_config_errors():
         TrackingConfig(gate_hz=0.0)
     with pytest.raises(ParameterError, match='edge_fraction'):
         TrackingConfig(edge_fraction=1.5)
+
+
+def test_settle_with_its_kept_plan_matches_a_builder_that_replans_every_frame():
+    # EventBuilder.settle keeps the chaining of the pending tracks until they change; a builder
+    # that derives it afresh at every frame must give the same events at the same frames.
+    class Replanning(EventBuilder):
+        def settle(self, now_s, open_tracks, flush=False):
+            self._plan = None
+            return super().settle(now_s, open_tracks, flush)
+
+    cfg = TrackingConfig()
+    hop = 0.05
+    rng = np.random.default_rng(5)
+    tracker = ToneTracker(cfg, hop)
+    kept, fresh = EventBuilder(cfg, hop, 0.45), Replanning(cfg, hop, 0.45)
+    out_kept, out_fresh = [], []
+    for i in range(600):
+        t = i * hop
+        # three tones switching on and off with dropouts, a harmonic of one, and weak noise peaks
+        peaks = [(f, s) for f, s, on in ((1500.0 + 2.0 * np.sin(t), True, (i // 37) % 3 != 2),
+                                          (3000.0 + 4.0 * np.sin(t), True, (i // 37) % 3 != 2 and i % 11 != 0),
+                                          (2210.0, i % 5 != 0, 200 <= i < 320 and i % 9 != 0),
+                                          (float(rng.uniform(500, 9000)), False, rng.random() < 0.3)) if on]
+        f = [p[0] for p in peaks]
+        closed = tracker.update(i, t, f, [70.0] * len(f), [1e-2] * len(f), [12.0] * len(f), [p[1] for p in peaks])
+        for tr in closed:
+            kept.add(tr)
+            fresh.add(tr)
+        out_kept.append(kept.settle(t, tracker.open))
+        out_fresh.append(fresh.settle(t, tracker.open))
+    for tr in tracker.reset():
+        kept.add(tr)
+        fresh.add(tr)
+    out_kept.append(kept.settle(600 * hop, [], flush=True))
+    out_fresh.append(fresh.settle(600 * hop, [], flush=True))
+    assert sum(len(e) for e in out_kept) >= 5
+    assert out_kept == out_fresh
