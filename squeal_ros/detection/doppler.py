@@ -49,6 +49,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 from squeal_ros.acoustics import SPEED_OF_SOUND_M_S
 from squeal_ros.validation import ParameterError, check_real
@@ -182,17 +183,22 @@ def _fit(t, f, speed_m_s: float, distance_m: float, c: float) -> tuple[float, fl
         t = np.add.reduceat(t, edges) / counts
         f = np.add.reduceat(f, edges) / counts
     y = 1.0 / f
+    ym = float(y.mean())
+    ss = float(np.sum((y - ym) ** 2))
     span = max(float(t[-1] - t[0]), 1e-3)
     t0s = np.linspace(t[0] - 0.5 * span, t[-1] + 0.5 * span, 25)
     taus = np.exp(np.linspace(math.log(max(0.01, span / 400.0)), math.log(10.0 * span), 16))
+    n1 = taus.size
     for _ in range(5):
-        cost, a, b = _linear_fit(t, y, t0s, taus)
-        i, j = np.unravel_index(int(np.argmin(cost)), cost.shape)
+        cost, a, b = _linear_fit(t, y, t0s, taus, ym, ss)
+        best = int(np.argmin(cost))
+        i, j = best // n1, best % n1
         dt0 = t0s[1] - t0s[0]
         rt = taus[1] / taus[0]
         best_t0, best_tau = float(t0s[i]), float(taus[j])
-        t0s = np.linspace(best_t0 - dt0, best_t0 + dt0, 9)
-        taus = best_tau * np.exp(np.linspace(-math.log(rt), math.log(rt), 9))
+        t0s = _linspace(best_t0 - dt0, best_t0 + dt0, 9)
+        taus = best_tau * np.exp(_linspace(-math.log(rt), math.log(rt), 9))
+        n1 = 9
     s = _shape(t, best_t0, best_tau)
     w = np.ones_like(y)
     for _ in range(2):
@@ -214,18 +220,42 @@ def _shape(t, t0: float, tau: float):
     return u / np.sqrt(1.0 + u * u)
 
 
-def _linear_fit(t, y, t0s, taus):
-    """Residual sum of squares and (a, b) of y = a + b s(t; t0, tau) on a (t0, tau) grid."""
-    u = (t[None, None, :] - t0s[:, None, None]) / taus[None, :, None]
-    s = u / np.sqrt(1.0 + u * u)
+def _linspace(start: float, stop: float, num: int) -> NDArray[np.float64]:
+    """np.linspace(start, stop, num) for finite scalars and num >= 2, by its own arithmetic (start
+    plus k times the step, the last point set to stop) without its overhead, which was a sixth of a fit."""
+    step = (stop - start) / (num - 1)
+    if step == 0.0 or not math.isfinite(step):
+        return np.linspace(start, stop, num)   # numpy's separate path for a vanishing step
+    y = np.arange(num, dtype=np.float64) * step
+    y += start
+    y[-1] = stop
+    return y
+
+
+def _linear_fit(t, y, t0s, taus, ym: float | None = None, ss: float | None = None):
+    """Residual sum of squares and (a, b) of y = a + b s(t; t0, tau) on a (t0, tau) grid.
+
+    ``ym``, ``ss``: the mean of y and the sum of its squared deviations, if already known.
+    """
+    # s = u / sqrt(1 + u^2), u = (t - t0) / tau, in place: two grid-sized arrays instead of six
+    # (the first grid's temporaries outgrew the cache and tripled the time), the same arithmetic.
+    s = (t[None, None, :] - t0s[:, None, None]) / taus[None, :, None]
+    w = s * s
+    w += 1.0
+    np.sqrt(w, out=w)
+    np.divide(s, w, out=s)
+    del w
     sm = s.mean(axis=2)
-    ym = float(y.mean())
-    ds = s - sm[..., None]
+    if ym is None:
+        ym = float(y.mean())
+    if ss is None:
+        ss = float(np.sum((y - ym) ** 2))
+    ds = np.subtract(s, sm[..., None], out=s)
     var_s = np.einsum('ijk,ijk->ij', ds, ds)
     cov = ds @ (y - ym)
     b = cov / np.maximum(var_s, 1e-300)
     a = ym - b * sm
-    cost = float(np.sum((y - ym) ** 2)) - cov * b
+    cost = ss - cov * b
     return np.where(var_s > 1e-12, cost, np.inf), a, b
 
 
