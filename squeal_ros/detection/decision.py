@@ -303,7 +303,8 @@ class FrictionModifierDecision:
 
     def _evaluate(self, t: float) -> tuple[list[Request], list[Suppression]]:
         cfg = self.config
-        if self._squeal_trains() < cfg.recurrence_n:
+        k = self._squeal_trains()
+        if k < cfg.recurrence_n:
             self._recurrence_armed = True
         due = []
         run = self.run_duration_s
@@ -312,7 +313,6 @@ class FrictionModifierDecision:
             squeal = 'matched squeal' if cfg.policy == 'matched' else 'tonal squeal'
             text = f'{squeal}{_describe(self._detail)} lasted {run:.2f} s >= {cfg.min_duration_s:.2f} s'
             due.append(('duration', text, {'duration_s': round(run, 4), 'min_duration_s': cfg.min_duration_s}))
-        k = self._squeal_trains()
         if cfg.use_recurrence and self._recurrence_armed and k >= cfg.recurrence_n:
             text = (f'squeal on {k} of the last {len(self._trains)} trains '
                     f'(rule: {cfg.recurrence_n} of {cfg.recurrence_m})')

@@ -399,25 +399,37 @@ class Detector:
         activity_db = cfg.activity_level_db
         la_all = frames.la_db.tolist()
         index0 = frames.first_index
+        time_base = self._time_base
+        # Bound methods once per block: the loop runs 20 times per second of audio.
+        tracker, builder = self.tracker, self.builder
+        track_update, flanging_update, observe = tracker.update, self.flanging.update, self.decision.observe
+        delay_s = self.flanging_analyzer.delay_s
         out = []
         for j, time_s in enumerate(frames.times_s.tolist()):
-            t = self._time_base + time_s
+            t = time_base + time_s
             la = la_all[j]
             a, b = bounds[j], bounds[j + 1]
-            freqs, levels, proms = tuple(f_all[a:b]), tuple(l_all[a:b]), tuple(p_all[a:b])
-            for tr in self.tracker.update(index0 + j, t, freqs, levels, w_all[a:b], proms, s_all[a:b]):
-                self.builder.add(tr)
-                self._confirmed.discard(tr.id)
-            new, flag = self.flanging.update(t - self.flanging_analyzer.delay_s, starts[j], ratios[j], highs[j],
-                                             centroids[j], holds[j])
-            new += self.builder.settle(t, self.tracker.open)
+            if a == b:
+                freqs = levels = proms = ()
+                if tracker.open:
+                    for tr in track_update(index0 + j, t, (), (), (), (), ()):
+                        builder.add(tr)
+                        self._confirmed.discard(tr.id)
+            else:
+                freqs, levels, proms = tuple(f_all[a:b]), tuple(l_all[a:b]), tuple(p_all[a:b])
+                for tr in track_update(index0 + j, t, freqs, levels, w_all[a:b], proms, s_all[a:b]):
+                    builder.add(tr)
+                    self._confirmed.discard(tr.id)
+            new, flag = flanging_update(t - delay_s, starts[j], ratios[j], highs[j], centroids[j], holds[j])
+            new += builder.settle(t, tracker.open)
             if new:
                 events += self._matched_all(new)
-            squeal, matched, detail, confidence = self._squeal_state(t)
-            clipped = bool(self._clipped) and self._frame_clipped((t - self._time_base) * self.sample_rate_hz)
+            squeal, matched, detail, confidence = (self._squeal_state(t) if tracker.open
+                                                   else (False, False, {}, 0.0))
+            clipped = bool(self._clipped) and self._frame_clipped((t - time_base) * self.sample_rate_hz)
             active = flag or (activity_db is not None and la >= activity_db)
-            r, s = self.decision.observe(t, squeal=squeal, matched=matched, activity=active, valid=True,
-                                         clipped=clipped, detail=detail, match_confidence=confidence)
+            r, s = observe(t, squeal=squeal, matched=matched, activity=active, valid=True,
+                           clipped=clipped, detail=detail, match_confidence=confidence)
             if r:
                 requests += r
             if s:
