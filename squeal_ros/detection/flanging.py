@@ -216,6 +216,7 @@ class FlangingAnalyzer:
         f = self.frequencies_hz
         # Sub-band width of the floor, bins sampled (odd, at least 9).
         self._width = max(9, int(round(config.floor_width_hz / (_STEP * (f[1] - f[0])))) | 1) if f.size > 1 else 9
+        self._bins: tuple[NDArray[np.intp], int, int, int, int, NDArray[np.float64]] | None = None
 
     def push(self, power_pa2: ArrayLike) -> FlangingFeatures:
         """Features of a batch of spectra, (n_frames, n_bins) bin powers in Pa^2."""
@@ -223,11 +224,9 @@ class FlangingAnalyzer:
         p = np.atleast_2d(np.asarray(power_pa2))
         if p.dtype not in (np.float32, np.float64):
             p = p.astype(np.float64)
-        f = self.frequencies_hz
         n = p.shape[0]
         width = self._width
-        low, _, _ = _floor(p, f, config.low_hz, config.split_hz, width)
-        high, centres, high_total = _floor(p, f, config.split_hz, config.high_hz * (1 + 1e-12), width)
+        low, high, centres, high_total = self._floors(p)
         if low.shape[1] < 1 or high.shape[1] < 2:
             # The sample rate leaves no high band (fs/2 below the split): no flanging can be seen.
             nan = np.full(n, np.nan)
@@ -263,6 +262,27 @@ class FlangingAnalyzer:
         start = base & (ratio >= config.min_ratio_db) & (slope >= config.min_slope_db_per_octave)
         hold = base & (ratio >= config.hold_ratio_db) & (slope >= config.hold_slope_db_per_octave)
         return FlangingFeatures(ratio, level, slope, tonal, centroid, start, hold)
+
+
+    def _floors(self, p: NDArray[np.floating]) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                                        NDArray[np.float64], NDArray[np.float64]]:
+        """:func:`_floor` of the low and the high band (low floor, high floor, high sub-band centres,
+        high-band total power), both bands' medians from one gather and one partition."""
+        if self._bins is None:
+            f, c, width = self.frequencies_hz, self.config, self._width
+            f0, df = float(f[0]), float(f[1] - f[0])
+            i_lo, n_lo, _ = _grid(f0, df, f.size, c.low_hz, c.split_hz, width)
+            i_hi, n_hi, centres = _grid(f0, df, f.size, c.split_hz, c.high_hz * (1 + 1e-12), width)
+            n_lo, n_hi = max(n_lo, 0), max(n_hi, 0)
+            sampled = np.concatenate((i_lo + _STEP * np.arange(n_lo * width), i_hi + _STEP * np.arange(n_hi * width)))
+            self._bins = (sampled.astype(np.intp), n_lo, n_hi, i_hi, _STEP * n_hi * width, centres)
+        sampled, n_lo, n_hi, i_hi, span, centres = self._bins
+        width = self._width
+        total = p[:, i_hi:i_hi + span].sum(axis=1, dtype=np.float64)
+        seg = p[:, sampled].reshape(p.shape[0], n_lo + n_hi, width)
+        k = width // 2
+        mean = np.partition(seg, k, axis=2)[:, :, k].astype(np.float64) / math.log(2.0)
+        return mean[:, :n_lo], mean[:, n_lo:], centres, total
 
 
 def flanging_features(power_pa2: ArrayLike, frequencies_hz: ArrayLike, config: FlangingConfig,

@@ -130,3 +130,25 @@ def test_hold_frames_resume_flanging_for_a_while_after_an_event():
     for i, (start, hold) in enumerate(frames):
         events += seg.update(i * 0.05, bool(start), 0.0, 70.0, 6000.0, bool(hold))[0]
     assert len(events + seg.finish()) == 1
+
+
+@pytest.mark.parametrize('fs', [48000.0, 16000.0, 8000.0])
+def test_both_floors_from_one_partition_equal_the_floor_of_each_band(fs):
+    # FlangingAnalyzer takes the low and high floors from one gather and one partition: the same
+    # numbers as _floor band by band, also where the sample rate cuts or removes the high band.
+    from squeal_ros.detection.flanging import FlangingAnalyzer, _floor
+
+    sp = StreamingSpectrum(SpectrumConfig(sample_rate_hz=fs, f_max_hz=min(10000.0, fs / 2)))
+    x = syn.rolling_noise(1.5, fs, 80.0, 4) + syn.flanging_noise(1.5, fs, 82.0, 5, band_hz=(1000.0, min(9000.0, 0.45 * fs)))
+    p = np.array([fr.power_pa2 for fr in sp.push(x)])
+    cfg = FlangingConfig()
+    an = FlangingAnalyzer(cfg, sp.frequencies_hz, 0.05)
+    f = sp.frequencies_hz
+    for batch in (p, p[:0]):
+        low, high, centres, total = an._floors(batch)
+        width = an._width
+        low_ref, _, _ = _floor(batch, f, cfg.low_hz, cfg.split_hz, width)
+        high_ref, centres_ref, total_ref = _floor(batch, f, cfg.split_hz, cfg.high_hz * (1 + 1e-12), width)
+        assert np.array_equal(low, low_ref) and np.array_equal(high, high_ref)
+        assert np.array_equal(centres, centres_ref) and np.array_equal(total, total_ref)
+    assert low_ref.shape[1] >= 1
