@@ -400,8 +400,9 @@ class _Pending:
 @dataclass
 class _Plan:
     """The pending tracks split into strong and weak ones, the strong ones chained into episodes
-    (with each episode's latest edge, s, and last detection plus one hop, s), and per weak track
-    whether a pending strong one overlaps it."""
+    (with each episode's latest edge, s, and last detection plus one hop, s), per weak track
+    whether a pending strong one overlaps it, and the smallest last detection plus hop, edge and
+    end of a weak track no strong one overlaps, s (inf when there is none)."""
 
     strong: list[_Pending]
     weak: list[_Pending]
@@ -409,6 +410,9 @@ class _Plan:
     ends: list[float]
     lasts: list[float]
     weak_overlapped: list[bool]
+    min_last: float
+    min_end: float
+    min_free_weak_end: float
 
 
 class EventBuilder:
@@ -453,9 +457,12 @@ class EventBuilder:
             strong, weak = self._split(self._pending)
             episodes = _chain(strong, self.config.episode_gap_s, self.hop_s)
             # A dropout is the time between detections, less the hop: frames missing.
-            self._plan = _Plan(strong, weak, episodes, [max(p.end_s for p in ep) for ep in episodes],
-                               [max(p.track.times_s[-1] for p in ep) + self.hop_s for ep in episodes],
-                               [any(p.start_s < w.end_s and p.end_s > w.start_s for p in strong) for w in weak])
+            ends = [max(p.end_s for p in ep) for ep in episodes]
+            lasts = [max(p.track.times_s[-1] for p in ep) + self.hop_s for ep in episodes]
+            overlapped = [any(p.start_s < w.end_s and p.end_s > w.start_s for p in strong) for w in weak]
+            free_ends = [w.end_s for w, o in zip(weak, overlapped) if not o]
+            self._plan = _Plan(strong, weak, episodes, ends, lasts, overlapped, min(lasts, default=math.inf),
+                               min(ends, default=math.inf), min(free_ends, default=math.inf))
         return self._plan
 
     def settle(self, now_s: float, open_tracks: list[Track], flush: bool = False) -> list[Event]:
@@ -466,6 +473,16 @@ class EventBuilder:
         plan = self._planned()
         # Strong open tracks started before an episode's end plus the gap will chain with it.
         first_open = min((tr.times_s[0] for tr in open_tracks if tr.n_strong > 0), default=math.inf)
+        gap = cfg.episode_gap_s
+        if not flush:
+            # Nothing settles while the earliest episode still grows and waited no longer than the
+            # delay, and the earliest weak track of no episode is reached or recent: the tests below
+            # are monotonic in an episode's last detection and end, and in a weak track's end.
+            last, end, weak_end = plan.min_last, plan.min_end, plan.min_free_weak_end
+            if ((first_open - last <= gap or now_s - last <= gap or last == math.inf)
+                    and (now_s - end <= cfg.max_event_delay_s or end == math.inf)
+                    and (first_open < weak_end or now_s - weak_end <= gap or weak_end == math.inf)):
+                return []
         out: list[Event] = []
         done: set[int] = set()
         for ep, end, last in zip(plan.episodes, plan.ends, plan.lasts):

@@ -1,4 +1,6 @@
 """Tone tracking and event segmentation: continuity, gaps, glides, edges, harmonics."""
+import math
+
 import numpy as np
 import pytest
 from scipy.signal import get_window
@@ -148,11 +150,14 @@ def test_config_errors():
 
 
 def test_settle_with_its_kept_plan_matches_a_builder_that_replans_every_frame():
-    # EventBuilder.settle keeps the chaining of the pending tracks until they change; a builder
-    # that derives it afresh at every frame must give the same events at the same frames.
+    # EventBuilder.settle keeps the chaining of the pending tracks until they change and skips the
+    # frames at which nothing can settle; a builder that derives the chaining afresh at every frame
+    # and always runs the full loop over the episodes must give the same events at the same frames.
     class Replanning(EventBuilder):
         def settle(self, now_s, open_tracks, flush=False):
             self._plan = None
+            if self._pending:
+                self._planned().min_last = -math.inf   # no shortcut: every episode is looked at
             return super().settle(now_s, open_tracks, flush)
 
     cfg = TrackingConfig()
