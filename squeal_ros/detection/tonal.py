@@ -335,7 +335,6 @@ class TonalAnalyzer:
         if b1 <= b0 or n_frames == 0:
             return _empty()
         core = p[:, b0:b1]
-        is_max = (core > p[:, b0 - 1:b1 - 1]) & (core >= p[:, b0 + 1:b1 + 1])
         # Cheap pre-filter before the critical-band sums: a tone's lobe (+- h bins, a few more
         # when a glide smears it) stands 10 dB over the bins h + 3 and h + 6 away. A tone that passes the
         # TNR rule (>= 8 dB: its peak bin is >= 19 dB over the mean noise bin even in the
@@ -344,17 +343,20 @@ class TonalAnalyzer:
         # rule alone holds half its band and stands higher still. Noise maxima pass with
         # probability about 1/121 (two exponential ratios above 10), 1/121^2 with the second pair
         # of guard bins 3 bins further out: pure noise then rarely reaches the sums below.
-        # All four guard bins below a tenth of the peak: their maximum is (no NaN in a power spectrum).
+        # All four guard bins below a tenth of the peak: their maximum is (a NaN fails either way).
+        # This test, the rarer, runs on the whole batch; the local-maximum test only on the bins it leaves.
         g, g3 = self._guard, self._guard + 3
         guard = np.maximum(p[:, b0 - g:b1 - g], p[:, b0 + g:b1 + g])
         np.maximum(guard, p[:, b0 - g3:b1 - g3], out=guard)
         np.maximum(guard, p[:, b0 + g3:b1 + g3], out=guard)
-        is_max &= guard < 0.1 * core
         # flatnonzero and divmod: np.nonzero on a 2-D mask costs several times more.
-        rows, bins = np.divmod(np.flatnonzero(is_max), b1 - b0)
+        rows, bins = np.divmod(np.flatnonzero(guard < 0.1 * core), b1 - b0)
+        bins += b0
+        peak = p[rows, bins]
+        is_max = (peak > p[rows, bins - 1]) & (peak >= p[rows, bins + 1])
+        rows, bins = rows[is_max], bins[is_max]
         if rows.size == 0:
             return _empty()
-        bins = bins + b0
         h = cfg.tone_half_width_bins
         tone, per_bin, noise = _tnr_core(np.ascontiguousarray(p), rows, bins, h, self._cb_lo[bins],
                                          self._cb_hi[bins], self._cb_width[bins])
