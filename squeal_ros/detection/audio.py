@@ -262,7 +262,7 @@ class AudioConditioner:
                     n_clip))
 
         pressure = np.multiply(x, cfg.sensitivity_pa_per_unit, dtype=np.float64)
-        mean = float(np.mean(pressure))
+        mean = float(np.add.reduce(pressure)) / n   # np.mean's sum and division, without its wrapper
         if abs(mean) > cfg.dc_threshold_pa:
             action = (f'removed by the {cfg.highpass_hz:g} Hz high-pass' if self._hp is not None
                       else 'not removed: high-pass off (Hann-windowed spectra hold DC in bins 0 and 1 only)')
