@@ -313,6 +313,8 @@ class TonalAnalyzer:
         self._band_inside = (f >= lo_b[0]) & (f <= hi_b[-1]) if centres.size else np.zeros(f.size, bool)
         self._band_crit = third_octave_criterion_db(centres, config.third_octave_thresholds_db)
         self._excess_gate = 10.0 ** (config.min_peak_excess_db / 10.0)
+        # The TNR criterion at each bin frequency (see analyse), dB.
+        self._tnr_crit = tnr_criterion_db(f) + config.tnr_margin_db
 
     def analyse(self, power_pa2: ArrayLike, band_levels_db: ArrayLike) -> ToneCandidates:
         """Tonal peaks of a batch of spectra.
@@ -362,19 +364,17 @@ class TonalAnalyzer:
                                          self._cb_hi[bins], self._cb_width[bins])
         with np.errstate(divide='ignore', invalid='ignore'):
             keep = p[rows, bins].astype(np.float64) >= self._excess_gate * per_bin
-        keep &= tone > 0.0
-        rows, bins, tone, noise = rows[keep], bins[keep], tone[keep], noise[keep]
-        level = 10.0 * np.log10(tone / P_REF_PA**2)
-        keep = level >= cfg.min_level_db
+            keep &= tone > 0.0
+            level = 10.0 * np.log10(tone / P_REF_PA**2)   # NaN or -inf only where tone <= 0: not kept
+        keep &= level >= cfg.min_level_db
         rows, bins, tone, noise, level = rows[keep], bins[keep], tone[keep], noise[keep], level[keep]
         if rows.size == 0:
             return _empty()
         # The criterion at the bin frequency: the interpolation moves f by half a bin at most,
         # which changes 8.33 lg(1000/f) by < 0.03 dB; the frequency is interpolated below, for
         # the tones that passed only.
-        fbin = self.frequencies_hz[bins]
         tnr = 10.0 * np.log10(tone / noise)
-        tnr_crit = tnr_criterion_db(fbin) + cfg.tnr_margin_db
+        tnr_crit = self._tnr_crit[bins]
         bands = np.atleast_2d(np.asarray(band_levels_db, dtype=float))
         if self.band_centres_hz.size >= 3:
             band = self._band_of_bin[bins]
