@@ -183,14 +183,14 @@ def _fit(t, f, speed_m_s: float, distance_m: float, c: float) -> tuple[float, fl
         t = np.add.reduceat(t, edges) / counts
         f = np.add.reduceat(f, edges) / counts
     y = 1.0 / f
-    ym = float(y.mean())
-    ss = float(np.sum((y - ym) ** 2))
+    yc = y - float(y.mean())
+    ss = float(np.sum(yc ** 2))
     span = max(float(t[-1] - t[0]), 1e-3)
     t0s = np.linspace(t[0] - 0.5 * span, t[-1] + 0.5 * span, 25)
     taus = np.exp(np.linspace(math.log(max(0.01, span / 400.0)), math.log(10.0 * span), 16))
     n1 = taus.size
     for _ in range(5):
-        cost, a, b = _linear_fit(t, y, t0s, taus, ym, ss)
+        cost = _grid_terms(t, yc, t0s, taus, ss)[0]
         best = int(np.argmin(cost))
         i, j = best // n1, best % n1
         dt0 = t0s[1] - t0s[0]
@@ -232,11 +232,17 @@ def _linspace(start: float, stop: float, num: int) -> NDArray[np.float64]:
     return y
 
 
-def _linear_fit(t, y, t0s, taus, ym: float | None = None, ss: float | None = None):
-    """Residual sum of squares and (a, b) of y = a + b s(t; t0, tau) on a (t0, tau) grid.
+def _linear_fit(t, y, t0s, taus):
+    """Residual sum of squares and (a, b) of y = a + b s(t; t0, tau) on a (t0, tau) grid."""
+    ym = float(y.mean())
+    yc = y - ym
+    cost, b, sm = _grid_terms(t, yc, t0s, taus, float(np.sum(yc ** 2)))
+    return cost, ym - b * sm, b
 
-    ``ym``, ``ss``: the mean of y and the sum of its squared deviations, if already known.
-    """
+
+def _grid_terms(t, yc, t0s, taus, ss: float):
+    """Residual sum of squares, slope b and mean of s(t; t0, tau) on a (t0, tau) grid, from the
+    deviations ``yc`` of y from its mean and their sum of squares ``ss``."""
     # s = u / sqrt(1 + u^2), u = (t - t0) / tau, in place: two grid-sized arrays instead of six
     # (the first grid's temporaries outgrew the cache and tripled the time), the same arithmetic.
     s = (t[None, None, :] - t0s[:, None, None]) / taus[None, :, None]
@@ -245,18 +251,13 @@ def _linear_fit(t, y, t0s, taus, ym: float | None = None, ss: float | None = Non
     np.sqrt(w, out=w)
     np.divide(s, w, out=s)
     del w
-    sm = s.mean(axis=2)
-    if ym is None:
-        ym = float(y.mean())
-    if ss is None:
-        ss = float(np.sum((y - ym) ** 2))
+    sm = np.add.reduce(s, axis=2) / t.size   # np.mean's sum and division, without its wrapper
     ds = np.subtract(s, sm[..., None], out=s)
     var_s = np.einsum('ijk,ijk->ij', ds, ds)
-    cov = ds @ (y - ym)
+    cov = ds @ yc
     b = cov / np.maximum(var_s, 1e-300)
-    a = ym - b * sm
     cost = ss - cov * b
-    return np.where(var_s > 1e-12, cost, np.inf), a, b
+    return np.where(var_s > 1e-12, cost, np.inf), b, sm
 
 
 def _weighted_line(s, y, w):
