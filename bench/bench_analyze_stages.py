@@ -6,7 +6,11 @@ profiler: cProfile doubles the time of the detector's per-frame Python and disto
 detector's own stages are nested under it; what is left of a stage beside its timed parts is printed
 as "rest". The target of bench_startup.py (5 s per 10 minutes on one core) applies to the total.
 
-Run: .venv/bin/python bench/bench_analyze_stages.py [--minutes N]
+With ``--cpu`` the stages are timed by this thread's CPU time instead (on a host whose other guests
+take the core at times, the split of the work then repeats from run to run; the total is then the
+CPU time of the analysis, the import's wall time included).
+
+Run: .venv/bin/python bench/bench_analyze_stages.py [--minutes N] [--cpu]
 """
 from __future__ import annotations
 
@@ -60,13 +64,17 @@ STAGES: list[tuple[Any, str, str]] = [
 ]
 
 
+#: The stage clock: wall time, or this thread's CPU time with --cpu.
+CLOCK = time.thread_time if '--cpu' in sys.argv else time.perf_counter
+
+
 def timed(f: Callable[..., Any], label: str) -> Callable[..., Any]:
     def wrapper(*args: Any, **kwargs: Any) -> Any:
-        t0 = time.perf_counter()
+        t0 = CLOCK()
         try:
             return f(*args, **kwargs)
         finally:
-            SECONDS[label] += time.perf_counter() - t0
+            SECONDS[label] += CLOCK() - t0
             CALLS[label] += 1
     return wrapper
 
@@ -81,10 +89,10 @@ def main() -> int:
         # Written by another interpreter: the synthesis imports scipy.signal, which the analysis must pay for.
         subprocess.run([sys.executable, '-c', f'from bench_startup import write_bag; from pathlib import Path; '
                         f'write_bag(Path({str(bag)!r}), {minutes!r})'], check=True, cwd=Path(__file__).resolve().parent)
-        t0 = time.perf_counter()
+        t0 = CLOCK()
         with contextlib.redirect_stdout(io.StringIO()):
             rc = cli.main([str(bag), '-o', str(Path(tmp) / 'out')])
-        total = time.perf_counter() - t0 + IMPORT_S
+        total = CLOCK() - t0 + IMPORT_S
     if rc != 0:
         return rc
     s = SECONDS
@@ -101,7 +109,8 @@ def main() -> int:
     rows.append(('rest of main (events.json/csv, summary, printout)', total - IMPORT_S - s['analyze_bag']
                  - s['result bag'] - s['report picture (matplotlib import included)']))
     target = BAG_TARGET_S_PER_10MIN * minutes / 10.0
-    print(f'squeal-analyze of a {minutes:g} min 48 kHz MCAP bag, in process: {total:.2f} s '
+    print(f'squeal-analyze of a {minutes:g} min 48 kHz MCAP bag, in process: {total:.2f} s'
+          f'{" CPU time" if CLOCK is time.thread_time else ""} '
           f'(target <= {target:.1f} s: ratio {total / target:.2f})')
     for label, v in rows:
         print(f'  {v:6.2f} s {100 * v / total:5.1f} %  {label}')
