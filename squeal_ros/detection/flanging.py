@@ -263,7 +263,6 @@ class FlangingAnalyzer:
         hold = base & (ratio >= config.hold_ratio_db) & (slope >= config.hold_slope_db_per_octave)
         return FlangingFeatures(ratio, level, slope, tonal, centroid, start, hold)
 
-
     def _floors(self, p: NDArray[np.floating]) -> tuple[NDArray[np.float64], NDArray[np.float64],
                                                         NDArray[np.float64], NDArray[np.float64]]:
         """:func:`_floor` of the low and the high band (low floor, high floor, high sub-band centres,

@@ -407,12 +407,13 @@ class TonalAnalyzer:
             keep[drop[close]] = False
             idx = idx[keep]
         rows, bins = rows[idx], bins[idx]
-        # interpolate_peak takes one 1-D spectrum: give it the (k-1, k, k+1) triplets of the peaks
-        # side by side, peak i at index 3i+1, and take the offset d back out. d is rounded to 1e-6
-        # bin so that the rounding of 3i+1+d (which depends on i, i.e. on how the stream was cut
-        # into blocks) cannot change the result.
+        # The peak offset d in bins. Hann: Grandke's estimate of interpolate_peak straight from the
+        # peak bins (only d is needed). Other windows: interpolate_peak takes one 1-D spectrum, so
+        # it gets the (k-1, k, k+1) triplets of the peaks side by side, peak i at index 3i+1, and d
+        # is taken back out; d is rounded to 1e-6 bin so that the rounding of 3i+1+d (which depends
+        # on i, i.e. on how the stream was cut into blocks) cannot change the result (Hann's d is
+        # rounded alike: the frequencies of both ways agree).
         if self.window == 'hann':
-            # Only the offset is needed here: Grandke's estimate of interpolate_peak, from the peaks' bins.
             offset = _hann_offset_bins(p[rows, bins - 1], p[rows, bins], p[rows, bins + 1])
         else:
             triplets = p[rows[:, None], bins[:, None] + np.array([-1, 0, 1])].ravel().astype(np.float64)
