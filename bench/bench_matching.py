@@ -32,7 +32,7 @@ from dataclasses import replace
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-import common  # noqa: E402,F401  (before numpy: one core, one BLAS thread)
+import common  # noqa: E402  (before numpy: one core, one BLAS thread)
 import numpy as np  # noqa: E402
 
 from squeal_ros.detection import synthetic as syn  # noqa: E402
@@ -41,7 +41,12 @@ from squeal_ros.detection.doppler import source_frequency  # noqa: E402
 from squeal_ros.detection.matching import MatchingConfig, match_frequency, match_source, tones_from_rows  # noqa: E402
 from squeal_ros.model.prediction import SquealPredictor  # noqa: E402
 from squeal_ros.model.scenario import load_scenario  # noqa: E402
-from squeal_ros.runtime.calibration import CalibrationLearner, apply_calibration  # noqa: E402
+from squeal_ros.runtime.calibration import (  # noqa: E402
+    RESOLUTION_HZ,
+    RESOLUTION_REL,
+    CalibrationLearner,
+    apply_calibration,
+)
 from squeal_ros.wire import PREDICTED_COLUMNS  # noqa: E402
 
 V, R, D, FS = 8.33, 100.0, 7.5, 48000.0
@@ -104,8 +109,30 @@ def coverage(tones, speed, window, lo=400.0, hi=10000.0, n=40000):
     return float(np.mean(hit))
 
 
+def resolution(n=300, jitter_hz=1.0):
+    """The 95 % error of one glide source frequency on the shortest track that shows the glide."""
+    rng = np.random.default_rng(11)
+    half = D / V
+    parts = []
+    for f0 in (470.0, 2000.0, 6330.0):
+        e = []
+        for _ in range(n):
+            t = np.arange(-half - 0.05, half + 0.05, 0.05)
+            f = syn.passby_received_frequency(t, f0, V * (1 + 0.03 * rng.standard_normal()), D,
+                                              rng.uniform(-0.3, 0.3)) + rng.normal(0.0, jitter_hz, t.size)
+            src = source_frequency(t, f, 'wayside', V, D)
+            if src.method == 'glide':
+                e.append(abs(src.frequency_hz - f0))
+        q = float(np.quantile(e, 0.95))
+        floor = np.hypot(RESOLUTION_HZ / f0, RESOLUTION_REL)
+        parts.append(f'{f0:.0f} Hz {q:.2f} Hz ({100 * q / f0:.3f} %; floor {floor:.2%})')
+    print(f'  resolution of one source frequency (track 2 d / V = {2 * half:.2f} s, {jitter_hz:.0f} Hz jitter), '
+          f'95 % error: ' + ', '.join(parts))
+
+
 def main() -> int:
     quick = '--quick' in sys.argv
+    print(common.speed_note())
     sc = load_scenario('metro_wheel')
     pred = SquealPredictor(sc).predict_for(V, R)
     tones = tones_of(pred)
@@ -163,7 +190,7 @@ def main() -> int:
     before = np.mean([match_source(f, None, tones, cfg) is not None for f in f_many])
     print(f'  by frequency alone (as if the speed were unknown), before calibration: {before:.1%} (target <= 20 %)')
     cals = {}
-    for scatter in (0.001, 0.002):
+    for scatter in (0.001, 0.002, 0.005):
         cal, true = fleet_calibration(sc, tones, scatter)
         cal_pred = SquealPredictor(apply_calibration(sc, cal)).predict_for(V, R)
         cal_tones = tones_of(cal_pred)
@@ -176,7 +203,9 @@ def main() -> int:
         u = [t.relative_uncertainty for t in in_band(cal_pred)]
         print(f'  after calibration, wheel scatter {scatter:.1%}: {after:.1%} (target <= 5 %); '
               f'{applied} modes calibrated, uncertainty {min(u):.2%}-{max(u):.2%}; the fleet\'s real tones '
-              f'matched {real_before:.0%} before, {real_after:.0%} after')
+              f'matched {real_before:.0%} before, {real_after:.1%} after (target >= 90 %)')
+
+    resolution()
 
     # 3. coverage of 400 Hz-10 kHz
     print('\n3. fraction of 400 Hz-10 kHz covered by match windows (a lone tone there would match)')

@@ -12,8 +12,8 @@ from squeal_ros.model.prediction import SquealPredictor
 from squeal_ros.model.scenario import load_scenario
 from squeal_ros.runtime.calibration import (
     MAX_OBSERVATIONS,
-    MIN_UNCERTAINTY,
-    UNCERTAINTY_SPREADS,
+    RESOLUTION_HZ,
+    RESOLUTION_REL,
     CalibrationLearner,
     apply_calibration,
     load_calibration,
@@ -77,11 +77,14 @@ def test_fleet_calibration_moves_the_lines_and_narrows_the_windows(fleet, tmp_pa
         assert m.ratio == pytest.approx(SHIFT, abs=0.004)
         assert m.measured_frequency_hz == pytest.approx(true[m.mode], rel=0.003)
         assert 0.0 < m.spread < 0.006
-        # 3 x the 90 % upper bound of the spread: s sqrt((n-1)/chi2_0.1(n-1)) (chi2 quantiles of tables)
-        chi2_01 = {4: 1.0636, 5: 1.6103, 6: 2.2041, 7: 2.8331, 8: 3.4895, 9: 4.1682, 10: 4.8652, 11: 5.5778,
-                   12: 6.3038, 13: 7.0415, 14: 7.7895, 15: 8.5468, 16: 9.3122, 17: 10.0852, 18: 10.8649}
-        upper = m.spread * math.sqrt((m.matches - 1) / chi2_01[m.matches - 1])
-        assert m.uncertainty == pytest.approx(max(UNCERTAINTY_SPREADS * upper, MIN_UNCERTAINTY), rel=1e-4)
+        # the 90 % prediction interval t_0.95(n-1) s sqrt(1 + 1/n) (Student quantiles of tables) over the
+        # half-width the matching accepts for the least likely rank, sqrt(2 ln 2.5)/2 of u, at least the
+        # resolution of one source frequency at the mode's frequency
+        t95 = {4: 2.1318, 5: 2.0150, 6: 1.9432, 7: 1.8946, 8: 1.8595, 9: 1.8331, 10: 1.8125, 11: 1.7959,
+               12: 1.7823, 13: 1.7709, 14: 1.7613, 15: 1.7531, 16: 1.7459, 17: 1.7396, 18: 1.7341}
+        interval = t95[m.matches - 1] * m.spread * math.sqrt(1 + 1 / m.matches)
+        floor = math.sqrt((RESOLUTION_HZ / m.measured_frequency_hz) ** 2 + RESOLUTION_REL ** 2)
+        assert m.uncertainty == pytest.approx(max(interval / (math.sqrt(2 * math.log(2.5)) / 2), floor), rel=1e-4)
     path = save_calibration(cal, tmp_path / 'site.yaml')
     back = load_calibration(path)
     assert [m.mode for m in back.modes] == [m.mode for m in cal.modes] and back.trains == 60
@@ -106,6 +109,58 @@ def test_fleet_calibration_moves_the_lines_and_narrows_the_windows(fleet, tmp_pa
     r_before = np.mean([match_source(f, None, labelled, cfg) is not None for f in rand])
     r_after = np.mean([match_source(f, None, cal_tones, cfg) is not None for f in rand])
     assert r_before <= 0.2 and r_after <= 0.05 and r_after < 0.4 * r_before
+
+
+def test_calibrated_window_matches_the_next_wheel_at_its_coverage():
+    # Fleets of n wheels whose mode scatters normally by 0.3 % about 0.975 of a 3 kHz line (floor
+    # 0.12 %, below the interval). By design the next wheel's tone is matched, by the matching itself,
+    # in 90 % of the fleets when its tone is the least likely one and in about 97 % when it is the
+    # most likely one. Measured over 1000 fleets (binomial standard error 1 %): less, because the
+    # robust pick of the consistent matches trims the scatter's tails (the spread comes out ~0.87 of
+    # the scatter at n = 10); the bounds below hold what is reached, and the old 3 x the spread's
+    # upper bound (which matched > 99 %) would fail the upper ones.
+    from squeal_ros.detection.matching import PredictedTone
+    tones = [syn_tone(3000.0, '(5,0)')]
+    rng = np.random.default_rng(12)
+    cfg = MatchingConfig()
+    rates = []
+    for n in (10, 20):
+        least, most, dropped = [], [], 0
+        for _ in range(1000):
+            lr = CalibrationLearner(max_spread=0.05)
+            r = 0.975 * (1 + 0.003 * rng.standard_normal(n + 1))
+            for i in range(n):
+                lr.observe(3000.0 * r[i], tones, i)
+            m = lr.calibration().mode('(5,0)')
+            if not m.applied:
+                dropped += 1   # the robust pick kept fewer than 5 (a chance cluster in the scatter)
+                continue
+            line = PredictedTone(3000.0 * m.ratio, relative_uncertainty=m.uncertainty, likelihood=1e-9, label='a')
+            top = PredictedTone(9000.0, likelihood=1.0, label='b')   # the most likely tone, elsewhere
+            least.append(match_source(3000.0 * r[n], None, [line, top], cfg) is not None)
+            most.append(match_source(3000.0 * r[n], None, [replace(line, likelihood=1.0)], cfg) is not None)
+        rates.append((n, float(np.mean(least)), float(np.mean(most)), dropped))
+        assert dropped <= 10
+        assert 0.81 <= np.mean(least) <= 0.93 and 0.89 <= np.mean(most) <= 0.985, rates
+
+
+def test_glide_resolution_within_the_floor():
+    # The floor of a calibrated window is the 95 % error of one glide source frequency from the
+    # shortest track that shows the glide (2 d / V) with 1 Hz per-frame jitter: measured here.
+    rng = np.random.default_rng(4)
+    for f0 in (470.0, 2000.0, 6330.0):
+        e = []
+        for _ in range(200):
+            t = np.arange(-D / V - 0.05, D / V + 0.05, 0.05)
+            f = syn.passby_received_frequency(t, f0, V * (1 + 0.03 * rng.standard_normal()), D,
+                                              rng.uniform(-0.3, 0.3)) + rng.normal(0.0, 1.0, t.size)
+            src = source_frequency(t, f, 'wayside', V, D)
+            if src.method == 'glide':
+                e.append(abs(src.frequency_hz / f0 - 1.0))
+        assert len(e) >= 190
+        floor = math.hypot(RESOLUTION_HZ / f0, RESOLUTION_REL)
+        q95 = float(np.quantile(e, 0.95))
+        assert q95 <= floor and q95 >= 0.2 * floor   # covered, and not by a floor many times too wide
 
 
 def test_learner_rules_and_evidence():
@@ -184,7 +239,11 @@ def test_squeal_predict_with_calibration(tmp_path, capsys):
     assert out['calibration']['applied_modes'] == ['(4,0)'] and out['calibration']['trains'] == 8
     t40 = next(t for t in out['tones'] if t['mode'] == '(4,0)' and t['harmonic_of'] is None)
     assert t40['frequency_hz'] == pytest.approx(f40 * 0.9805, rel=0.002)
-    assert t40['relative_uncertainty'] == pytest.approx(MIN_UNCERTAINTY)
+    ratios = [0.98 + 0.0005 * (i % 3) for i in range(8)]
+    interval = 1.8946 * np.std(ratios, ddof=1) / np.median(ratios) * math.sqrt(1 + 1 / 8) / 0.6769  # t_0.95(7)
+    floor = math.hypot(RESOLUTION_HZ / (f40 * np.median(ratios)), RESOLUTION_REL)
+    assert interval < floor   # eight nearly equal matches: the resolution of one estimate bounds the window
+    assert t40['relative_uncertainty'] == pytest.approx(floor, rel=1e-3)
     assert all(math.isclose(t['relative_uncertainty'], 0.02) for t in out['tones'] if t['mode'] != '(4,0)')
     assert main(['metro_wheel', '--calibration', str(tmp_path / 'none.yaml')]) == 2
     assert 'calibration' in capsys.readouterr().err

@@ -19,7 +19,9 @@ ratio r = f_source / f_predicted:
   a common factor) wins;
 - over its members, a robust centre, the median, and spread, 1.4826 x the
   median absolute deviation (the standard deviation for normal scatter); the
-  consistent members lie within max(3 spread, CLUSTER_WIDTH) of the median. The
+  consistent members lie within max(3 spread, CLUSTER_WIDTH) of the median (the set
+  grown to 3 of its own spreads, the larger of the MAD's and the sample deviation,
+  until it stays, so that a scatter wider than the cluster is not truncated by it). The
   estimate is their median, and the spread their sample standard deviation
   (relative): the MAD of five values underestimates the scatter too often.
 
@@ -28,9 +30,24 @@ associations, a spread of at most :data:`MAX_SPREAD` and a median within
 :data:`MAX_OFFSET` of 1. Applied to a scenario (:func:`apply_calibration`), the
 mode's natural frequency is multiplied by the median ratio (the predicted line
 moves onto the measured one: a tone's frequency scales with its mode's) and its
-``frequency_uncertainty`` becomes UNCERTAINTY_SPREADS x the 90 % upper
-confidence bound of the spread (at least MIN_UNCERTAINTY), which replaces the preset's 2 % (the matching's confidence
-then admits a tone to about 2-2.7 spreads, 95-99 % of normal scatter).
+``frequency_uncertainty``, which replaces the preset's 2 %, becomes (:attr:`ModeCalibration.uncertainty`)
+
+    u = max(t_{(1+P)/2}(n - 1) s sqrt(1 + 1/n) / a,  u_res(f)):
+
+``t s sqrt(1 + 1/n)`` is the half-width of the prediction interval of the next
+wheel's frequency at coverage P = :data:`COVERAGE` (90 %): t the Student quantile
+with n - 1 degrees of freedom, s the relative spread of the n consistent ratios
+(their sample standard deviation: the members are picked robustly, by 1.4826 MAD,
+and for a normal scatter the interval is exact with the sample deviation). The
+matching accepts a tone within a u (:data:`ACCEPTANCE`, 0.68) of the line for the
+least likely rank at its default ``min_confidence`` 0.2 (``0.5 exp(-z^2/2) >= 0.2``,
+z the error in units of u/2), within 0.90 u for the most likely one: dividing by a
+makes the interval where every calibrated tone is matched the P prediction interval
+(for the most likely tones the 97 % one). The spread already holds the error of the
+n source frequencies it was learnt from; the floor u_res(f) is the error of one
+estimate, so that n lucky matches cannot narrow the window below what the next
+estimate resolves: ``sqrt((RESOLUTION_HZ / f)^2 + RESOLUTION_REL^2)``
+(:data:`RESOLUTION_HZ`, :data:`RESOLUTION_REL`).
 
 The file is YAML, written atomically (a temporary file in the same directory,
 then ``os.replace``: a reader sees the old file or the new one, never half of one)::
@@ -62,8 +79,9 @@ import yaml
 from squeal_ros.validation import ParameterError, check_int, check_keys, check_real, join
 
 __all__ = [
-    'CLUSTER_WIDTH', 'MAX_OFFSET', 'MAX_SPREAD', 'MIN_MATCHES', 'MIN_UNCERTAINTY', 'UNCERTAINTY_SPREADS', 'CalibrationLearner',
-    'ModeCalibration', 'SiteCalibration', 'apply_calibration', 'load_calibration', 'save_calibration',
+    'ACCEPTANCE', 'CLUSTER_WIDTH', 'COVERAGE', 'MAX_OFFSET', 'MAX_SPREAD', 'MIN_MATCHES', 'RESOLUTION_HZ', 'RESOLUTION_REL',
+    'CalibrationLearner', 'ModeCalibration', 'SiteCalibration', 'apply_calibration', 'load_calibration',
+    'resolution_floor', 'save_calibration',
 ]
 
 #: A learnt frequency is never more than this far from the model (relative).
@@ -72,12 +90,23 @@ MAX_OFFSET = 0.05
 MIN_MATCHES = 5
 #: Largest relative spread of a calibrated mode (a wider scatter is no single wheel-type frequency).
 MAX_SPREAD = 0.01
-#: Uncertainty of a calibrated mode in spreads, and its floor (relative): the floor is about
-#: the glide fit's worst error on a 1 Hz tracker noise (0.2 %) plus the shift of a crossing
-#: against its mode when the mode moves by a few per cent (up to 0.15 % on metro_monobloc).
-UNCERTAINTY_SPREADS = 3.0
-MIN_UNCERTAINTY = 0.003
-#: Half-width of a ratio cluster (relative): twice the floor of the uncertainty.
+#: Share of the next wheels' tones a calibrated mode's window matches (normal wheel-to-wheel
+#: scatter): the coverage of its prediction interval.
+COVERAGE = 0.90
+#: Half-width, in units of u, within which the matching accepts a tone of the least likely rank
+#: (rank factor 1/2) at the default min_confidence 0.2: ``sqrt(2 ln(0.5 / 0.2)) / 2``.
+ACCEPTANCE = math.sqrt(2.0 * math.log(0.5 / 0.2)) / 2.0
+#: Floor of a calibrated window, absolute part, Hz: the 95 % error of one source frequency from
+#: the shortest track that shows its glide (2 d / V, centred on its pass time) with a per-frame
+#: jitter of 1 Hz, 1.5-2.0 Hz over 470-6330 Hz (bench_matching.py prints it). The detector's own
+#: jitter on a pass-by 3-13 dB above rolling noise is 0.05-0.4 Hz: 1 Hz leaves room for real tones.
+RESOLUTION_HZ = 2.0
+#: Floor, relative part: the glide fit's bias from the sound's travel time (M^2 / 6: 0.01 % at
+#: 8.33 m/s, 0.035 % at 15 m/s) and the shift of a tone against its mode when a calibration moves
+#: the mode (the crossing does not follow it exactly: up to 0.08 % on metro_wheel), with a margin.
+RESOLUTION_REL = 0.001
+#: Half-width of a ratio cluster (relative): about the floor of the lowest in-band modes
+#: (0.44 % at 470 Hz) and twice the spread a single wheel type shows.
 CLUSTER_WIDTH = 0.004
 #: Associations kept per mode, in the learner and in the file (the latest): a node that learns for
 #: months stays bounded in memory and in the O(n^2) clustering, and resumes from its file as it was.
@@ -114,14 +143,21 @@ class ModeCalibration:
 
     @property
     def uncertainty(self) -> float:
-        """Relative frequency uncertainty of the calibrated mode: UNCERTAINTY_SPREADS times the
-        one-sided 90 % upper confidence bound of the spread, ``s sqrt((n-1) / chi2_0.1(n-1))``
-        (a spread from five matches may be half the true one), at least MIN_UNCERTAINTY."""
-        from scipy.stats import chi2  # where used: scipy.stats costs ~0.4 s at start-up
+        """Relative frequency uncertainty of the calibrated mode (module docstring): the half-width
+        of the :data:`COVERAGE` prediction interval ``t s sqrt(1 + 1/n)`` of the next wheel's ratio
+        over :data:`ACCEPTANCE`, at least the resolution of one source frequency at this mode's
+        measured frequency."""
+        from scipy.stats import t as student  # where used: scipy.stats costs ~0.4 s at start-up
 
         n = max(self.matches, 2)
-        upper = self.spread * math.sqrt((n - 1) / float(chi2.ppf(0.1, n - 1)))
-        return max(UNCERTAINTY_SPREADS * upper, MIN_UNCERTAINTY)
+        interval = float(student.ppf(0.5 * (1.0 + COVERAGE), n - 1)) * self.spread * math.sqrt(1.0 + 1.0 / n)
+        return max(interval / ACCEPTANCE, resolution_floor(self.measured_frequency_hz))
+
+
+def resolution_floor(frequency_hz: float) -> float:
+    """Relative error of one source-frequency estimate at ``frequency_hz`` (Hz), 95 %:
+    ``sqrt((RESOLUTION_HZ / f)^2 + RESOLUTION_REL^2)``; the floor of a calibrated window."""
+    return math.hypot(RESOLUTION_HZ / frequency_hz, RESOLUTION_REL)
 
 
 @dataclass(frozen=True)
@@ -250,6 +286,18 @@ class CalibrationLearner:
             med = float(np.median(r[near]))
             spread = _MAD_TO_SIGMA * float(np.median(np.abs(r[near] - med)))
             keep = np.abs(r - med) <= max(3.0 * spread, CLUSTER_WIDTH)
+            for _ in range(10):
+                # The cluster's width truncates a scatter wider than it: grow the consistent set to 3
+                # spreads of itself until it stays (a normal scatter keeps 99.7 %); the spread is the
+                # larger of the MAD's and the sample deviation, as the MAD of ten values is often half
+                # the scatter and 3 of it then cuts real wheels.
+                med = float(np.median(r[keep]))
+                spread = max(_MAD_TO_SIGMA * float(np.median(np.abs(r[keep] - med))),
+                             float(np.std(r[keep], ddof=1)) if np.sum(keep) >= 3 else 0.0)
+                grown = np.abs(r - med) <= max(3.0 * spread, CLUSTER_WIDTH)
+                if np.array_equal(grown, keep):
+                    break
+                keep = grown
             med = float(np.median(r[keep]))
             n = int(np.sum(keep))
             spread = float(np.std(r[keep], ddof=1)) / med if n >= 2 else 0.0

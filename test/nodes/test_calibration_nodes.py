@@ -75,9 +75,11 @@ def test_predictor_applies_and_reloads_the_calibration(nodes, ros, probe, spin, 
     rows = latest_rows()
     moved, before = row_of(rows, '(4,0)'), row_of(plain, '(4,0)')
     # The line moved with its mode (the crossing follows the mode within 0.15 %) and its window narrowed
-    # to 3 x the 90 % upper bound of the spread of 8 matches: 0.001 sqrt(7 / chi2_0.1(7) = 2.8331) = 0.00157.
+    # to the 90 % prediction interval of 8 matches with a spread of 0.001 over the matching's acceptance
+    # for the least likely rank: t_0.95(7) = 1.8946, 1.8946 x 0.001 sqrt(1 + 1/8) / (sqrt(2 ln 2.5) / 2).
     assert moved[C['frequency_hz']] == pytest.approx(SHIFT * before[C['frequency_hz']], rel=0.0015)
-    assert moved[C['relative_uncertainty']] == pytest.approx(3 * 0.001 * math.sqrt(7 / 2.8331), rel=1e-3)
+    assert moved[C['relative_uncertainty']] == pytest.approx(
+        1.8946 * 0.001 * math.sqrt(1 + 1 / 8) / (math.sqrt(2 * math.log(2.5)) / 2), rel=1e-3)
     assert before[C['relative_uncertainty']] == pytest.approx(0.02)
     assert moved[C['calibration_ratio']] == SHIFT and before[C['calibration_ratio']] == 1.0
     assert spin(node, lambda: '(4,0) x0.9750' in probe.values('/predictor').get('calibrated modes', ''), 5.0)
