@@ -354,16 +354,44 @@ class Detector:
         if event.source_method == 'stationary':
             return event  # not a wheel of the passing train (its source_note says so)
         others = [f for f in simultaneous_hz if f is not None]
-        if event.source_method in ('glide', 'onboard') and event.source_frequency_hz is not None:
-            m = match_source(event.source_frequency_hz, event.level_db, self._tones, cfg, others)
+        src_hz = event.source_frequency_hz
+        resolved = event.source_method in ('glide', 'onboard') and src_hz is not None
+        if resolved and src_hz is not None:
+            m = match_source(src_hz, event.level_db, self._tones, cfg, others)
         else:
             m = match_frequency(event.frequency_hz, event.level_db, self._tones, self._speed, cfg, others)
+        if m is None and event.partner_tones_hz:
+            m = self._partner_match(event, resolved)
         if m is None:
             return event
         return replace(event, matched_frequency_hz=m.predicted_frequency_hz, matched_label=m.tone.label,
                        matched_harmonic=m.harmonic, frequency_error_hz=m.frequency_error_hz,
                        level_difference_db=m.level_difference_db, matched_rank=m.rank,
                        frequency_error_percent=m.frequency_error_percent, match_confidence=m.confidence)
+
+    def _partner_match(self, event: Event, resolved: bool) -> Match | None:
+        """The most confident match of one of the event's partner tones with a predicted fundamental.
+
+        A wheel often squeals at two modes at once, and the dominant one (most energy) need not be
+        predicted: the event is squeal of the wheel if any of its tones is. A partner tone matches a
+        fundamental only (a harmonic needs its own fundamental, which would be the partner); its
+        source frequency is its median at the event's ratio of source to received frequency (one
+        Doppler factor for the tones of a wheel), else it is matched within the Doppler window.
+        """
+        cfg = self.config.matching
+        scale = 1.0
+        if resolved and event.history and event.source_frequency_hz is not None:
+            scale = event.source_frequency_hz / float(np.median(event.history[1]))
+        best: Match | None = None
+        for f in event.partner_tones_hz:
+            if resolved:
+                m = match_source(scale * f, None, self._tones, cfg)
+            else:
+                m = match_frequency(f, None, self._tones, self._speed, cfg)
+            if m is not None and m.harmonic == 1 and m.tone.harmonic_of_hz is None and (
+                    best is None or m.confidence > best.confidence):
+                best = m
+        return best
 
     def _frame_clipped(self, centre_sample: float) -> bool:
         half = self.spectrum.nfft / 2.0

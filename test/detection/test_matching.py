@@ -259,3 +259,59 @@ def test_passby_squeal_at_a_predicted_mode_requests_the_friction_modifier():
     e = max((e for e in events if e.kind == 'squeal'), key=lambda e: e.duration_s)
     assert e.source_method == 'glide' and e.matched_frequency_hz == pytest.approx(f40)
     assert e.frequency_error_percent == pytest.approx(0.5, abs=0.05)
+
+
+def _run(x, tones, speed=8.33, mounting='wayside'):
+    from squeal_ros.detection.detector import Detector, DetectorConfig
+    det = Detector(DetectorConfig(matching=MatchingConfig(mounting=mounting)))
+    det.set_predicted(tones)
+    det.set_speed(speed)
+    events, requests = [], []
+    for i in range(0, x.size, 4800):
+        u = det.push(x[i:i + 4800])
+        events += u.events
+        requests += u.requests
+    u = det.finish()
+    return [e for e in events + list(u.events) if e.kind == 'squeal'], requests + list(u.requests)
+
+
+def _metro_tones():
+    from dataclasses import replace
+
+    from squeal_ros.detection.matching import tones_from_rows
+    from squeal_ros.model.prediction import SquealPredictor
+    from squeal_ros.model.scenario import load_scenario
+    from squeal_ros.wire import PREDICTED_COLUMNS
+    pred = SquealPredictor(load_scenario('metro_wheel')).predict_for(8.33, 100.0)
+    tones = tuple(replace(t, label=p.mode) for t, p in zip(tones_from_rows(PREDICTED_COLUMNS, pred.rows()),
+                                                            pred.tones))
+    return pred, tones
+
+
+@pytest.mark.parametrize('mounting', ['wayside', 'onboard'])
+def test_event_matches_through_a_partner_tone_at_a_predicted_fundamental(mounting):
+    # One wheel squealing at two tones at once: the dominant (6 dB louder) at 2500 Hz, no predicted
+    # line within its window, and a partner at the metro (4,0). The event is squeal of that wheel
+    # through its partner, with the partner's confidence and error; without the partner it is not.
+    pred, tones = _metro_tones()
+    f40 = next(t.frequency_hz for t in pred.fundamentals if t.mode == '(4,0)')
+    assert all(abs(t.frequency_hz / 2500.0 - 1) > 0.05 for t in tones if t.harmonic_of_hz is None)
+    fs, v, d = 48000.0, 8.33, 7.5
+    if mounting == 'wayside':
+        def sound(f, level):
+            return syn.doppler_passby(8.0, fs, f, level, v, d, 4.0)
+    else:
+        def sound(f, level):
+            return syn.tone(8.0, fs, f, level, start_s=1.0, end_s=7.0)
+    noise = syn.rolling_noise(8.0, fs, 70.0, 3)
+    ev, _ = _run(sound(2500.0, 88.0) + sound(f40 * 1.002, 82.0) + noise, tones, v, mounting)
+    e = max(ev, key=lambda e: e.duration_s)
+    assert e.frequency_hz == pytest.approx(2500.0, rel=0.03)            # the dominant tone is the 2.5 kHz one
+    assert any(abs(p / f40 - 1) < 0.03 for p in e.partner_tones_hz)
+    assert e.matched_label == '(4,0)' and e.matched_harmonic == 1
+    assert e.matched_frequency_hz == pytest.approx(f40)
+    assert e.frequency_error_percent == pytest.approx(0.2, abs=0.1)
+    expect = match_source(f40 * 1.002, None, tones, MatchingConfig())
+    assert e.match_confidence == pytest.approx(expect.confidence, abs=0.05)
+    ev, _ = _run(sound(2500.0, 88.0) + noise, tones, v, mounting)
+    assert ev and all(e.matched_frequency_hz is None for e in ev)
