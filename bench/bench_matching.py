@@ -15,12 +15,15 @@ For ``metro_wheel`` at 8.33 m/s in a 100 m curve (wayside microphone at 7.5 m) p
    calibration (targets <= 20 % and <= 5 %): the source-frequency windows (events
    whose glide is resolved, onboard) and the Doppler windows f (1 -/+ V/c) that
    still apply to live tracks and to tracks too short to show their glide;
-4. the level-crossing bell (partials 1520, 2470, 3190, 4060 Hz) during a pass-by:
-   never matched, no request.
+4. the level-crossing bell (partials 1520, 2470, 3190, 4060 Hz) during a pass-by,
+   with the speed known and unknown: never matched, no request;
+5. ghost tones: (a) a tone at k f_p without its fundamental, (b) each stable wheel mode
+   struck once a revolution and ringing as the wheel passes, (c) a steady tone at a
+   predicted line for 4 s and 9 s.
 
 The site calibration is learnt from a synthetic fleet: 60 trains, each squealing at
 two modes of a wheel whose modes all ring 2.5 % below the preset, with a
-wheel-to-wheel scatter of 0.1 % and 0.2 % (one standard deviation), source
+wheel-to-wheel scatter of 0.1 %, 0.2 % and 0.5 % (one standard deviation), source
 frequencies from the glide of 4 s tracks with 1 Hz tracker noise.
 Run: .venv/bin/python bench/bench_matching.py [--quick]
 """
@@ -223,6 +226,42 @@ def main() -> int:
     print(f'\n4. level-crossing bell during a pass-by: {len(ev)} tonal events, '
           f'{sum(e.matched_frequency_hz is not None for e in ev)} matched, {len(req)} requests '
           f'({", ".join(sorted({e.source_method for e in ev}))})')
+    ev, req = detect(x, tones, speed=0.0)
+    hits = sorted({f'{e.matched_label} at {e.matched_frequency_hz:.0f} Hz' for e in ev if e.matched_frequency_hz})
+    print(f'  same, train speed unknown: {len(ev)} tonal events, {len(hits)} matched ({", ".join(hits) or "none"}), '
+          f'{len(req)} requests (target: never matched)')
+
+    # 5. ghost tones (test/detection/test_ghost_tones.py)
+    print('\n5. ghost tones during a pass-by (85 dB re 20 uPa at 7.5 m, rolling noise 72 dB)')
+    f = {t.mode: t.frequency_hz for t in pred.fundamentals}
+    for k, mode in ((2, '(2,0)'), (3, '(2,0)'), (2, '(3,0)'), (2, '(4,0)')):
+        x = syn.doppler_passby(8.0, FS, k * f[mode], 85.0, V, D, 4.0) + syn.rolling_noise(8.0, FS, 72.0, 1)
+        ev, req = detect(x, tones)
+        got = sorted({f'{e.matched_label} k={e.matched_harmonic}' for e in ev if e.matched_frequency_hz})
+        print(f'  (a) {k} f of {mode} = {k * f[mode]:.0f} Hz without its fundamental: {len(ev)} events, matched '
+              f'{", ".join(got) or "none"}, {len(req)} requests (never as harmonic {k} of {mode})')
+    unstable = set(f)
+    t = np.arange(int(8.0 * FS)) / FS
+    for m in sc.wheel.modes:
+        if m.label in unstable or not 400.0 <= m.frequency_hz <= 10000.0:
+            continue
+        tau = 1.0 / (m.damping_ratio * 2 * np.pi * m.frequency_hz)
+        env = np.zeros_like(t)
+        for ts in np.arange(0.5, 7.5, 0.32):
+            on = t >= ts
+            env[on] += np.exp(-(t[on] - ts) / tau)
+        x = syn.doppler_passby(8.0, FS, m.frequency_hz, 82.0, V, D, 4.0) * env + syn.rolling_noise(8.0, FS, 72.0, 2)
+        ev, req = detect(x, tones)
+        near = min(abs(m.frequency_hz / g - 1) for g in f.values())
+        print(f'  (b) stable mode {m.label} {m.frequency_hz:.0f} Hz struck every revolution: {len(ev)} events, '
+              f'{sum(e.matched_frequency_hz is not None for e in ev)} matched, {len(req)} requests '
+              f'(nearest unstable line {near:.1%} away)')
+    for length in (4.0, 9.0):
+        x = syn.tone(length + 2.0, FS, f['(4,0)'], 85.0, start_s=1.0, end_s=1.0 + length) + syn.rolling_noise(
+            length + 2.0, FS, 72.0, 4)
+        ev, req = detect(x, tones)
+        print(f'  (c) steady tone at the (4,0) line, {length:.0f} s: events {", ".join(e.source_method for e in ev)}, '
+              f'{sum(e.matched_frequency_hz is not None for e in ev)} matched, {len(req)} requests (target 0)')
     return 0
 
 
