@@ -309,6 +309,21 @@ class TonalAnalyzer:
         self._band_crit = third_octave_criterion_db(centres, config.third_octave_thresholds_db)
         self._excess_gate = 10.0 ** (config.min_peak_excess_db / 10.0)
 
+    def _band_rule_possible(self, band_levels_db: ArrayLike) -> NDArray[np.bool_] | None:
+        """Per frame and searched bin, whether the bin's one-third-octave band exceeds both neighbours by
+        the Annex K criterion (the band rule can pass there), shape (n_frames, b1 - b0); None where
+        the band rule cannot make a candidate tonal on its own (switched off, or ``combine='all'``
+        with the TNR rule on, which the guard bins stand for)."""
+        cfg = self.config
+        if not cfg.use_third_octave or (cfg.combine == 'all' and cfg.use_tnr) or self.band_centres_hz.size < 3:
+            return None
+        bands = np.atleast_2d(np.asarray(band_levels_db, dtype=float))
+        with np.errstate(invalid='ignore'):
+            standing = third_octave_excess_db(bands) >= self._band_crit      # NaN (no rule): False
+        b0, b1 = self._b0, self._b1
+        out: NDArray[np.bool_] = standing[:, self._band_of_bin[b0:b1]] & self._band_inside[b0:b1]
+        return out
+
     def analyse(self, power_pa2: ArrayLike, band_levels_db: ArrayLike) -> ToneCandidates:
         """Tonal peaks of a batch of spectra.
 
@@ -335,13 +350,21 @@ class TonalAnalyzer:
         # when a glide smears it) stands 10 dB over the bins h + 3 and h + 6 away. A tone that passes the
         # TNR rule (>= 8 dB: its peak bin is >= 19 dB over the mean noise bin even in the
         # narrowest critical band searched, 19 bins at 400 Hz) fails this only if a noise bin
-        # 9 dB over its mean sits there (probability e^-8 per guard bin); a tone that passes the band
-        # rule alone holds half its band and stands higher still. Noise maxima pass with
+        # 9 dB over its mean sits there (probability e^-8 per guard bin). Noise maxima pass with
         # probability about 1/121 (two exponential ratios above 10), 1/121^2 with the second pair
         # of guard bins 3 bins further out: pure noise then rarely reaches the sums below.
         tenth = 0.1 * core
+        guarded = np.ones_like(is_max)
         for o in (self._guard, self._guard + 3):
-            is_max &= (p[:, b0 - o:b1 - o] < tenth) & (p[:, b0 + o:b1 + o] < tenth)
+            guarded &= (p[:, b0 - o:b1 - o] < tenth) & (p[:, b0 + o:b1 + o] < tenth)
+        band_rule = self._band_rule_possible(band_levels_db)
+        # A tone whose frequency wanders by tens of Hz within the frame (frequency modulation of a
+        # squeal: 60-150 Hz wide at 3.3 kHz in real recordings) spreads over 10-25 bins: its skirt
+        # fills the guard bins and the +-h tone bins miss much of it, so only the band rule, which
+        # judges the band's power whatever its spread, can see it. The guard bins must not hide it
+        # from that rule: maxima go on to the rules wherever their band stands out of its
+        # neighbours by the Annex K criterion, which broadband noise rarely makes a band do.
+        is_max &= guarded if band_rule is None else guarded | band_rule
         # flatnonzero and divmod: np.nonzero on a 2-D mask costs several times more.
         rows, bins = np.divmod(np.flatnonzero(is_max), b1 - b0)
         if rows.size == 0:

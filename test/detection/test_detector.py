@@ -388,3 +388,22 @@ def test_dc_offset_changes_no_output_without_the_high_pass():
     assert np.max(np.abs(la_dc - la_ref)) < 0.01 and np.max(np.abs(la_hp - la_ref)) < 0.01
     # ...while the DC itself is there, in the bins below the bands (the 20 Hz band holds bin 3).
     assert np.all(dc[:, 0] >= ref[:, 0] - 0.05)
+
+
+@pytest.mark.parametrize('seed', [1, 2])
+def test_squeal_that_wanders_for_half_a_second_stays_one_event(seed):
+    # A 3.3 kHz squeal steady for 1 s, then wandering +-40 Hz at 8 Hz for 0.5 s (its power spread
+    # over about 96 Hz per frame, Carson: the TNR of +-4 bins falls below 8 dB, the 3150 Hz
+    # one-third-octave band still stands far out of its neighbours), then steady again for 1.1 s:
+    # one squeal episode from 1.0 to 3.6 s, not two events around a 0.5 s hole (> episode_gap_s).
+    t = np.arange(int(4.5 * FS)) / FS
+    deviation = np.where((t >= 2.0) & (t < 2.5), 40.0, 0.0)
+    phase = 2.0 * np.pi * np.cumsum(3300.0 + deviation * np.sin(2.0 * np.pi * 8.0 * t)) / FS
+    a = syn.amplitude_from_level(80.0)
+    x = a * ((t >= 1.0) & (t < 3.6)) * np.sin(phase)
+    x = x + syn.scale_to_snr(syn.rolling_noise(4.5, FS, 60.0, seed), FS, a * a / 2, 25.0, tone_frequency_hz=3300.0)
+    events = squeal(run(x, block=4800)[0])
+    assert len(events) == 1, [e.to_dict() for e in events]
+    e = events[0]
+    assert e.start_s == pytest.approx(1.0, abs=HOP) and e.end_s == pytest.approx(3.6, abs=HOP)
+    assert e.frequency_hz == pytest.approx(3300.0, abs=0.5 * 48000.0 / 8192)

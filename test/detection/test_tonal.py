@@ -139,3 +139,41 @@ def test_max_tones_per_frame_keeps_the_loudest():
     assert set(np.round(c.frequency_hz, -1)) == {3500.0, 4000.0, 4500.0}
     assert np.all(np.diff(c.row) >= 0)
     assert c.level_db.max() < 10 * np.log10(syn.amplitude_from_level(67.5) ** 2 / 2 / P_REF_PA**2)
+
+
+def wandering_tone(duration_s, fs, centre_hz, deviation_hz, rate_hz, level_db):
+    """A tone whose frequency wanders as ``centre + deviation sin(2 pi rate t)`` (exact phase), Pa."""
+    t = np.arange(int(round(duration_s * fs))) / fs
+    phase = 2.0 * np.pi * centre_hz * t - deviation_hz / rate_hz * np.cos(2.0 * np.pi * rate_hz * t)
+    return syn.amplitude_from_level(level_db) * np.sin(phase)
+
+
+def test_band_rule_sees_a_tone_that_wanders_within_the_frame():
+    # A squeal tone wandering +-40 Hz at 8 Hz around 3.3 kHz (1.2 %): over one 0.171 s frame its
+    # power spreads over about 2 (40 + 8) = 96 Hz (Carson), 16 bins, so the bins 7 and 10 away from
+    # its peak lie in its own skirt and the +-4 bins counted as tone miss much of it: the TNR falls
+    # below 8 dB. The whole spread lies inside the 3150 Hz one-third-octave band (2818-3548 Hz),
+    # 25 dB over the noise in the critical band: the band exceeds both neighbours by far more than
+    # the 5 dB of Annex K, and the band rule must find the tone wherever its peak holds half of the
+    # band (the rule's own condition): in 4 frames of 5. In the fifth (every 0.25 s = 2 periods of
+    # the wander) the power splits between the two turning points of the sweep, 58 Hz apart, and
+    # the +-4 bins around either hold just under half.
+    a = syn.amplitude_from_level(80.0)
+    x = wandering_tone(3.0, FS, 3300.0, 40.0, 8.0, 80.0)
+    x = x + syn.scale_to_snr(syn.rolling_noise(3.0, FS, 60.0, 4), FS, a * a / 2, 25.0, tone_frequency_hz=3300.0)
+    sp, p, b = spectra(x)
+    band = int(np.argmin(np.abs(sp.band_centres_hz - 3162.3)))
+    excess = third_octave_excess_db(b)[:, band]
+    assert np.all(excess >= 5.0 + 10.0), excess.min()     # the band rule's premise, with margin
+    peak = np.argmax(np.where(np.abs(sp.frequencies_hz - 3300.0) <= 60.0, p, 0.0), axis=1)
+    tnr = np.array([tone_to_noise_ratio(p[i], sp.frequencies_hz, [peak[i]])[0][0] for i in range(p.shape[0])])
+    assert np.median(tnr) < 8.0, tnr                       # the narrowband rule alone misses it
+    c = TonalAnalyzer(TonalConfig(), sp.frequencies_hz, sp.band_centres_hz).analyse(p, b)
+    near = np.abs(c.frequency_hz - 3300.0) <= 60.0
+    hit = np.unique(c.row[near])
+    assert hit.size >= 0.75 * p.shape[0], (hit.size, p.shape[0])
+    assert np.all(c.band_excess_db[near & (c.tnr_db < c.tnr_criterion_db)] >= 5.0)
+    # and with the band rule switched off, the frames the TNR misses stay empty
+    c_tnr = TonalAnalyzer(TonalConfig(use_third_octave=False), sp.frequencies_hz, sp.band_centres_hz).analyse(p, b)
+    assert np.all(c_tnr.tnr_db >= c_tnr.tnr_criterion_db)
+    assert np.unique(c_tnr.row[np.abs(c_tnr.frequency_hz - 3300.0) <= 60.0]).size < hit.size
