@@ -1,0 +1,100 @@
+"""The detector gives the same squeal events whatever the recorder's sample rate.
+
+The analysis is defined in seconds and hertz (frames of 0.171 s, hop 50 ms, critical bands, gates
+in Hz): only the rounding of the FFT length to a fast size (0.1707-0.1715 s, bins 5.83-5.86 Hz) and
+of the hop to whole samples (32768 Hz: 1638 samples, 49.99 ms) differ between rates. A squeal that
+glides, is amplitude-modulated and drops out briefly is generated at each rate from the same
+analytic expression (not resampled), in rolling noise scaled to the same SNR in the tone's critical
+band, and must give one event at every rate, with edges within one hop of each other and of the
+switching times, and a tracked frequency within 0.2 % of the true instantaneous frequency.
+"""
+import numpy as np
+import pytest
+
+from squeal_ros.detection import synthetic as syn
+from squeal_ros.detection.detector import Detector, DetectorConfig
+
+RATES = (16000.0, 32768.0, 44100.0, 48000.0, 96000.0)
+F0 = 2400.0          # Hz at switch-on
+GLIDE = 0.008        # relative frequency change per second (+2 % over the squeal)
+AM_HZ, AM_DEPTH = 5.0, 0.6
+ON_S, OFF_S = 1.0, 3.5
+DROPOUT_S = (2.2, 2.35)   # a short dropout inside the squeal: one episode
+DURATION_S = 4.5
+SNR_DB = 25.0
+HOP_S = 0.05
+
+
+def true_frequency_hz(t):
+    """Instantaneous frequency of the synthetic squeal, Hz (a linear glide)."""
+    return F0 * (1.0 + GLIDE * (np.asarray(t, dtype=float) - ON_S))
+
+
+def squeal_signal(fs: float, seed: int) -> np.ndarray:
+    """The glide with amplitude modulation and a dropout, Pa, in rolling noise, sampled at ``fs``."""
+    t = np.arange(int(round(DURATION_S * fs))) / fs
+    # phase: the integral of true_frequency_hz, exact at every rate
+    phase = 2.0 * np.pi * F0 * ((t - ON_S) + 0.5 * GLIDE * (t - ON_S) ** 2)
+    ramp = 0.002
+
+    def on(a: float, b: float) -> np.ndarray:
+        up = np.clip((t - a) / ramp + 0.5, 0.0, 1.0)
+        down = np.clip((b - t) / ramp + 0.5, 0.0, 1.0)
+        return (0.5 - 0.5 * np.cos(np.pi * up)) * (0.5 - 0.5 * np.cos(np.pi * down))
+
+    gate = on(ON_S, DROPOUT_S[0]) + on(DROPOUT_S[1], OFF_S)
+    envelope = (1.0 + AM_DEPTH * np.sin(2.0 * np.pi * AM_HZ * t)) / np.sqrt(1.0 + AM_DEPTH**2 / 2.0)
+    amplitude = syn.amplitude_from_level(80.0)
+    tone = amplitude * gate * envelope * np.sin(phase)
+    noise = syn.rolling_noise(DURATION_S, fs, 60.0, seed)
+    noise = syn.scale_to_snr(noise, fs, amplitude**2 / 2.0, SNR_DB, tone_frequency_hz=F0)
+    return tone + noise
+
+
+def squeal_events(fs: float, seed: int):
+    det = Detector(DetectorConfig(sample_rate_hz=fs))
+    x = squeal_signal(fs, seed)
+    block = int(fs / 10)      # 100 ms blocks, as a node receives them
+    events = []
+    for i in range(0, x.size, block):
+        events += det.push(x[i:i + block]).events
+    events += det.finish().events
+    return [e for e in events if e.kind == 'squeal'], det
+
+
+def steady(times) -> np.ndarray:
+    """Frames whose window (0.171 s) lies wholly inside the tone: no switching inside it."""
+    switches = np.array([ON_S, *DROPOUT_S, OFF_S])
+    return np.min(np.abs(np.asarray(times)[:, None] - switches[None, :]), axis=1) > 0.09
+
+
+@pytest.mark.parametrize('seed', [0, 1])
+def test_same_squeal_event_at_every_sample_rate(seed):
+    found = {}
+    for fs in RATES:
+        events, det = squeal_events(fs, seed)
+        assert len(events) == 1, (fs, [e.to_dict() for e in events])
+        e = events[0]
+        found[fs] = e
+        # the hop is 50 ms to the sample (49.99 ms at 32768 Hz)
+        assert abs(det.hop_s - HOP_S) <= 0.5 / fs
+        assert e.start_s == pytest.approx(ON_S, abs=HOP_S) and e.end_s == pytest.approx(OFF_S, abs=HOP_S), fs
+        times, freqs = (np.asarray(v) for v in e.history)
+        inside = steady(times)
+        assert inside.sum() >= 35, fs
+        # Two-bin interpolation of a gliding, modulated tone 25 dB over its critical-band noise:
+        # within 0.1 % (1.0 Hz, 0.17 bin; a bin spacing taken from another rate would be 0.14-0.5 % off).
+        rel = np.abs(freqs[inside] / true_frequency_hz(times[inside]) - 1.0)
+        assert rel.max() <= 0.001, (fs, float(rel.max()))
+        # The event's frequency is its loudest frame's: within 0.2 % of the glide at that frame
+        # (frames that overlap a switching see part of the tone only).
+        at = times[np.argmin(np.abs(freqs - e.frequency_hz))]
+        assert e.frequency_hz == pytest.approx(float(true_frequency_hz(at)), rel=0.002), (fs, at)
+    ref = found[48000.0]
+    t_ref, f_ref = (np.asarray(v) for v in ref.history)
+    common = steady(t_ref)
+    for fs, e in found.items():
+        assert abs(e.start_s - ref.start_s) <= HOP_S and abs(e.end_s - ref.end_s) <= HOP_S, (fs, e, ref)
+        t, f = (np.asarray(v) for v in e.history)
+        other = np.interp(t_ref[common], t, f)
+        assert np.abs(other / f_ref[common] - 1.0).max() <= 0.002, fs
