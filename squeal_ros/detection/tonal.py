@@ -359,7 +359,7 @@ class TonalAnalyzer:
             guarded &= (p[:, b0 - o:b1 - o] < tenth) & (p[:, b0 + o:b1 + o] < tenth)
         band_rule = self._band_rule_possible(band_levels_db)
         # A tone whose frequency wanders by tens of Hz within the frame (frequency modulation of a
-        # squeal: 60-150 Hz wide at 3.3 kHz in real recordings) spreads over 10-25 bins: its skirt
+        # squeal: 60-150 Hz wide at 3.3 kHz in a real recording) spreads over 10-25 bins: its skirt
         # fills the guard bins and the +-h tone bins miss much of it, so only the band rule, which
         # judges the band's power whatever its spread, can see it. The guard bins must not hide it
         # from that rule: maxima go on to the rules wherever their band stands out of its
