@@ -6,7 +6,8 @@ of the hop to whole samples (32768 Hz: 1638 samples, 49.99 ms) differ between ra
 glides, is amplitude-modulated and drops out briefly is generated at each rate from the same
 analytic expression (not resampled), in rolling noise scaled to the same SNR in the tone's critical
 band, and must give one event at every rate, with edges within one hop of each other and of the
-switching times, and a tracked frequency within 0.2 % of the true instantaneous frequency.
+switching times, and a tracked frequency within 0.1 % of the true instantaneous frequency (0.2 % for
+the frequency of the loudest frame, which may overlap a switching).
 """
 import numpy as np
 import pytest
