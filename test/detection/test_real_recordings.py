@@ -123,20 +123,36 @@ def test_no_false_squeal_at_other_sample_rates(name, rate, tmp_path):
     assert s.false_squeal <= 0.02, s
 
 
-@pytest.mark.parametrize('rate', [22050, 44100, 96000])
+@pytest.mark.parametrize('rate', [16000, 22050, 32768, 44100, 96000])
 def test_kreischen_at_other_sample_rates_as_at_48_khz(rate, tmp_path):
     # The analysis frames last 0.171 s at every rate (FFT lengths with the factors 2, 3, 5, 7 only), so a
-    # squeal with its frequency modulation is resolved alike whatever the recorder's rate.
+    # squeal with its frequency modulation is resolved alike whatever the recorder's rate. At 16 kHz the
+    # tones above 7.2 kHz (critical band beyond Nyquist) are lost; in kreischen.wav they never stand
+    # alone: 98.0 % of the labelled frames hold a detected tone below 7.2 kHz at 48 kHz (98.6 % any
+    # tone), so the target applies to the whole labelled time.
     s = resampled_score('kreischen.wav', rate, tmp_path)
     assert s.squeal_found >= 0.90 and s.median_squeal_s >= 1.0 and s.squeal_called_flanging <= 0.05, s
 
 
-@pytest.mark.parametrize('rate', [16000, 32768])
-def test_kreischen_at_16_and_32_768_khz(rate, tmp_path):
-    # 88-89 % found here, below the 90 % target: a pause of 0.30-0.35 s between tones decides whether the
-    # episode is bridged (0.3 s) or split, and these two resamplings fall on the split side.
-    s = resampled_score('kreischen.wav', rate, tmp_path)
-    assert s.squeal_found >= 0.85 and s.median_squeal_s >= 1.0 and s.squeal_called_flanging <= 0.05, s
+@pytest.mark.parametrize('offset_ms', [12.5, 25.0, 37.5])
+def test_kreischen_does_not_depend_on_where_the_frames_fall(offset_ms, tmp_path):
+    # The same recording started a fraction of a hop later: the frames fall elsewhere on the squeal.
+    # Where the tone wanders within a frame only the band rule sees it, and the episode must hold
+    # across such stretches wherever the frames fall (when the candidate search dropped them: 86-97 %
+    # found, depending on the offset).
+    from squeal_ros.detection.wavio import write_wav
+    path = FOLDER / 'kreischen.wav'
+    if not path.is_file():
+        pytest.skip(f'{path} absent')
+    wav = read_wav(path)
+    skip = int(round(offset_ms * 1e-3 * wav.sample_rate_hz))
+    out = tmp_path / f'offset_{skip}.wav'
+    write_wav(out, wav.samples[skip:].astype(float) / wav.full_scale * (2 ** 23 - 1), wav.sample_rate_hz, bits=24)
+    r = detect_cli.analyse(detect_cli.build_parser().parse_args([str(out)]))
+    shift = skip / wav.sample_rate_hz    # back on the original file's clock, that of the labels
+    events = [dict(e, start_s=e['start_s'] + shift, end_s=e['end_s'] + shift) for e in r['events']]
+    s = score_events(events, load_labels(FOLDER / 'labels.json')['kreischen.wav'], r['duration_s'] + shift)
+    assert s.squeal_found >= 0.90 and s.median_squeal_s >= 1.0 and s.squeal_called_flanging <= 0.05, s
 
 
 @pytest.mark.parametrize('rate', [16000, 44100, 96000])
