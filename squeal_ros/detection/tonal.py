@@ -308,21 +308,53 @@ class TonalAnalyzer:
         self._band_inside = (f >= lo_b[0]) & (f <= hi_b[-1]) if centres.size else np.zeros(f.size, bool)
         self._band_crit = third_octave_criterion_db(centres, config.third_octave_thresholds_db)
         self._excess_gate = 10.0 ** (config.min_peak_excess_db / 10.0)
-
-    def _band_rule_possible(self, band_levels_db: ArrayLike) -> NDArray[np.bool_] | None:
-        """Per frame and searched bin, whether the bin's one-third-octave band exceeds both neighbours by
-        the Annex K criterion (the band rule can pass there), shape (n_frames, b1 - b0); None where
-        the band rule cannot make a candidate tonal on its own (switched off, or ``combine='all'``
-        with the TNR rule on, which the guard bins stand for)."""
-        cfg = self.config
-        if not cfg.use_third_octave or (cfg.combine == 'all' and cfg.use_tnr) or self.band_centres_hz.size < 3:
-            return None
-        bands = np.atleast_2d(np.asarray(band_levels_db, dtype=float))
+        # For _band_rule_maxima: the first searched bin and the number of searched bins of each band
+        # with both neighbours (none outside the search), and the Annex K excess as a power ratio,
+        # a hair low so that rounding cannot drop a band that the rule in dB passes (NaN: no rule).
+        column = np.where(self._band_inside, self._band_of_bin, -1)[self._b0:max(self._b0, self._b1)]
+        inner = np.arange(1, max(centres.size - 1, 1))
+        self._band_lo = np.searchsorted(column, inner, 'left')
+        self._band_n = np.searchsorted(column, inner, 'right') - self._band_lo
         with np.errstate(invalid='ignore'):
-            standing = third_octave_excess_db(bands) >= self._band_crit      # NaN (no rule): False
-        b0, b1 = self._b0, self._b1
-        out: NDArray[np.bool_] = standing[:, self._band_of_bin[b0:b1]] & self._band_inside[b0:b1]
-        return out
+            self._band_gain = (10.0 ** (0.1 * self._band_crit[1:-1]) * (1.0 - 1e-9)) if centres.size >= 3 else None
+
+    def _band_rule_maxima(self, p: NDArray[np.floating], is_max: NDArray[np.bool_], bands_db: NDArray[np.float64]
+                          ) -> tuple[NDArray[np.intp], NDArray[np.intp]] | None:
+        """The local maxima (of ``is_max``, frames x searched bins of ``p``) that the band rule could
+        pass: their one-third-octave band (``bands_db``, dB re 20 uPa) exceeds both neighbours by the
+        Annex K criterion and the power of their +- h bins, an upper bound of the tone power W_t, is
+        at least half the band's.
+
+        Returns (frame rows, searched-bin columns) of these maxima; None when there is none or the
+        band rule cannot make a candidate tonal on its own (switched off, or ``combine='all'``
+        with the TNR rule on, which the guard bins stand for).
+        """
+        cfg = self.config
+        if self._band_gain is None or not cfg.use_third_octave or (cfg.combine == 'all' and cfg.use_tnr):
+            return None
+        # Annex K in band powers (an empty band, -inf dB, is 0 Pa^2; no criterion: NaN, never true).
+        pw = 10.0 ** (0.1 * bands_db)
+        mid = pw[:, 1:-1]
+        standing = (mid >= self._band_gain * pw[:, :-2]) & (mid >= self._band_gain * pw[:, 2:])
+        pairs = np.flatnonzero(standing)
+        if pairs.size == 0:
+            return None
+        # The bins of every band that stands out, one gather for all: band j spans the searched
+        # bins [lo_j, lo_j + n_j).
+        rows, j = np.divmod(pairs, standing.shape[1])
+        n = self._band_n[j]
+        start = np.cumsum(n) - n
+        c = np.repeat(self._band_lo[j] - start, n) + np.arange(int(n.sum()))
+        r = np.repeat(rows, n)
+        at = is_max[r, c]
+        r, c = r[at], c[at]
+        k = c + self._b0
+        h = cfg.tone_half_width_bins
+        # (2 h + 1, n) and summed over the first axis: row additions, far faster than short rows' sums.
+        flat = np.ascontiguousarray(p).reshape(-1)
+        lobe = flat[np.arange(-h, h + 1)[:, None] + (r * p.shape[1] + k)[None, :]].sum(axis=0, dtype=np.float64)
+        keep = lobe >= (0.5 * P_REF_PA**2) * pw[r, self._band_of_bin[k]]
+        return r[keep], c[keep]
 
     def analyse(self, power_pa2: ArrayLike, band_levels_db: ArrayLike) -> ToneCandidates:
         """Tonal peaks of a batch of spectra.
@@ -353,18 +385,20 @@ class TonalAnalyzer:
         # 9 dB over its mean sits there (probability e^-8 per guard bin). Noise maxima pass with
         # probability about 1/121 (two exponential ratios above 10), 1/121^2 with the second pair
         # of guard bins 3 bins further out: pure noise then rarely reaches the sums below.
-        tenth = 0.1 * core
-        guarded = np.ones_like(is_max)
-        for o in (self._guard, self._guard + 3):
-            guarded &= (p[:, b0 - o:b1 - o] < tenth) & (p[:, b0 + o:b1 + o] < tenth)
-        band_rule = self._band_rule_possible(band_levels_db)
         # A tone whose frequency wanders by tens of Hz within the frame (frequency modulation of a
         # squeal: 60-150 Hz wide at 3.3 kHz in a real recording) spreads over 10-25 bins: its skirt
         # fills the guard bins and the +-h tone bins miss much of it, so only the band rule, which
         # judges the band's power whatever its spread, can see it. The guard bins must not hide it
-        # from that rule: maxima go on to the rules wherever their band stands out of its
-        # neighbours by the Annex K criterion, which broadband noise rarely makes a band do.
-        is_max &= guarded if band_rule is None else guarded | band_rule
+        # from that rule: maxima go on to the rules where their band stands out of its neighbours
+        # by the Annex K criterion (broadband noise rarely makes a band do that) and their +- h
+        # bins could hold half the band's power, as the rule requires.
+        bands = np.atleast_2d(np.asarray(band_levels_db, dtype=float))
+        band_maxima = self._band_rule_maxima(p, is_max, bands)
+        tenth = 0.1 * core
+        for o in (self._guard, self._guard + 3):
+            is_max &= (p[:, b0 - o:b1 - o] < tenth) & (p[:, b0 + o:b1 + o] < tenth)
+        if band_maxima is not None:
+            is_max[band_maxima] = True
         # flatnonzero and divmod: np.nonzero on a 2-D mask costs several times more.
         rows, bins = np.divmod(np.flatnonzero(is_max), b1 - b0)
         if rows.size == 0:
@@ -388,7 +422,6 @@ class TonalAnalyzer:
         fbin = self.frequencies_hz[bins]
         tnr = 10.0 * np.log10(tone / noise)
         tnr_crit = tnr_criterion_db(fbin) + cfg.tnr_margin_db
-        bands = np.atleast_2d(np.asarray(band_levels_db, dtype=float))
         if self.band_centres_hz.size >= 3:
             band = self._band_of_bin[bins]
             excess = third_octave_excess_db(bands)[rows, band]
