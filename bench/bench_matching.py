@@ -15,12 +15,15 @@ For ``metro_wheel`` at 8.33 m/s in a 100 m curve (wayside microphone at 7.5 m) p
    calibration (targets <= 20 % and <= 5 %): the source-frequency windows (events
    whose glide is resolved, onboard) and the Doppler windows f (1 -/+ V/c) that
    still apply to live tracks and to tracks too short to show their glide;
-4. the level-crossing bell (partials 1520, 2470, 3190, 4060 Hz) during a pass-by:
-   never matched, no request.
+4. the level-crossing bell (partials 1520, 2470, 3190, 4060 Hz) during a pass-by,
+   with the speed known and unknown: never matched, no request;
+5. ghost tones: (a) a tone at k f_p without its fundamental, (b) each stable wheel mode
+   struck once a revolution and ringing as the wheel passes, (c) a steady tone at a
+   predicted line for 4 s and 9 s.
 
 The site calibration is learnt from a synthetic fleet: 60 trains, each squealing at
 two modes of a wheel whose modes all ring 2.5 % below the preset, with a
-wheel-to-wheel scatter of 0.1 % and 0.2 % (one standard deviation), source
+wheel-to-wheel scatter of 0.1 %, 0.2 % and 0.5 % (one standard deviation), source
 frequencies from the glide of 4 s tracks with 1 Hz tracker noise.
 Run: .venv/bin/python bench/bench_matching.py [--quick]
 """
@@ -32,7 +35,7 @@ from dataclasses import replace
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-import common  # noqa: E402,F401  (before numpy: one core, one BLAS thread)
+import common  # noqa: E402  (before numpy: one core, one BLAS thread)
 import numpy as np  # noqa: E402
 
 from squeal_ros.detection import synthetic as syn  # noqa: E402
@@ -41,7 +44,12 @@ from squeal_ros.detection.doppler import source_frequency  # noqa: E402
 from squeal_ros.detection.matching import MatchingConfig, match_frequency, match_source, tones_from_rows  # noqa: E402
 from squeal_ros.model.prediction import SquealPredictor  # noqa: E402
 from squeal_ros.model.scenario import load_scenario  # noqa: E402
-from squeal_ros.runtime.calibration import CalibrationLearner, apply_calibration  # noqa: E402
+from squeal_ros.runtime.calibration import (  # noqa: E402
+    RESOLUTION_HZ,
+    RESOLUTION_REL,
+    CalibrationLearner,
+    apply_calibration,
+)
 from squeal_ros.wire import PREDICTED_COLUMNS  # noqa: E402
 
 V, R, D, FS = 8.33, 100.0, 7.5, 48000.0
@@ -104,8 +112,30 @@ def coverage(tones, speed, window, lo=400.0, hi=10000.0, n=40000):
     return float(np.mean(hit))
 
 
+def resolution(n=300, jitter_hz=1.0):
+    """The 95 % error of one glide source frequency on the shortest track that shows the glide."""
+    rng = np.random.default_rng(11)
+    half = D / V
+    parts = []
+    for f0 in (470.0, 2000.0, 6330.0):
+        e = []
+        for _ in range(n):
+            t = np.arange(-half - 0.05, half + 0.05, 0.05)
+            f = syn.passby_received_frequency(t, f0, V * (1 + 0.03 * rng.standard_normal()), D,
+                                              rng.uniform(-0.3, 0.3)) + rng.normal(0.0, jitter_hz, t.size)
+            src = source_frequency(t, f, 'wayside', V, D)
+            if src.method == 'glide':
+                e.append(abs(src.frequency_hz - f0))
+        q = float(np.quantile(e, 0.95))
+        floor = np.hypot(RESOLUTION_HZ / f0, RESOLUTION_REL)
+        parts.append(f'{f0:.0f} Hz {q:.2f} Hz ({100 * q / f0:.3f} %; floor {floor:.2%})')
+    print(f'  resolution of one source frequency (track 2 d / V = {2 * half:.2f} s, {jitter_hz:.0f} Hz jitter), '
+          f'95 % error: ' + ', '.join(parts))
+
+
 def main() -> int:
     quick = '--quick' in sys.argv
+    print(common.speed_note())
     sc = load_scenario('metro_wheel')
     pred = SquealPredictor(sc).predict_for(V, R)
     tones = tones_of(pred)
@@ -163,7 +193,7 @@ def main() -> int:
     before = np.mean([match_source(f, None, tones, cfg) is not None for f in f_many])
     print(f'  by frequency alone (as if the speed were unknown), before calibration: {before:.1%} (target <= 20 %)')
     cals = {}
-    for scatter in (0.001, 0.002):
+    for scatter in (0.001, 0.002, 0.005):
         cal, true = fleet_calibration(sc, tones, scatter)
         cal_pred = SquealPredictor(apply_calibration(sc, cal)).predict_for(V, R)
         cal_tones = tones_of(cal_pred)
@@ -176,7 +206,9 @@ def main() -> int:
         u = [t.relative_uncertainty for t in in_band(cal_pred)]
         print(f'  after calibration, wheel scatter {scatter:.1%}: {after:.1%} (target <= 5 %); '
               f'{applied} modes calibrated, uncertainty {min(u):.2%}-{max(u):.2%}; the fleet\'s real tones '
-              f'matched {real_before:.0%} before, {real_after:.0%} after')
+              f'matched {real_before:.0%} before, {real_after:.1%} after (target >= 90 %)')
+
+    resolution()
 
     # 3. coverage of 400 Hz-10 kHz
     print('\n3. fraction of 400 Hz-10 kHz covered by match windows (a lone tone there would match)')
@@ -194,6 +226,42 @@ def main() -> int:
     print(f'\n4. level-crossing bell during a pass-by: {len(ev)} tonal events, '
           f'{sum(e.matched_frequency_hz is not None for e in ev)} matched, {len(req)} requests '
           f'({", ".join(sorted({e.source_method for e in ev}))})')
+    ev, req = detect(x, tones, speed=0.0)
+    hits = sorted({f'{e.matched_label} at {e.matched_frequency_hz:.0f} Hz' for e in ev if e.matched_frequency_hz})
+    print(f'  same, train speed unknown: {len(ev)} tonal events, {len(hits)} matched ({", ".join(hits) or "none"}), '
+          f'{len(req)} requests (target: never matched)')
+
+    # 5. ghost tones (test/detection/test_ghost_tones.py)
+    print('\n5. ghost tones during a pass-by (85 dB re 20 uPa at 7.5 m, rolling noise 72 dB)')
+    f = {t.mode: t.frequency_hz for t in pred.fundamentals}
+    for k, mode in ((2, '(2,0)'), (3, '(2,0)'), (2, '(3,0)'), (2, '(4,0)')):
+        x = syn.doppler_passby(8.0, FS, k * f[mode], 85.0, V, D, 4.0) + syn.rolling_noise(8.0, FS, 72.0, 1)
+        ev, req = detect(x, tones)
+        got = sorted({f'{e.matched_label} k={e.matched_harmonic}' for e in ev if e.matched_frequency_hz})
+        print(f'  (a) {k} f of {mode} = {k * f[mode]:.0f} Hz without its fundamental: {len(ev)} events, matched '
+              f'{", ".join(got) or "none"}, {len(req)} requests (never as harmonic {k} of {mode})')
+    unstable = set(f)
+    t = np.arange(int(8.0 * FS)) / FS
+    for m in sc.wheel.modes:
+        if m.label in unstable or not 400.0 <= m.frequency_hz <= 10000.0:
+            continue
+        tau = 1.0 / (m.damping_ratio * 2 * np.pi * m.frequency_hz)
+        env = np.zeros_like(t)
+        for ts in np.arange(0.5, 7.5, 0.32):
+            on = t >= ts
+            env[on] += np.exp(-(t[on] - ts) / tau)
+        x = syn.doppler_passby(8.0, FS, m.frequency_hz, 82.0, V, D, 4.0) * env + syn.rolling_noise(8.0, FS, 72.0, 2)
+        ev, req = detect(x, tones)
+        near = min(abs(m.frequency_hz / g - 1) for g in f.values())
+        print(f'  (b) stable mode {m.label} {m.frequency_hz:.0f} Hz struck every revolution: {len(ev)} events, '
+              f'{sum(e.matched_frequency_hz is not None for e in ev)} matched, {len(req)} requests '
+              f'(nearest unstable line {near:.1%} away)')
+    for length in (4.0, 9.0):
+        x = syn.tone(length + 2.0, FS, f['(4,0)'], 85.0, start_s=1.0, end_s=1.0 + length) + syn.rolling_noise(
+            length + 2.0, FS, 72.0, 4)
+        ev, req = detect(x, tones)
+        print(f'  (c) steady tone at the (4,0) line, {length:.0f} s: events {", ".join(e.source_method for e in ev)}, '
+              f'{sum(e.matched_frequency_hz is not None for e in ev)} matched, {len(req)} requests (target 0)')
     return 0
 
 
