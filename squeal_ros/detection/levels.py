@@ -2,16 +2,31 @@
 
 The A- (and C-) weighting filters are the IEC 61672-1 Annex E analogue
 responses (poles at f1 = 20.6 Hz (double), f2 = 107.7 Hz, f3 = 737.9 Hz,
-f4 = 12194 Hz (double), four zeros at 0 Hz for A) mapped to digital by the
-bilinear transform. The bilinear transform compresses the frequency axis
-near Nyquist (at 48 kHz the plain design reads -1.2 dB at 10 kHz and -6.4 dB
-at 16 kHz); a 13-tap linear-phase FIR equaliser, fitted by least squares on
-the relative error up to fs/3, undoes that droop, so the cascade follows
-:func:`squeal_ros.acoustics.a_weighting_db` within 0.02 dB from 10 Hz to
-fs/3 at 44.1 and 48 kHz (measured in the tests), well inside the IEC 61672-1
-class-1 acceptance limits. The whole cascade is one second-order-section
-array (the FIR's zeros as sections with poles at the origin), run with
-carried state so results do not depend on how the stream is cut into blocks.
+f4 = 12194 Hz (double), four zeros at 0 Hz for A, two for C), built from three
+factors (:class:`WeightingDesign`):
+
+- the double pole f1 with two zeros at 0 Hz, by the bilinear transform (its
+  frequency warping is negligible where this factor is not flat);
+- the double pole f4 as the square of a rational fit of one pole (three
+  second-order sections): the bilinear transform would put its zeros at
+  Nyquist, and at 48 kHz the plain bilinear C reads -0.53 dB at 8 kHz,
+  -1.22 dB at 10 kHz, -2.74 dB at 12.5 kHz, -6.2 dB at 16 kHz and -15.7 dB at
+  20 kHz: inside the class-1 acceptance limits of IEC 61672-1 Table 3
+  (-3.1, -3.6, -6.0, -17 dB, none at 20 kHz) but using most of them;
+- for A, the poles f2, f3 with two more zeros at 0 Hz: (1 - z^-1)^2 exactly,
+  times a rational fit of the rest (the bilinear map warps it by 0.16 dB at
+  fs/3 at 8 kHz).
+
+The fits are least squares on the relative error of |H|^2 from 0 Hz to
+0.46 fs (Sanathanan-Koerner iterations of the linear fit of |H|^2 as a ratio
+of cosine series, minimum-phase spectral factors). The cascades follow
+:func:`squeal_ros.acoustics.a_weighting_db` and ``c_weighting_db`` within
+0.015 dB (A) and 0.006 dB (C) from 10 Hz to 0.46 fs at every rate from 8 to
+96 kHz (both within 0.002 dB from 10 Hz to 20 kHz at 44.1 and 48 kHz;
+measured in the tests), well inside
+the class-1 limits: 6 sections for A, 4 for C, minimum phase. Each cascade is
+one second-order-section array run with carried state, so results do not
+depend on how the stream is cut into blocks.
 
 Time weighting F (Fast, tau = 0.125 s) and S (Slow, 1 s) are the exponential
 averages of IEC 61672-1 eq. 2: L(t) = 10 lg[(1/tau) int p_w^2(x) e^{-(t-x)/tau}
@@ -40,8 +55,10 @@ WEIGHTINGS = ('A', 'C', 'Z')
 #: Time constants of IEC 61672-1, s: F (Fast) and S (Slow).
 TIME_CONSTANTS_S = {'F': 0.125, 'S': 1.0}
 
-# Half-length of the linear-phase FIR equaliser of the bilinear droop, taps.
-_EQ_HALF = 6
+#: Degree of the rational fit of one f4 pole (the low-pass is its square: three second-order sections).
+_LP_DEGREE = 3
+#: Highest frequency of the fits, as a fraction of the sample rate.
+FIT_TOP_FRACTION = 0.46
 _DB_P_REF = 10.0 * math.log10(P_REF_PA**2)
 
 
@@ -49,38 +66,128 @@ def _check_fs(fs: float) -> float:
     return check_sample_rate(fs)
 
 
-def _analogue_zpk(weighting: str) -> tuple[list[float], list[float]]:
-    w1, w2, w3, w4 = (2.0 * math.pi * f for f in (_F1, _F2, _F3, _F4))
-    if weighting == 'A':
-        return [0.0] * 4, [-w1, -w1, -w2, -w3, -w4, -w4]
-    return [0.0] * 2, [-w1, -w1, -w4, -w4]  # C
+def fit_top_hz(sample_rate_hz: float) -> float:
+    """Upper end of the range in which the digital weightings follow IEC 61672-1 Annex E, Hz."""
+    return FIT_TOP_FRACTION * sample_rate_hz
 
 
-def _target_db(weighting: str, f: NDArray[np.float64]) -> NDArray[np.float64]:
-    return a_weighting_db(f) if weighting == 'A' else c_weighting_db(f)
+def _spectral_factor(c: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Minimum-phase b (b[0] > 0) with |B(e^jw)|^2 = c0 + 2 sum_k c_k cos(k w)."""
+    m = c.size - 1
+    roots = np.roots(np.concatenate((c[::-1], c[1:])))
+    b = np.real(np.poly(roots[np.argsort(np.abs(roots))][:m]))
+    return b * math.sqrt(float(c[0] + 2.0 * np.sum(c[1:]))) / abs(float(np.sum(b)))
+
+
+def _magnitude_fit(target: NDArray[np.float64], omega: NDArray[np.float64], degree: int,
+                   iterations: int = 10) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Minimum-phase (b, a), a[0] = 1, of the given degree with |B/A|^2 close to ``target`` on ``omega``.
+
+    |B|^2 and |A|^2 are cosine series P and Q, so P - target Q is linear in their coefficients;
+    weighting that equation error by 1 / (target Q) of the previous pass (Sanathanan-Koerner)
+    makes the least squares act on the relative error of |H|^2, i.e. on dB.
+    """
+    basis = np.cos(np.outer(omega, np.arange(degree + 1)))
+    basis[:, 1:] *= 2.0
+    q = np.ones_like(omega)
+    p_coef = d_coef = np.zeros(0)
+    for _ in range(iterations):
+        w = 1.0 / (target * q)
+        lhs = np.hstack((basis, -target[:, None] * basis[:, 1:])) * w[:, None]
+        sol = np.linalg.lstsq(lhs, target * basis[:, 0] * w, rcond=None)[0]
+        p_coef, d_coef = sol[:degree + 1], np.concatenate(([1.0], sol[degree + 1:]))
+        q = basis @ d_coef
+    b, a = _spectral_factor(p_coef), _spectral_factor(d_coef)
+    return b / a[0], a / a[0]
+
+
+def _response(sections: NDArray[np.float64], f_hz: NDArray[np.float64], fs: float) -> NDArray[np.complex128]:
+    z1 = np.exp(-2j * np.pi * np.asarray(f_hz, dtype=np.float64) / fs)[:, None]
+    s = np.atleast_2d(sections)
+    num = s[:, 0] + s[:, 1] * z1 + s[:, 2] * z1 * z1
+    den = s[:, 3] + s[:, 4] * z1 + s[:, 5] * z1 * z1
+    return np.prod(num / den, axis=1)
+
+
+@dataclass(frozen=True)
+class WeightingDesign:
+    """The digital A and C weightings at one sample rate, as the factors of the module notes.
+
+    C = c_gain hp lp; A = a_gain hp lp (1 - z^-1)^2 r_num / r_den.
+
+    Attributes:
+        sample_rate_hz: Hz.
+        hp: (6,) second-order section: two zeros at z = 1, the double pole of f1 (bilinear).
+        lp: (3, 6) sections: the fitted low-pass of the double pole f4.
+        r_num, r_den: (3,) the fitted part with the poles of f2 and f3 (r_den[0] = 1).
+        c_gain: C(1 kHz) = c_weighting_db(1000) (-0.062 dB re the Annex E definition).
+        a_gain: A(1 kHz) = 0 dB.
+    """
+
+    sample_rate_hz: float
+    hp: NDArray[np.float64]
+    lp: NDArray[np.float64]
+    r_num: NDArray[np.float64]
+    r_den: NDArray[np.float64]
+    c_gain: float
+    a_gain: float
+
+    def c_sos(self) -> NDArray[np.float64]:
+        """C weighting, (4, 6) second-order sections."""
+        sos = np.vstack((self.hp, self.lp))
+        sos[0, :3] *= self.c_gain
+        return sos
+
+    def c_to_a_sos(self) -> NDArray[np.float64]:
+        """(2, 6) sections turning C-weighted into A-weighted pressure."""
+        return np.array([[*(np.array([1.0, -2.0, 1.0]) * (self.a_gain / self.c_gain)), 1.0, 0.0, 0.0],
+                         [*self.r_num, *self.r_den]])
+
+    def a_sos(self) -> NDArray[np.float64]:
+        """A weighting, (6, 6) second-order sections."""
+        return np.vstack((self.c_sos(), self.c_to_a_sos()))
+
+
+@lru_cache(maxsize=32)
+def weighting_design(sample_rate_hz: float) -> WeightingDesign:
+    """The :class:`WeightingDesign` of a sample rate (8000..96000 Hz), cached."""
+    from scipy import signal  # imported where used: scipy.signal costs about 1 s at import
+
+    fs = _check_fs(sample_rate_hz)
+    w1 = 2.0 * math.pi * _F1
+    k = 2.0 * fs
+    p1 = (k - w1) / (k + w1)
+    g1 = (k / (k + w1)) ** 2
+    hp = np.array([g1, -2.0 * g1, g1, 1.0, -2.0 * p1, p1 * p1])
+    top = fit_top_hz(fs)
+    f = np.asarray((np.arange(1000) + 0.5) * (top / 1000.0), dtype=np.float64)
+    omega = np.asarray(2.0 * np.pi * f / fs, dtype=np.float64)
+    # The double pole as the square of one fitted pole: a free fit of the square puts a
+    # near-cancelling pole-zero pair by Nyquist at some rates (fs near 2 to 3 f4).
+    b_lp, a_lp = _magnitude_fit(np.asarray(1.0 / (1.0 + (f / _F4) ** 2), dtype=np.float64), omega, _LP_DEGREE)
+    z_lp, p_lp = np.tile(np.roots(b_lp), 2), np.tile(np.roots(a_lp), 2)
+    lp = signal.zpk2sos(z_lp, p_lp, b_lp[0] ** 2)
+    # The f2, f3 part without its two zeros at 0 Hz, which (1 - z^-1)^2 supplies exactly.
+    s2 = f**4 / ((f**2 + _F2**2) * (f**2 + _F3**2))
+    r_num, r_den = _magnitude_fit(np.asarray(s2 / (2.0 * np.sin(omega / 2.0)) ** 4, dtype=np.float64), omega, 2)
+    k1 = np.array([1000.0])
+    c_raw = abs(_response(np.vstack((hp, lp)), k1, fs)[0])
+    s_raw = abs(_response(np.array([[1.0, -2.0, 1.0, 1.0, 0.0, 0.0], [*r_num, *r_den]]), k1, fs)[0])
+    design = WeightingDesign(fs, hp, lp, r_num, r_den,
+                             c_gain=10.0 ** (float(c_weighting_db(k1)[0]) / 20.0) / c_raw,
+                             a_gain=10.0 ** (float(a_weighting_db(k1)[0]) / 20.0) / (c_raw * s_raw))
+    for arr in (hp, lp, r_num, r_den):
+        arr.flags.writeable = False
+    poles = np.concatenate((p_lp, np.roots(r_den), [p1]))
+    if not np.all(np.abs(poles) < 1.0):
+        raise RuntimeError(f'weighting design at {fs:g} Hz: a fitted pole on or outside the unit circle')
+    return design
 
 
 @lru_cache(maxsize=32)
 def _weighting_sos(weighting: str, fs: float) -> NDArray[np.float64]:
-    from scipy import signal  # imported where used: scipy.signal costs about 1 s at import
-
-    z, p = _analogue_zpk(weighting)
-    zd, pd, kd = signal.bilinear_zpk(z, p, 1.0, fs)
-    # Least-squares linear-phase equaliser h(w) = sum_m c_m cos(m w), fitted on
-    # the relative error so that the small low-frequency gains count as much
-    # as the boost near fs/3.
-    f = np.linspace(0.0, fs / 3.0, 2000)[1:]
-    _, h = signal.freqz_zpk(zd, pd, kd, worN=f, fs=fs)
-    target = 10.0 ** (_target_db(weighting, f) / 20.0) / np.abs(h)
-    basis = np.cos(np.outer(2.0 * np.pi * f / fs, np.arange(_EQ_HALF + 1))) / target[:, None]
-    c = np.linalg.lstsq(basis, np.ones_like(f), rcond=None)[0]
-    fir = np.concatenate((c[:0:-1] / 2.0, [c[0]], c[1:] / 2.0))
-    z_eq = np.roots(fir)
-    zz = np.concatenate((zd, z_eq))
-    pp = np.concatenate((pd, np.zeros(z_eq.size)))
-    sos = signal.zpk2sos(zz, pp, kd * fir[0])
-    _, h1k = signal.sosfreqz(sos, worN=[1000.0], fs=fs)
-    sos[0, :3] *= 10.0 ** (_target_db(weighting, np.array([1000.0]))[0] / 20.0) / abs(h1k[0])
+    d = weighting_design(fs)
+    sos = d.a_sos() if weighting == 'A' else d.c_sos()
     sos.flags.writeable = False
     return sos
 
@@ -93,10 +200,9 @@ def a_weighting_filter(sample_rate_hz: float, weighting: str = 'A') -> NDArray[n
         weighting: 'A' or 'C' (IEC 61672-1 Annex E).
 
     Returns:
-        (n_sections, 6) array (a fresh copy); bilinear transform of the analogue
-        weighting followed by the FIR equaliser of the module notes (a delay
-        of 6 samples). Gain at 1 kHz is exactly A(1 kHz) = 0 dB (C: -0.062 dB
-        re the Annex E definition, i.e. c_weighting_db(1000)).
+        (n_sections, 6) array (a fresh copy): A 5 sections, C 3 (the factors of
+        :class:`WeightingDesign`, minimum phase). Gain at 1 kHz is exactly
+        A(1 kHz) = 0 dB (C: -0.062 dB re the Annex E definition, i.e. c_weighting_db(1000)).
     """
     fs = _check_fs(sample_rate_hz)
     check_choice('weighting', weighting, ('A', 'C'))

@@ -49,13 +49,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from squeal_ros.acoustics import (
     P_REF_PA,
-    a_weighting_db,
     nominal_third_octave_hz,
     third_octave_centres_hz,
     third_octave_edges_hz,
 )
-from squeal_ros.detection.levels import TimeWeightedLevel, WeightingFilter
-from squeal_ros.validation import ParameterError, check_real
+from squeal_ros.detection.levels import TIME_CONSTANTS_S, weighting_design
+from squeal_ros.validation import SAMPLE_RATE_RANGE_HZ, ParameterError, check_real, check_sample_rate
 
 #: Frequency range of the band spectrum, Hz (nominal one-third-octave mid-band frequencies).
 BAND_RANGE_HZ = (100.0, 10000.0)
@@ -67,10 +66,10 @@ SLOT_S = 0.01
 TONE_GROUP_FRACTION = 0.02
 
 _DB_P_REF = 10.0 * math.log10(P_REF_PA**2)
-#: IEC 61672-1 Annex E pole frequencies f2 and f3, Hz (the two poles A has beyond C).
-_F2, _F3 = 107.65265, 737.86223
-#: Lowest sample rate at which A is taken from the C cascade (:func:`a_from_c_sos`), Hz.
-SHARED_CASCADE_MIN_FS_HZ = 32000.0
+#: Lowest sample rate at which A is taken from the C cascade (all rates the meter takes), Hz.
+SHARED_CASCADE_MIN_FS_HZ = SAMPLE_RATE_RANGE_HZ[0]
+#: Longest sub-block at whose end the F-weighted mean square is evaluated, s (see PassByMeter).
+SUB_BLOCK_MAX_S = 0.0005
 
 
 def _db(mean_square: float) -> float | None:
@@ -85,35 +84,28 @@ def _rfft() -> Any:
     return fft.rfft
 
 
-@lru_cache(maxsize=16)
-def _a_from_c_sos_cached(fs: float) -> NDArray[np.float64]:
-    from scipy import signal
-
-    w2, w3 = 2.0 * math.pi * _F2, 2.0 * math.pi * _F3
-    z, p, k = signal.bilinear_zpk([0.0, 0.0], [-w2, -w3], 1.0, fs)
-    sos = signal.zpk2sos(z, p, k)
-    c = WeightingFilter(fs, 'C')._sos
-    assert c is not None
-    _, h = signal.sosfreqz(np.vstack((c, sos)), worN=[1000.0], fs=fs)
-    sos[0, :3] *= 10.0 ** (float(a_weighting_db(1000.0)) / 20.0) / abs(h[0])
-    sos.flags.writeable = False
-    return sos
-
-
 def a_from_c_sos(sample_rate_hz: float) -> NDArray[np.float64]:
-    """The second-order section that turns C-weighted pressure into A-weighted pressure.
+    """The two second-order sections that turn C-weighted pressure into A-weighted pressure.
 
     IEC 61672-1 Annex E: A(s) = C(s) s^2 / ((s + w2)(s + w3)) up to a gain, w2 and w3 the poles
-    at 107.7 Hz and 737.9 Hz. Mapped by the bilinear transform, scaled so that the C cascade of
-    :func:`~squeal_ros.detection.levels.a_weighting_filter` followed by it reads A(1 kHz) = 0 dB.
-    Above a few kHz the section is flat to within 0.03 dB, so the frequency warping of the
-    bilinear transform costs it little: the cascade follows IEC 61672-1 A within 0.02 dB from
-    10 Hz to fs/3 at 32 kHz and above (0.04 dB at 16 kHz, 0.16 dB at 8 kHz, where fs/3 comes
-    near f3; :class:`PassByMeter` uses it from :data:`SHARED_CASCADE_MIN_FS_HZ` up). The C
-    cascade's own equaliser handles the warping of C. One cascade for LCpeak and LAF saves
-    the eight sections of a separate A filter.
+    at 107.7 Hz and 737.9 Hz: two zeros at z = 1 and the fitted part of
+    :class:`~squeal_ros.detection.levels.WeightingDesign`, scaled so that the C cascade of
+    :func:`~squeal_ros.detection.levels.a_weighting_filter` followed by them reads A(1 kHz) = 0 dB.
+    :class:`PassByMeter` runs the poles of both in one recursion (see there).
     """
-    return _a_from_c_sos_cached(float(sample_rate_hz)).copy()
+    return weighting_design(float(sample_rate_hz)).c_to_a_sos()
+
+
+def sub_block_samples(slot_samples: int, sample_rate_hz: float) -> int:
+    """Largest divisor of ``slot_samples`` not longer than :data:`SUB_BLOCK_MAX_S`, samples (at least 1)."""
+    longest = max(1, int(SUB_BLOCK_MAX_S * sample_rate_hz))
+    return max(d for d in range(1, min(longest, slot_samples) + 1) if slot_samples % d == 0)
+
+
+def _segment_starts(pos: int, m: int, n: int) -> NDArray[np.intp]:
+    """Starts of the pieces of n items cut at multiples of m, the first item at position pos."""
+    starts = np.arange((m - pos) % m, n, m)
+    return starts if starts.size and starts[0] == 0 else np.concatenate(([0], starts))
 
 
 def _frame_length(sample_rate_hz: float) -> int:
@@ -138,21 +130,51 @@ class PassByMeter:
             (memory: about 2.4 kB per second of stream at any sample rate).
 
     Stream time counts the samples pushed, from 0 at the first sample.
+
+    The C- and A-weighted pressures come out of one recursion: the sections of C
+    (:class:`~squeal_ros.detection.levels.WeightingDesign`) and the poles of the part A
+    has beyond C run as one ``sosfilt`` cascade, w = C / r_den, and two short FIRs give
+    p_C = r_den w (3 taps) and p_A = (1 - z^-1)^2 r_num w (5 taps): the transfer functions
+    of :func:`~squeal_ros.detection.levels.a_weighting_filter` 'C' and 'A', at the cost of
+    one recursion (scipy's per-sample cost of a recursion is several times that of a FIR
+    tap). w carries the f2, f3 low-pass gain (up to about 800 at 100 Hz), well inside
+    double precision, and C's zeros at 0 Hz come first, so a DC offset never reaches it.
+
+    Time weighting F (IEC 61672-1, tau = 0.125 s) is evaluated exactly at the end of every
+    sub-block of :attr:`sub_samples` samples (the largest divisor of the 10 ms slot not
+    longer than :data:`SUB_BLOCK_MAX_S`; 24 samples at 48 kHz): with a = exp(-1 / (fs tau)),
+    y_end,k = a^L y_end,k-1 + sum_j (1 - a) a^(L-1-j) p_A,j^2, the closed form of the
+    sample recursion y_n = a y_n-1 + (1 - a) p_A,n^2 over a sub-block (a matrix product and
+    a recursion at fs / L). A slot's maximum is taken over these ends: from any sample to
+    the end of its sub-block y falls by at most a^(L-1), so LAFmax reads at most
+    :attr:`lafmax_bound_db` = 10 lg(e) (L - 1) / (fs tau) dB low (0.016 dB at 48 kHz,
+    0.015 dB at 44.1 kHz), never high.
     """
 
     def __init__(self, sample_rate_hz: float, history_s: float | None = None) -> None:
-        # One cascade for both weightings: C, then the section that turns C into A (see a_from_c_sos);
-        # the F average is fed the A-weighted pressure (its own weighting 'Z').
-        self.c_filter = WeightingFilter(sample_rate_hz, 'C')
-        self.sample_rate_hz = fs = self.c_filter.sample_rate_hz
-        shared = fs >= SHARED_CASCADE_MIN_FS_HZ
-        self.laf = TimeWeightedLevel(fs, 'Z' if shared else 'A', 'F')
-        self._a_sos = a_from_c_sos(fs) if shared else None
-        self._a_zi = None if self._a_sos is None else np.zeros((self._a_sos.shape[0], 2))
+        self.sample_rate_hz = fs = check_sample_rate(sample_rate_hz)
+        design = weighting_design(fs)
+        self._sos = np.vstack((design.hp, design.lp, [1.0, 0.0, 0.0, *design.r_den]))
+        self._zi = np.zeros((self._sos.shape[0], 2))
+        self._fir_c = design.c_gain * np.asarray(design.r_den)
+        self._fir_a = design.a_gain * np.convolve([1.0, -2.0, 1.0], design.r_num)
+        self._w_hist = np.zeros(self._fir_a.size - 1)   # the last samples of w, for the FIRs
         if history_s is not None:
             check_real('history_s', history_s, 1.0, None, unit='s')
         self.history_s = history_s
         self.slot_samples = max(1, round(SLOT_S * fs))
+        self.sub_samples = sub = sub_block_samples(self.slot_samples, fs)
+        self._subs_per_slot = self.slot_samples // sub
+        self.tau_s = TIME_CONSTANTS_S['F']
+        a = math.exp(-1.0 / (fs * self.tau_s))
+        self._decay, self._decay_sub = a, a**sub
+        #: dB by which LAFmax may read low (F evaluated at sub-block ends), never high.
+        self.lafmax_bound_db = 10.0 * math.log10(math.e) * (sub - 1) / (fs * self.tau_s)
+        # Rows: the sum of a sub-block's squares; their weights in y at its end.
+        self._sub_weights = np.stack((np.ones(sub), (1.0 - a) * a ** np.arange(sub - 1, -1, -1.0)))
+        self._y = 0.0   # F mean square at the end of the last whole sub-block, Pa^2
+        self._tail_e = np.zeros(0)   # p_A^2 of the unfinished sub-block, Pa^2
+        self._n_sub = 0
         self.nfft = _frame_length(fs)
         self.hop = self.nfft // 2
         self.window = np.sin(np.pi * np.arange(self.nfft) / self.nfft)  # squared: periodic Hann
@@ -171,23 +193,25 @@ class PassByMeter:
         self._bins = slice(k_lo, k_hi + 1)
         # Parseval of the one-sided rfft: energy of bin k is c_k |X_k|^2 / N, c = 2 but 1 at DC and Nyquist.
         c = np.where((f == 0.0) | (np.arange(k_lo, k_hi + 1) == self.nfft // 2), 1.0, 2.0)
-        self._bin_scale = (c / self.nfft).astype(np.float32)
+        self._bin_scale = c / self.nfft
         # Band sums by the cumulative power (as band_weights, without a dense product): in u = f / df
         # + 1/2 - k_lo, local bin j spans [j, j + 1); C(u) = sum_{j < floor u} P_j + frac(u) P_floor(u).
         n_bins = k_hi + 1 - k_lo
         u = np.clip(np.concatenate((lo, hi[-1:])) / df + 0.5 - k_lo, 0.0, float(n_bins))
         self._edge_floor = np.minimum(np.floor(u).astype(np.intp), n_bins - 1)
         self._edge_frac = u - self._edge_floor
+        # bands inside one bin (only above Nyquist): reduceat would give that bin, not an empty sum
+        self._one_bin_bands = np.diff(self._edge_floor) == 0
         self._slots = np.zeros((3, 1024))   # rows: sum pA^2, max LAF mean square, max |pC|
         self._n_slots = 0
         self._first_slot = 0
-        self._part = [0.0, 0.0, 0.0]
+        self._part = [0.0, 0.0, 0.0]   # the unfinished slot's whole sub-blocks
         self._frames = np.zeros((1024, centres.size))   # band energy per frame, Pa^2 samples
         self._n_frames = 0
         self._first_frame = 0
         # Frame j covers stream samples [(j - 1) hop, (j + 1) hop): frame 0 starts half a frame before
         # the first sample so the first hop gets its second window copy too.
-        self._buf = np.zeros(self.hop)
+        self._buf = np.zeros(self.hop, dtype=np.float32)
         self._n = 0
         self._pending: list[NDArray[np.float64]] = []
         self._pending_n = 0
@@ -208,14 +232,17 @@ class PassByMeter:
         """
         if self._finished:
             raise ParameterError('pass-by meter', 'finished', 'push() before finish()')
-        x = np.array(pressure_pa, dtype=np.float64)   # a copy: the caller may reuse its buffer
+        x = np.asarray(pressure_pa, dtype=np.float64)
         if x.ndim != 1:
             raise ParameterError('pressure_pa.shape', x.shape, 'a 1-D array')
         if not np.isfinite(x).all():
             raise ParameterError('pressure_pa', 'non-finite samples', 'finite values (condition the input first)')
         if x.size == 0:
             return
-        self._pending.append(x)
+        if not self._pending and x.size >= self._flush_samples:
+            self._process(x)   # done before returning: no copy needed
+            return
+        self._pending.append(np.array(x))   # a copy: the caller may reuse its buffer
         self._pending_n += x.size
         if self._pending_n >= self._flush_samples:
             self._process_pending()
@@ -225,39 +252,94 @@ class PassByMeter:
             return
         x = self._pending[0] if len(self._pending) == 1 else np.concatenate(self._pending)
         self._pending, self._pending_n = [], 0
+        self._process(x)
+
+    def _process(self, x: NDArray[np.float64]) -> None:
         from scipy.signal import sosfilt
 
-        pc = self.c_filter.push(x)
-        if self._a_sos is not None:
-            pa, self._a_zi = sosfilt(self._a_sos, pc, zi=self._a_zi)
-        else:
-            pa = x   # the meter's own A filter
-        e, y = self.laf.push_squares(pa)
-        self._push_slots(e, y, np.abs(pc))
+        w, self._zi = sosfilt(self._sos, x, zi=self._zi)
+        pc, pa = self._fir(w, self._fir_c), self._fir(w, self._fir_a)
+        h = self._w_hist.size
+        self._w_hist = w[-h:].copy() if w.size >= h else np.concatenate((self._w_hist, w))[-h:]
+        e, y = self._push_sub_blocks(np.square(pa, out=pa))
+        self._push_slots(e, y, pc)
         self._push_frames(x)
-        self._n += e.size
+        self._n += x.size
+
+    def _fir(self, w: NDArray[np.float64], taps: NDArray[np.float64]) -> NDArray[np.float64]:
+        """FIR ``taps`` over w, continued from the kept last samples of w."""
+        y = np.convolve(w, taps)[:w.size]
+        lead = np.convolve(self._w_hist[self._w_hist.size - taps.size + 1:], taps)[taps.size - 1:]
+        y[:lead.size] += lead[:y.size]
+        return y
 
     def finish(self) -> None:
         """Flush the last band frames (the stream is taken as silent afterwards)."""
         self._process_pending()
         if not self._finished and self._n:
-            self._push_frames(np.zeros(self.nfft))
+            self._push_frames(np.zeros(self.nfft, dtype=np.float32))
         self._finished = True
 
+    def _push_sub_blocks(self, e: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """(sum of p_A^2, F mean square at the end) of each sub-block this chunk completes, Pa^2
+        samples and Pa^2; the samples of the unfinished sub-block wait in the tail."""
+        sub = self.sub_samples
+        head = min(sub - self._tail_e.size, e.size) if self._tail_e.size else 0
+        first = None
+        if head:
+            first = np.concatenate((self._tail_e, e[:head]))
+            if first.size < sub:
+                self._tail_e = first
+                return np.zeros(0), np.zeros(0)
+        k = (e.size - head) // sub
+        end = head + k * sub
+        blocks = e[head:end].reshape(k, sub)
+        self._tail_e = e[end:].copy()
+        if first is not None:
+            blocks = np.vstack((first[None, :], blocks))
+        if blocks.shape[0] == 0:
+            return np.zeros(0), np.zeros(0)
+        from scipy.signal import lfilter
+        y, _ = lfilter([1.0], [1.0, -self._decay_sub], blocks @ self._sub_weights[1],
+                       zi=[self._decay_sub * self._y])
+        self._y = float(y[-1])
+        return blocks @ self._sub_weights[0], y
+
     def _push_slots(self, e: NDArray, y: NDArray, c: NDArray) -> None:
-        m = self.slot_samples
-        pos = self._n % m
-        starts = np.arange((m - pos) % m, e.size, m)
-        if starts.size == 0 or starts[0] != 0:
-            starts = np.concatenate(([0], starts))
-        rows = np.vstack((np.add.reduceat(e, starts), np.maximum.reduceat(y, starts),
-                          np.maximum.reduceat(c, starts)))
-        rows[0, 0] += self._part[0]
-        rows[1:, 0] = np.maximum(rows[1:, 0], self._part[1:])
-        done = (self._n + e.size) % m == 0
-        n_done = starts.size if done else starts.size - 1
-        self._store_slots(rows[:, :n_done])
-        self._part = [0.0, 0.0, 0.0] if done else [float(v) for v in rows[:, -1]]
+        """Sub-block energies ``e`` and F ends ``y`` (:meth:`_push_sub_blocks`) and the chunk's p_C
+        samples ``c`` into the 10 ms slots (slot ends are sub-block ends: both finish the same slots)."""
+        m = self._subs_per_slot
+        pos = self._n_sub % m
+        n_done = (pos + e.size) // m
+        rows = np.zeros((3, n_done))
+        if e.size:
+            starts = _segment_starts(pos, m, e.size)
+            ey = np.vstack((np.add.reduceat(e, starts), np.maximum.reduceat(y, starts)))
+            ey[0, 0] += self._part[0]
+            ey[1, 0] = max(ey[1, 0], self._part[1])
+            rows[:2] = ey[:, :n_done]
+            self._part[:2] = [0.0, 0.0] if ey.shape[1] == n_done else [float(ey[0, -1]), float(ey[1, -1])]
+        # The peak per slot from the samples (per sub-block it would cost a reduction of short rows).
+        ms = self.slot_samples
+        starts = _segment_starts(self._n % ms, ms, c.size)
+        peak = np.maximum(np.maximum.reduceat(c, starts), -np.minimum.reduceat(c, starts))
+        peak[0] = max(peak[0], self._part[2])
+        rows[2] = peak[:n_done]
+        self._part[2] = 0.0 if peak.size == n_done else float(peak[-1])
+        self._store_slots(rows)
+        self._n_sub += e.size
+
+    def _partial_slot(self) -> NDArray[np.float64]:
+        """[energy, max F mean square, max |p_C|] of the unfinished slot, its unfinished sub-block
+        included (F there sample by sample, from the last sub-block end)."""
+        part = np.array(self._part)
+        if self._tail_e.size:
+            from scipy.signal import lfilter
+            a = self._decay
+            y, _ = lfilter([1.0 - a], [1.0, -a], self._tail_e, zi=[a * self._y])
+            part[0] += float(np.sum(self._tail_e))
+            part[1] = max(part[1], float(np.max(y)))
+        return part
 
     def _store_slots(self, rows: NDArray) -> None:
         keep = None if self.history_s is None else int(self.history_s / SLOT_S) + 1
@@ -276,19 +358,22 @@ class PassByMeter:
         self._n_slots = need
 
     def _push_frames(self, x: NDArray) -> None:
-        buf = np.concatenate((self._buf, x))
+        # Single precision: its rounding noise lies some 140 dB under the frame's level.
+        buf = np.concatenate((self._buf, x.astype(np.float32)))
         n_new = (buf.size - self.nfft) // self.hop + 1 if buf.size >= self.nfft else 0
         if n_new > 0:
             frames = np.lib.stride_tricks.sliding_window_view(buf, self.nfft)[::self.hop][:n_new]
+            edges = self._edge_floor
             for k in range(0, n_new, 32):   # bounded temporary memory for long blocks
-                # Single precision: its rounding noise lies some 140 dB under the frame's level.
-                seg = np.multiply(frames[k:k + 32], self._window32, dtype=np.float32)
-                spec = _rfft()(seg, axis=1)[:, self._bins]
-                power = ((spec.real**2 + spec.imag**2) * self._bin_scale).astype(np.float64)
-                cum = np.cumsum(power, axis=1)
-                below = np.concatenate((np.zeros((power.shape[0], 1)), cum), axis=1)[:, self._edge_floor]
-                c_edge = below + self._edge_frac * power[:, self._edge_floor]
-                self._store_frames(np.diff(c_edge, axis=1))
+                spec = _rfft()(frames[k:k + 32] * self._window32, axis=1)[:, self._bins]
+                power = np.multiply(spec.real**2 + spec.imag**2, self._bin_scale)
+                # Band i: the whole bins from floor(u_i) to floor(u_i+1) - 1, plus the fractions of
+                # the edge bins (C(u_i+1) - C(u_i) of the cumulative power, without the cumsum).
+                inner = np.add.reduceat(power[:, :edges[-1] + 1], edges[:-1], axis=1)
+                inner[:, -1] -= power[:, edges[-1]]
+                inner[:, self._one_bin_bands] = 0.0
+                frac = self._edge_frac * power[:, edges]
+                self._store_frames(inner + frac[:, 1:] - frac[:, :-1])
         self._buf = buf[n_new * self.hop:]
 
     def _store_frames(self, rows: NDArray) -> None:
@@ -330,7 +415,7 @@ class PassByMeter:
         # Only the slots and frames that touch [lo, hi): an event's levels cost O(its length).
         a = max(0, lo // m - self._first_slot)
         b = min(self._n_slots + 1, -(-hi // m) - self._first_slot)
-        store = np.hstack((self._slots[:, :self._n_slots], np.array(self._part)[:, None]))[:, a:b] \
+        store = np.hstack((self._slots[:, :self._n_slots], self._partial_slot()[:, None]))[:, a:b] \
             if b > self._n_slots else self._slots[:, a:b]
         j = np.arange(self._first_slot + a, self._first_slot + a + store.shape[1])
         s_lo = j * m
