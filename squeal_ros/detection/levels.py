@@ -10,7 +10,7 @@ factors (:class:`WeightingDesign`):
 - the double pole f4 as the square of a rational fit of one pole (three
   second-order sections): the bilinear transform would put its zeros at
   Nyquist, and at 48 kHz the plain bilinear C reads -0.53 dB at 8 kHz,
-  -1.22 dB at 10 kHz, -2.74 dB at 12.5 kHz, -6.2 dB at 16 kHz and -15.7 dB at
+  -1.22 dB at 10 kHz, -2.74 dB at 12.5 kHz, -6.22 dB at 16 kHz and -15.67 dB at
   20 kHz: inside the class-1 acceptance limits of IEC 61672-1 Table 3
   (-3.1, -3.6, -6.0, -17 dB, none at 20 kHz) but using most of them;
 - for A, the poles f2, f3 with two more zeros at 0 Hz: (1 - z^-1)^2 exactly,

@@ -193,3 +193,57 @@ def test_bad_arguments():
     with pytest.raises(ParameterError):
         a_weighting_filter(200000.0)
     assert TimeWeightedLevel(FS).push(np.zeros(0)).size == 0
+
+
+# IEC 61672-1:2013 Table 3, class-1 acceptance limits (dB, +upper / -lower) at the nominal
+# frequencies above 4 kHz, where the bilinear transform's warping matters (None: no lower limit).
+CLASS_1_HIGH = {5000: (2.1, 2.1), 6300: (2.1, 2.6), 8000: (2.1, 3.1), 10000: (2.6, 3.6),
+                12500: (3.0, 6.0), 16000: (3.5, 17.0), 20000: (4.0, None)}
+RATES_HZ = [8000.0, 11025.0, 16000.0, 22050.0, 24000.0, 25904.0, 26000.0, 27500.0, 31500.0, 32000.0,
+            38500.0, 41250.0, 43250.0, 44100.0, 48000.0, 64000.0, 88200.0, 96000.0]
+
+
+@pytest.mark.parametrize('fs', RATES_HZ)
+def test_weightings_follow_annex_e_to_046_fs_at_every_rate(fs):
+    """The fitted cascades within the module's stated accuracy from 10 Hz to 0.46 fs (rates where a
+    free fit of the f4 square would put a pole by Nyquist included), all poles inside the unit circle."""
+    from squeal_ros.detection.levels import fit_top_hz
+    f = np.geomspace(10.0, fit_top_hz(fs), 1500)
+    assert np.max(np.abs(_response_db(a_weighting_filter(fs), f, fs) - a_weighting_db(f))) < 0.015
+    assert np.max(np.abs(_response_db(a_weighting_filter(fs, 'C'), f, fs) - c_weighting_db(f))) < 0.006
+    for w in ('A', 'C'):
+        sos = a_weighting_filter(fs, w)
+        assert np.all(sos[:, 3] == 1.0)
+        for row in sos:
+            assert np.all(np.abs(np.roots(row[3:])) < 1.0)
+    assert a_weighting_filter(fs).shape == (6, 6) and a_weighting_filter(fs, 'C').shape == (4, 6)
+
+
+@pytest.mark.parametrize('fs', [44100.0, 48000.0])
+def test_weightings_against_table_3_up_to_20_khz(fs):
+    """A and C at the Table 3 frequencies up to 20 kHz: the table's values to their rounding
+    (0.05 dB) plus 0.002 dB, far inside the class-1 limits."""
+    got_a = _response_db(a_weighting_filter(fs), EXACT_HZ, fs)
+    got_c = _response_db(a_weighting_filter(fs, 'C'), EXACT_HZ, fs)
+    np.testing.assert_allclose(got_a, TABLE_A, atol=0.052)
+    np.testing.assert_allclose(got_c, TABLE_C, atol=0.052)
+    np.testing.assert_allclose(got_a, a_weighting_db(EXACT_HZ), atol=0.002)
+    np.testing.assert_allclose(got_c, c_weighting_db(EXACT_HZ), atol=0.002)
+
+
+def test_plain_bilinear_c_is_inside_class_1_but_uses_most_of_it():
+    """Why C has a fitted f4 part: the bare bilinear C at 48 kHz, band by band above 4 kHz (the
+    figures of the module notes), inside the class-1 limits but 2.7 dB low at 12.5 kHz."""
+    w1, w4 = (2.0 * math.pi * f for f in (20.598997, 12194.217))
+    z, p, k = signal.bilinear_zpk([0.0, 0.0], [-w1, -w1, -w4, -w4], 1.0, FS)
+    nominal = np.array(sorted(CLASS_1_HIGH))
+    exact = EXACT_HZ[[int(np.argmin(np.abs(EXACT_HZ - f))) for f in nominal]]
+    _, h = signal.freqz_zpk(z, p, k, worN=np.concatenate(([1000.0], exact)), fs=FS)
+    db = 20.0 * np.log10(np.abs(h[1:]) / abs(h[0])) + float(c_weighting_db(1000.0))
+    err = db - c_weighting_db(exact)
+    np.testing.assert_allclose(err[nominal >= 8000], [-0.53, -1.22, -2.74, -6.22, -15.67], atol=0.01)
+    for f, e in zip(nominal, err):
+        up, down = CLASS_1_HIGH[int(f)]
+        assert e <= up and (down is None or e >= -down)
+    fitted = _response_db(a_weighting_filter(FS, 'C'), exact, FS) - c_weighting_db(exact)
+    assert np.max(np.abs(fitted)) < 0.002

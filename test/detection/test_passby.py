@@ -241,3 +241,91 @@ def test_band_sums_equal_the_fractional_bin_weights(fs):
     ours = np.diff(below + m._edge_frac * scaled[:, m._edge_floor], axis=1)
     ref = power @ weights
     assert np.allclose(ours[:, m.band_valid], ref[:, m.band_valid], rtol=1e-12)
+
+
+def _reference_levels(x, fs, ends_every=1):
+    """Sample-by-sample LAF, LAeq and LCpeak through the separate A and C cascades of levels
+    (sosfilt, F recursion per sample): independent of the meter's shared recursion and sub-blocks.
+    LAF max over every ``ends_every``-th sample (the last of each group) and the remaining ones."""
+    from scipy import signal
+
+    from squeal_ros.detection.levels import a_weighting_filter
+    pa = signal.sosfilt(a_weighting_filter(fs, 'A'), x)
+    pc = signal.sosfilt(a_weighting_filter(fs, 'C'), x)
+    a = math.exp(-1.0 / (fs * 0.125))
+    y = signal.lfilter([1.0 - a], [1.0, -a], pa * pa)
+    whole = x.size // ends_every * ends_every
+    y = np.concatenate((y[ends_every - 1:whole:ends_every], y[whole:]))
+    db = lambda v: 10 * math.log10(v / P_REF_PA**2)
+    return db(np.max(y)), db(np.mean(pa * pa)), db(np.max(np.abs(pc)) ** 2)
+
+
+@pytest.mark.parametrize('fs', [8000.0, 44100.0, 48000.0, 96000.0])
+def test_lafmax_of_burst_and_impulse_within_the_sub_block_bound(fs):
+    """LAFmax from the sub-block ends against the per-sample reference: never high, at most
+    lafmax_bound_db = 10 lg(e) (L - 1) / (fs tau) low; an impulse (its F peak a sample after it,
+    then decaying) reads low by about that bound where the impulse is early in its sub-block."""
+    m0 = PassByMeter(fs)
+    bound = m0.lafmax_bound_db
+    assert bound == pytest.approx(10 * math.log10(math.e) * (m0.sub_samples - 1) / (fs * 0.125))
+    assert bound < 0.018 and m0.slot_samples % m0.sub_samples == 0
+    n = int(2 * fs)
+    burst = np.zeros(n)
+    k = np.arange(int(0.05 * fs))
+    burst[int(0.5 * fs):int(0.5 * fs) + k.size] = np.sin(2 * np.pi * 1000 * k / fs)
+    for pos in (int(0.7 * fs) // m0.sub_samples * m0.sub_samples, int(0.7 * fs) + 5):
+        impulse = np.zeros(n)
+        impulse[pos] = 20.0
+        for x in (burst, impulse):
+            ref_max, ref_eq, ref_peak = _reference_levels(x, fs)
+            lv = meter_of(x, fs).levels()
+            assert ref_max - bound - 1e-9 <= lv['lafmax_db'] <= ref_max + 1e-9
+            assert lv['laeq_db'] == pytest.approx(ref_eq, abs=1e-9)
+            assert lv['lcpeak_db'] == pytest.approx(ref_peak, abs=1e-9)
+            # the closed form at the sub-block ends equals the per-sample recursion there
+            L = m0.sub_samples
+            ends = _reference_levels(x, fs, ends_every=L)[0]
+            assert lv['lafmax_db'] == pytest.approx(ends, abs=1e-9)
+            assert ref_max - ends <= bound + 1e-9
+
+
+def test_meter_levels_equal_the_separate_cascades_for_noise():
+    """Rolling noise with a tone and a DC offset: the meter's LAeq, LCpeak (shared recursion + FIRs)
+    equal the separate A and C cascades to 1e-9 dB, LAFmax within the sub-block bound."""
+    x = syn.rolling_noise(5.0, FS, 80.0, 4) + syn.tone(5.0, FS, 3150.0, 85.0, start_s=1.0, end_s=3.0) + 0.3
+    ref_max, ref_eq, ref_peak = _reference_levels(x, FS)
+    m = meter_of(x, block=7001)
+    lv = m.levels()
+    assert lv['laeq_db'] == pytest.approx(ref_eq, abs=1e-9)
+    assert lv['lcpeak_db'] == pytest.approx(ref_peak, abs=1e-9)
+    assert ref_max - m.lafmax_bound_db - 1e-9 <= lv['lafmax_db'] <= ref_max + 1e-9
+
+
+def test_tiny_pushes_and_queries_between_them_change_nothing():
+    """Blocks of 1..25 samples with queries in between (each query processes the pending samples:
+    sub-blocks and FIR histories split anywhere) give the levels of one whole push."""
+    rng = np.random.default_rng(5)
+    x = syn.rolling_noise(3.0, FS, 75.0, 6) + syn.tone(3.0, FS, 800.0, 80.0, start_s=1.0, end_s=2.0)
+    whole = PassByMeter(FS)
+    whole.push(x)
+    cut = PassByMeter(FS)
+    pos, queries = 0, 0
+    while pos < x.size:
+        size = int(rng.choice([1, 2, 3, 5, 23, 24, 25, 479, 4801, 30000]))
+        cut.push(x[pos:pos + size])
+        pos += size
+        if rng.random() < 0.3 and pos > FS:
+            queries += 1
+            so_far = PassByMeter(FS)
+            so_far.push(x[:pos])
+            a, b = so_far.levels(0.5), cut.levels(0.5)
+            for key in ('laeq_db', 'lafmax_db', 'lcpeak_db'):
+                assert a[key] == pytest.approx(b[key], abs=1e-9)
+    assert queries > 5
+    whole.finish()
+    cut.finish()
+    for t0, t1 in ((0.0, None), (0.995, 2.0131), (1.5, 1.5004)):
+        a, b = whole.levels(t0, t1), cut.levels(t0, t1)
+        for key in ('laeq_db', 'lafmax_db', 'lcpeak_db'):
+            assert a[key] == pytest.approx(b[key], abs=1e-9)
+        assert np.allclose(a['bands_leq_db'], b['bands_leq_db'], atol=1e-9)
