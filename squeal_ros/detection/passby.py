@@ -235,7 +235,8 @@ class PassByMeter:
         x = np.asarray(pressure_pa, dtype=np.float64)
         if x.ndim != 1:
             raise ParameterError('pressure_pa.shape', x.shape, 'a 1-D array')
-        if not np.isfinite(x).all():
+        # A NaN or inf makes the sum non-finite; only then (or for a sum beyond the float range) look closer.
+        if not math.isfinite(float(np.sum(x))) and not np.isfinite(x).all():
             raise ParameterError('pressure_pa', 'non-finite samples', 'finite values (condition the input first)')
         if x.size == 0:
             return
@@ -359,7 +360,7 @@ class PassByMeter:
 
     def _push_frames(self, x: NDArray) -> None:
         # Single precision: its rounding noise lies some 140 dB under the frame's level.
-        buf = np.concatenate((self._buf, x.astype(np.float32)))
+        buf = np.concatenate((self._buf, x), dtype=np.float32, casting='same_kind')
         n_new = (buf.size - self.nfft) // self.hop + 1 if buf.size >= self.nfft else 0
         if n_new > 0:
             frames = np.lib.stride_tricks.sliding_window_view(buf, self.nfft)[::self.hop][:n_new]
