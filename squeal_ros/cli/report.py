@@ -171,14 +171,13 @@ def plot_report(result: AnalysisResult, path: Path, title: str = '') -> Path:
     """Report picture: spectrogram with predicted and detected tones and requests (colour bar in the
     level reference); speed and radius where the input has them; one-third-octave Leq spectrum of the
     recording and its trains; the longest events ("and N more" in events.csv)."""
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
+    # The figure without pyplot (its import and figure manager are not needed to write a file).
+    from matplotlib.figure import Figure
     from matplotlib.lines import Line2D
 
     ref = result.level_reference
     has_traces = bool(result.speed) or bool(result.radius)
-    fig = plt.figure(figsize=(15, 11 if has_traces else 9.5))
+    fig = Figure(figsize=(15, 11 if has_traces else 9.5))
     ratios = [3.0, 1.0, 1.9] if has_traces else [3.0, 1.9]
     gs = fig.add_gridspec(len(ratios), 2, height_ratios=ratios, width_ratios=[1.0, 1.25],
                           hspace=0.42 if has_traces else 0.3,
@@ -222,7 +221,7 @@ def plot_report(result: AnalysisResult, path: Path, title: str = '') -> Path:
                        Line2D([], [], color='tab:orange', lw=3, label='flanging'),
                        Line2D([], [], color='tab:green', lw=2, label='friction-modifier request')],
               loc='upper center', bbox_to_anchor=(0.5, 1.075), ncol=5, fontsize=8, frameon=False)
-    ax.set_title(title or result.source, fontsize=10, loc='left', pad=22)
+    ax.set_title(title or result.source, fontsize=10, loc='left', pad=22, y=1.0)
     row = 1
     if has_traces:
         ax2 = fig.add_subplot(gs[1, :], sharex=ax)
@@ -247,8 +246,9 @@ def plot_report(result: AnalysisResult, path: Path, title: str = '') -> Path:
         row = 2
     _plot_bands(fig.add_subplot(gs[row, 0]), result)
     _plot_event_table(fig.add_subplot(gs[row, 1]), result)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    # zlib level 1: the file is written 4x faster than at the default level 6, about 30 % larger.
+    png: dict[str, Any] = {'pil_kwargs': {'compress_level': 1}} if Path(path).suffix.lower() == '.png' else {}
+    fig.savefig(path, dpi=100, **png)
     return path
 
 
@@ -279,7 +279,7 @@ def _plot_bands(ax: Any, result: AnalysisResult) -> None:
         return '-' if v is None else f'{v:.1f}'
     ax.set_title(f'{s0.label}: LAeq {f(s0.laeq_db)}, LAFmax {f(s0.lafmax_db)}, LCpeak {f(s0.lcpeak_db)} '
                  f'[{ref}]; squeal {s0.squeal_duration_s:.1f} s ({100 * s0.squeal_share:.0f} %), '
-                 f'flanging {s0.flanging_duration_s:.1f} s', fontsize=8)
+                 f'flanging {s0.flanging_duration_s:.1f} s', fontsize=8, y=1.0)
 
 
 def _plot_event_table(ax: Any, result: AnalysisResult) -> None:
@@ -300,13 +300,22 @@ def _plot_event_table(ax: Any, result: AnalysisResult) -> None:
     more = len(result.events) - len(shown)
     head = (f'{len(result.events)} events: the {len(shown)} longest, and {more} more in events.csv' if more
             else f'{len(result.events)} event' + ('s' if len(result.events) != 1 else ''))
-    ax.set_title(f'{head}; levels in {result.level_reference}', fontsize=9)
+    ax.set_title(f'{head}; levels in {result.level_reference}', fontsize=9, y=1.0)
     if not rows:
         ax.text(0.5, 0.5, 'no squeal or flanging detected', ha='center', va='center', fontsize=10)
         return
-    h = min(1.0, (len(rows) + 1) / (REPORT_TABLE_ROWS + 1))   # rows of one height, from the top
-    table = ax.table(cellText=rows, colLabels=['start [s]', 'end [s]', 'kind', 'f [Hz]', 'tone level',
-                                               'LAFmax', 'band [Hz]', 'matched [Hz]'],
-                     cellLoc='center', bbox=[0.0, 1.0 - h, 1.0, h])
-    table.auto_set_font_size(False)
-    table.set_fontsize(7.5)
+    from matplotlib.collections import LineCollection
+
+    # The grid as one line collection and a text per cell: a matplotlib table costs about 2 ms per
+    # cell to draw (each a patch and a text laid out on its own), 0.2 s for this one.
+    cells = [['start [s]', 'end [s]', 'kind', 'f [Hz]', 'tone level', 'LAFmax', 'band [Hz]', 'matched [Hz]']] + rows
+    n_rows, n_cols = len(cells), len(cells[0])
+    h = min(1.0, n_rows / (REPORT_TABLE_ROWS + 1))   # rows of one height, from the top
+    dy = h / n_rows
+    grid = ([[(j / n_cols, 1.0 - h), (j / n_cols, 1.0)] for j in range(n_cols + 1)]
+            + [[(0.0, 1.0 - i * dy), (1.0, 1.0 - i * dy)] for i in range(n_rows + 1)])
+    ax.add_collection(LineCollection(grid, colors='k', linewidths=1.0, transform=ax.transAxes, clip_on=False))
+    for i, cells_row in enumerate(cells):
+        for j, text in enumerate(cells_row):
+            ax.text((j + 0.5) / n_cols, 1.0 - (i + 0.5) * dy, text, ha='center', va='center', fontsize=7.5,
+                    transform=ax.transAxes)
