@@ -7,7 +7,8 @@ in bounded memory, what is needed to report any interval of it afterwards:
 
 - per slot of 10 ms: the A-weighted energy (LAeq), the maximum of the
   F-time-weighted A level (LAFmax; IEC 61672-1 time weighting F, tau = 0.125 s,
-  exponential) and the largest C-weighted sample magnitude (LCpeak; the
+  exponential, evaluated exactly at the ends of 0.5 ms sub-blocks: at most
+  0.017 dB low, see :class:`PassByMeter`) and the largest C-weighted sample magnitude (LCpeak; the
   sampled peak, without oversampling: a tone at f reads up to
   20 lg cos(pi f / fs) low, 0.06 dB at 1 kHz and 0.3 dB at 4 kHz at 48 kHz);
   the weighting filters are those of :mod:`squeal_ros.detection.levels`;
@@ -137,7 +138,7 @@ class PassByMeter:
     p_C = r_den w (3 taps) and p_A = (1 - z^-1)^2 r_num w (5 taps): the transfer functions
     of :func:`~squeal_ros.detection.levels.a_weighting_filter` 'C' and 'A', at the cost of
     one recursion (scipy's per-sample cost of a recursion is several times that of a FIR
-    tap). w carries the f2, f3 low-pass gain (up to about 800 at 100 Hz), well inside
+    tap). w carries the gain of the f2, f3 poles (up to about 800, below 100 Hz), well inside
     double precision, and C's zeros at 0 Hz come first, so a DC offset never reaches it.
 
     Time weighting F (IEC 61672-1, tau = 0.125 s) is evaluated exactly at the end of every
@@ -147,8 +148,8 @@ class PassByMeter:
     sample recursion y_n = a y_n-1 + (1 - a) p_A,n^2 over a sub-block (a matrix product and
     a recursion at fs / L). A slot's maximum is taken over these ends: from any sample to
     the end of its sub-block y falls by at most a^(L-1), so LAFmax reads at most
-    :attr:`lafmax_bound_db` = 10 lg(e) (L - 1) / (fs tau) dB low (0.016 dB at 48 kHz,
-    0.015 dB at 44.1 kHz), never high.
+    :attr:`lafmax_bound_db` = 10 lg(e) (L - 1) / (fs tau) dB low (0.017 dB at 48 kHz,
+    0.016 dB at 44.1 kHz, 0.013 dB at 8 kHz), never high.
     """
 
     def __init__(self, sample_rate_hz: float, history_s: float | None = None) -> None:
