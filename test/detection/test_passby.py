@@ -329,3 +329,18 @@ def test_tiny_pushes_and_queries_between_them_change_nothing():
         for key in ('laeq_db', 'lafmax_db', 'lcpeak_db'):
             assert a[key] == pytest.approx(b[key], abs=1e-9)
         assert np.allclose(a['bands_leq_db'], b['bands_leq_db'], atol=1e-9)
+
+
+@pytest.mark.parametrize('f,cycles,sign,reference_db', [(31.5, 1.0, 1.0, 2.5), (500.0, 1.0, 1.0, 3.5),
+                                                        (8000.0, 1.0, 1.0, 3.4), (500.0, 0.5, 1.0, 2.4),
+                                                        (500.0, 0.5, -1.0, 2.4)])
+def test_lcpeak_of_iec_61672_tone_bursts(f, cycles, sign, reference_db):
+    """IEC 61672-1 Table 5: LCpeak - LC of one cycle (31.5 Hz, 500 Hz, 8 kHz) and of a positive or
+    negative half cycle (500 Hz) of a sine, LC the C level of the steady sine. The minimum-phase
+    cascade gives the analogue C's peaks to 0.1 dB (class 1 allows +-1 dB and more); the sampled
+    peak is the crest here (a cycle that starts at a sample)."""
+    n = int(round(cycles * FS / f))
+    x = np.zeros(int(FS))
+    x[10000:10001 + n] = sign * np.sin(2 * np.pi * f * np.arange(n + 1) / FS)
+    lc = 20 * math.log10(1.0 / math.sqrt(2) / P_REF_PA) + float(c_weighting_db(f))
+    assert meter_of(x).levels()['lcpeak_db'] - lc == pytest.approx(reference_db, abs=0.1)
