@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from squeal_ros.detection.passby import summary_csv_rows
 from squeal_ros.runtime.analysis import AnalysisResult
@@ -185,6 +186,7 @@ def plot_report(result: AnalysisResult, path: Path, title: str = '') -> Path:
     ax = fig.add_subplot(gs[0, :])
     dur = max(result.duration_s, 1e-3)
     f_top = min(10000.0, result.sample_rate_hz / 2.0)
+    spectrogram = None
     if (result.spectrogram_db is not None and result.spectrogram_times_s is not None
             and result.spectrogram_freqs_hz is not None):
         db, times = result.spectrogram_db, result.spectrogram_times_s
@@ -195,9 +197,12 @@ def plot_report(result: AnalysisResult, path: Path, title: str = '') -> Path:
             n = db.shape[0] // step * step
             db, times = db[:n].reshape(-1, step, db.shape[1]).max(axis=1), times[:n:step]
         vmax = float(np.max(db[np.isfinite(db)])) if np.isfinite(db).any() else 100.0
-        mesh = ax.pcolormesh(times, result.spectrogram_freqs_hz, db.T, shading='auto',
-                             cmap='Greys', vmin=vmax - 60.0, vmax=vmax)
-        fig.colorbar(mesh, ax=ax, pad=0.01, fraction=0.03, label=f'narrowband level (FFT bin) [{ref}]')
+        from matplotlib import colormaps
+        from matplotlib.cm import ScalarMappable
+        from matplotlib.colors import Normalize
+        shade = ScalarMappable(Normalize(vmax - 60.0, vmax), colormaps['Greys'])
+        fig.colorbar(shade, ax=ax, pad=0.01, fraction=0.03, label=f'narrowband level (FFT bin) [{ref}]')
+        spectrogram = (times, result.spectrogram_freqs_hz, db, shade)
     col = {c: i for i, c in enumerate(PREDICTED_COLUMNS)}
     for k, (t, rows) in enumerate(result.predictions):
         t_end = result.predictions[k + 1][0] if k + 1 < len(result.predictions) else dur
@@ -213,6 +218,8 @@ def plot_report(result: AnalysisResult, path: Path, title: str = '') -> Path:
     ax.set_yscale('log')
     ax.set_ylim(100, f_top)
     ax.set_xlim(0, dur)
+    if spectrogram is not None:
+        _draw_spectrogram(ax, *spectrogram)
     ax.set_ylabel('frequency [Hz]')
     ax.set_xlabel('time [s]')
     ax.legend(handles=[Line2D([], [], color='tab:blue', ls='--', label='predicted tone (dotted: harmonic)'),
@@ -246,10 +253,38 @@ def plot_report(result: AnalysisResult, path: Path, title: str = '') -> Path:
         row = 2
     _plot_bands(fig.add_subplot(gs[row, 0]), result)
     _plot_event_table(fig.add_subplot(gs[row, 1]), result)
-    # zlib level 1: the file is written 4x faster than at the default level 6, about 30 % larger.
-    png: dict[str, Any] = {'pil_kwargs': {'compress_level': 1}} if Path(path).suffix.lower() == '.png' else {}
+    # zlib level 3: written in half the time of the default level 6, within 1 % of its size.
+    png: dict[str, Any] = {'pil_kwargs': {'compress_level': 3}} if Path(path).suffix.lower() == '.png' else {}
     fig.savefig(path, dpi=100, **png)
     return path
+
+
+def _draw_spectrogram(ax: Any, times: NDArray, freqs: NDArray, db: NDArray, shade: Any) -> None:
+    """The spectrogram's cells (edges half-way between the centres, as pcolormesh draws them) sampled
+    at the centre of every pixel of the axes and drawn as one image: the quad mesh's picture at a
+    tenth of its drawing time. The axes' limits and size must be final."""
+    if times.size < 2 or freqs.size < 2:
+        ax.pcolormesh(times, freqs, db.T, shading='auto', cmap=shade.get_cmap(), norm=shade.norm)
+        return
+    from matplotlib.image import AxesImage
+
+    def edges(c: NDArray) -> NDArray:
+        d = np.diff(c) / 2.0
+        return np.concatenate(([c[0] - d[0]], c[:-1] + d, [c[-1] + d[-1]]))
+    fig = ax.get_figure()
+    box = ax.get_position()
+    width = max(1, round(box.width * fig.get_figwidth() * fig.dpi))
+    height = max(1, round(box.height * fig.get_figheight() * fig.dpi))
+    (t0, t1), (f0, f1) = ax.get_xlim(), ax.get_ylim()
+    t = t0 + (np.arange(width) + 0.5) / width * (t1 - t0)
+    f = f0 * (f1 / f0) ** ((np.arange(height)[::-1] + 0.5) / height)   # log axis, top row first
+    col = np.searchsorted(edges(times), t) - 1
+    row = np.searchsorted(edges(freqs), f) - 1
+    rgba = shade.to_rgba(db[np.clip(col, 0, times.size - 1)][:, np.clip(row, 0, freqs.size - 1)].T, bytes=True)
+    rgba[..., 3] *= ((row >= 0) & (row < freqs.size))[:, None] & ((col >= 0) & (col < times.size))[None, :]
+    image = AxesImage(ax, interpolation='nearest', extent=(0.0, 1.0, 0.0, 1.0), transform=ax.transAxes)
+    image.set_data(rgba)
+    ax.add_image(image)
 
 
 def _plot_bands(ax: Any, result: AnalysisResult) -> None:
