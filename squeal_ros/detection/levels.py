@@ -200,7 +200,7 @@ def a_weighting_filter(sample_rate_hz: float, weighting: str = 'A') -> NDArray[n
         weighting: 'A' or 'C' (IEC 61672-1 Annex E).
 
     Returns:
-        (n_sections, 6) array (a fresh copy): A 5 sections, C 3 (the factors of
+        (n_sections, 6) array (a fresh copy): A 6 sections, C 4 (the factors of
         :class:`WeightingDesign`, minimum phase). Gain at 1 kHz is exactly
         A(1 kHz) = 0 dB (C: -0.062 dB re the Annex E definition, i.e. c_weighting_db(1000)).
     """
