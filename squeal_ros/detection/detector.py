@@ -29,7 +29,7 @@ from numpy.typing import ArrayLike
 
 from squeal_ros.detection.audio import AudioConditioner, AudioConfig, BlockReport, IssueKind
 from squeal_ros.detection.decision import DecisionConfig, FrictionModifierDecision, Request, Suppression
-from squeal_ros.detection.doppler import glide_duration_s, source_frequency
+from squeal_ros.detection.doppler import glide_duration_s, source_frequency, track_ratios
 from squeal_ros.detection.flanging import FlangingAnalyzer, FlangingConfig, FlangingSegmenter
 from squeal_ros.detection.matching import Match, MatchingConfig, PredictedTone, match_frequency, match_source
 from squeal_ros.detection.spectrum import SpectrumConfig, StreamingSpectrum
@@ -41,6 +41,8 @@ __all__ = ['Detector', 'DetectorConfig', 'DetectorUpdate', 'FrameResult', 'Track
 
 #: An open track's source frequency is re-estimated from its glide after at least this many frames.
 _SOURCE_EVERY_FRAMES = 20
+#: A live track's Doppler-window match is renewed after this many frames (its glide so far narrows the window).
+_RATIOS_EVERY_FRAMES = 4
 
 
 @dataclass(frozen=True)
@@ -359,7 +361,8 @@ class Detector:
         if resolved and src_hz is not None:
             m = match_source(src_hz, event.level_db, self._tones, cfg, others)
         else:
-            m = match_frequency(event.frequency_hz, event.level_db, self._tones, self._speed, cfg, others)
+            m = match_frequency(event.frequency_hz, event.level_db, self._tones, self._speed, cfg, others,
+                                self._ratios(event.history, (0.0, 0.25, 0.5, 0.75, 1.0)))
         if m is None and event.partner_tones_hz:
             m = self._partner_match(event, resolved)
         if m is None:
@@ -504,14 +507,25 @@ class Detector:
             elif src.method == 'glide':
                 m = match_source(src.frequency_hz, tr.levels_db[-1], self._tones, cfg, simultaneous_hz)
             else:
-                m = match_frequency(f, tr.levels_db[-1], self._tones, self._speed, cfg, simultaneous_hz)
+                m = match_frequency(f, tr.levels_db[-1], self._tones, self._speed, cfg, simultaneous_hz,
+                                    self._ratios((tr.times_s, tr.frequencies_hz)))
             tr.match_cache = (f, m, self._match_epoch, n, src)
             return m
-        if cache is not None and abs(f - cache[0]) <= 1e-3 * f:
+        if cache is not None and abs(f - cache[0]) <= 1e-3 * f and n - cache[3] < _RATIOS_EVERY_FRAMES:
             return cache[1]
-        m = match_frequency(f, tr.levels_db[-1], self._tones, self._speed, cfg, simultaneous_hz)
+        m = match_frequency(f, tr.levels_db[-1], self._tones, self._speed, cfg, simultaneous_hz,
+                            self._ratios((tr.times_s, tr.frequencies_hz)))
         tr.match_cache = (f, m, self._match_epoch, n, None)
         return m
+
+    def _ratios(self, history: tuple, moments: Sequence[float] = (1.0,)) -> tuple[tuple[float, float], ...] | None:
+        """Ratios the glide of a wayside track allows in the Doppler window (doppler.track_ratios)."""
+        cfg = self.config.matching
+        if cfg.mounting != 'wayside' or len(history) < 2 or not self._tones:
+            return None
+        return track_ratios(history[0], history[1], self._speed, cfg.receiver_distance_m,
+                            self.spectrum.bin_spacing_hz, cfg.speed_tolerance_rel, cfg.glide_distance_factor,
+                            moments)
 
     def _open_states(self) -> tuple[TrackState, ...]:
         out = []

@@ -40,6 +40,27 @@ Without a known speed a flat track is taken at its frequency (method
 falls back to the window ``f (1 -/+ V/c)``.
 An onboard microphone moves with the wheel: no Doppler shift.
 
+Glide rate of a live track (:func:`track_ratios`, :func:`consistent_ratios`). Before a
+track shows its glide it is matched within the Doppler window, but how little it glided
+already says where the wheel can be. A tone heard at r = f / f0 is at cos theta =
+(1 - 1/r) / M, and glides at
+
+    |d ln f / dt| = M (V / d) sin^3 theta / (1 - M cos theta),    d cos theta / dt = -(V/d) sin^3 theta,
+
+fastest at the closest approach (at 8.33 m/s and 7.5 m: 2.7 %/s, 1.35 % in 0.5 s, ten bins of
+5.9 Hz at 4 kHz). The positions whose glide over the track's span exceeds its measured change
+(first and last 0.2 s, medians) by more than the measurement tolerance (a quarter bin, the
+worst bias of the interpolated peak with noise and chirp, plus three standard errors of the
+two medians from the track's own frame-to-frame jitter) are not the wheel's: the ratios
+they would give are taken out of the window. The glide is judged at its slowest: speed
+``V (1 - speed_tolerance)`` and the wheel ``distance_factor`` times farther than the
+receiver distance d of the configuration (default 2: the far rail, the far track of a double
+line), both of which slow it; a shorter distance or a higher speed only glide faster. A
+steady tone at a predicted line is thus refused within about a second (the wheel would
+have to be beyond +-d, heard at ``f0 / (1 -/+ M cos theta)`` with ``|cos theta| >= 0.7`` at
+2-4 kHz after 0.5 s),
+while a tone far out in the window (a wheel 30 m away glides little) keeps its match.
+
 Units SI: s, Hz, m, m/s. No ROS.
 """
 from __future__ import annotations
@@ -53,7 +74,8 @@ import numpy as np
 from squeal_ros.acoustics import SPEED_OF_SOUND_M_S
 from squeal_ros.validation import ParameterError, check_real
 
-__all__ = ['SOURCE_METHODS', 'SourceFrequency', 'glide_duration_s', 'passby_curve', 'source_frequency']
+__all__ = ['SOURCE_METHODS', 'SourceFrequency', 'consistent_ratios', 'glide_duration_s', 'passby_curve',
+           'source_frequency', 'track_ratios']
 
 #: How a source frequency was obtained: from the glide of a wayside track, as the tone of an
 #: onboard microphone, not resolved (wayside track too short: the Doppler window applies), or
@@ -65,6 +87,16 @@ _DEFAULT_GLIDE_S = 2.0
 _MAX_MACH = 0.3
 #: Points the fit uses at most (medians over groups of frames of a longer track).
 _FIT_POINTS = 60
+#: cos theta of the positions judged by :func:`consistent_ratios` (0.005 apart: 0.012 % of ratio at 8.33 m/s).
+_COS = np.linspace(-1.0, 1.0, 401)
+#: Length of the end segments whose medians give a track's change, s.
+_END_S = 0.2
+#: Shortest span over which a track's change is judged, s (shorter: the tolerance is all there is).
+_MIN_SPAN_S = 0.3
+#: Floor of the tolerance of a change, bins (the interpolated peak's bias under noise and glide).
+_RESOLUTION_BINS = 0.25
+#: Ratio intervals, sorted and disjoint: (lower, upper) received / source frequency.
+Ratios = tuple[tuple[float, float], ...]
 
 
 @dataclass(frozen=True)
@@ -235,3 +267,111 @@ def _weighted_line(s, y, w):
     var = float(w @ ((s - sm) ** 2))
     b = float(w @ ((s - sm) * (y - ym))) / var if var > 1e-300 else 0.0
     return ym - b * sm, b
+
+
+def consistent_ratios(span_s: float, change_rel: float, tolerance_rel: float, speed_m_s: float,
+                      distance_m: float, after_s: float = 0.0, speed_tolerance_rel: float = 0.1,
+                      distance_factor: float = 2.0,
+                      speed_of_sound_m_s: float = SPEED_OF_SOUND_M_S) -> Ratios:
+    """Received-to-source frequency ratios at which a wheel glides as little as a track did.
+
+    The track is heard from ``span_s - after_s`` before the moment judged to ``after_s`` after
+    it and changed by ``change_rel`` (|ln f_end / f_start|) in that time. A wheel at cos theta
+    at that moment, at the slowest glide (module docstring), changes by
+    ``|ln (1 - M' cos theta_end) - ln (1 - M' cos theta_start)|``; the positions where that exceeds
+    ``change_rel + tolerance_rel`` are left out. The result is the ratios ``1 / (1 - M' cos theta)``
+    of the other positions, each widened by ``tolerance_rel``, as disjoint intervals; they always
+    include everything beyond the slowest window ``1 / (1 -/+ M')`` (a wheel far away glides as
+    slowly as you like).
+
+    Args:
+        span_s: duration over which the change was measured, s.
+        change_rel: measured |ln f_end / f_start|.
+        tolerance_rel: its uncertainty, relative.
+        speed_m_s: train speed, m/s (> 0).
+        distance_m: receiver distance of the configuration, m.
+        after_s: part of the span after the moment judged, s (0: the track's latest frame).
+        speed_tolerance_rel: relative uncertainty of the speed.
+        distance_factor: the wheel may be up to this many times farther than ``distance_m``.
+    """
+    v = check_real('speed_m_s', speed_m_s, 0.0, speed_of_sound_m_s, lo_open=True, hi_open=True, unit='m/s')
+    d = check_real('receiver_distance_m', distance_m, 0.0, 1000.0, lo_open=True, unit='m')
+    v_slow = v * (1.0 - check_real('speed_tolerance_rel', speed_tolerance_rel, 0.0, 1.0, hi_open=True))
+    d_far = d * check_real('distance_factor', distance_factor, 1.0, 100.0)
+    mach = v_slow / speed_of_sound_m_s
+    before = max(float(span_s) - float(after_s), 0.0)
+    c = _COS[1:-1]
+    x = -d_far * c / np.sqrt(1.0 - c * c)
+
+    def cos_at(xx):
+        return -xx / np.hypot(xx, d_far)
+
+    change = np.abs(np.log1p(-mach * cos_at(x + v_slow * float(after_s))) - np.log1p(-mach * cos_at(x - v_slow * before)))
+    ok = np.concatenate(([True], change <= float(change_rel) + float(tolerance_rel), [True]))
+    ratio = 1.0 / (1.0 - mach * _COS)
+    # Runs of consistent positions, as ratio intervals widened by the tolerance.
+    edges = np.flatnonzero(np.diff(np.concatenate(([0], ok.astype(np.int8), [0]))))
+    widen = 1.0 + float(tolerance_rel)
+    out: list[tuple[float, float]] = []
+    for a, b in zip(edges[::2], edges[1::2]):
+        lo = 0.0 if a == 0 else float(ratio[a]) / widen
+        hi = math.inf if b == ratio.size else float(ratio[b - 1]) * widen
+        if out and lo <= out[-1][1]:
+            out[-1] = (out[-1][0], hi)
+        else:
+            out.append((lo, hi))
+    return tuple(out)
+
+
+def track_ratios(times_s: Sequence[float], frequencies_hz: Sequence[float], speed_m_s: float, distance_m: float,
+                 resolution_hz: float, speed_tolerance_rel: float = 0.1, distance_factor: float = 2.0,
+                 moments: Sequence[float] = (1.0,)) -> Ratios | None:
+    """The ratios of :func:`consistent_ratios` for a wayside track (None: nothing to judge).
+
+    The change is that of the medians of the track's first and last 0.2 s, between their
+    median times; its tolerance a quarter of ``resolution_hz`` (the bin spacing) plus three
+    standard errors of the two medians, from the track's frame-to-frame jitter (second
+    differences). None when the speed is unknown (< 0.5 m/s) or the span is below 0.3 s.
+
+    Args:
+        times_s, frequencies_hz: the track so far (s, Hz).
+        speed_m_s: train speed, m/s.
+        distance_m: receiver distance of the configuration, m.
+        resolution_hz: bin spacing of the spectrum, Hz.
+        moments: where in the span the frequency to be matched was heard, as fractions of it
+            (1: the latest frame; several: the union of their ratios, for a frequency heard
+            anywhere in the track).
+    """
+    if speed_m_s < 0.5:
+        return None
+    t = np.asarray(times_s, float)
+    f = np.asarray(frequencies_hz, float)
+    if t.size < 6 or t[-1] - t[0] < _MIN_SPAN_S + _END_S:
+        return None
+    head = t <= t[0] + _END_S
+    tail = t >= t[-1] - _END_S
+    span = float(np.median(t[tail]) - np.median(t[head]))
+    if span < _MIN_SPAN_S:
+        return None
+    f_start, f_end = float(np.median(f[head])), float(np.median(f[tail]))
+    change = abs(math.log(f_end / f_start))
+    jitter = 0.0
+    if f.size >= 3:
+        # Second differences remove a glide; their MAD gives the frame-to-frame jitter.
+        d2 = np.diff(f, 2)
+        jitter = 1.4826 * float(np.median(np.abs(d2 - np.median(d2)))) / math.sqrt(6.0)
+    # Standard error of a median of n frames: 1.25 sigma / sqrt(n); two medians differ.
+    se = 1.25 * jitter * math.hypot(1.0 / math.sqrt(int(head.sum())), 1.0 / math.sqrt(int(tail.sum())))
+    tol = (_RESOLUTION_BINS * resolution_hz + 3.0 * se) / min(f_start, f_end)
+    out: list[tuple[float, float]] = []
+    for frac in moments:
+        out += consistent_ratios(span, change, tol, speed_m_s, distance_m, (1.0 - float(frac)) * span,
+                                 speed_tolerance_rel, distance_factor)
+    out.sort()
+    merged: list[tuple[float, float]] = []
+    for lo, hi in out:
+        if merged and lo <= merged[-1][1]:
+            merged[-1] = (merged[-1][0], max(hi, merged[-1][1]))
+        else:
+            merged.append((lo, hi))
+    return tuple(merged)

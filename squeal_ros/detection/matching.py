@@ -17,6 +17,10 @@ its glide) is the received frequency f matched within the Doppler window
 
 the classical moving-source, fixed-receiver Doppler range widened by u
 (V the train speed, c :data:`squeal_ros.acoustics.SPEED_OF_SOUND_M_S`).
+A track's glide so far narrows the window: the received-to-source ratios of the
+positions where a wheel would have glided more than the track did are taken out
+(:func:`squeal_ros.detection.doppler.track_ratios`); the error is then measured
+from the nearest ratio left.
 
 Harmonics. A tone matches the k-th harmonic k f_p (k = 2..max_harmonic, or a
 harmonic the prediction lists) only together with its fundamental: a
@@ -223,6 +227,10 @@ class MatchingConfig:
             microphone, m (how long a track must last to show its glide).
         audible_range_m: distance along the track within which a squealing wheel
             is heard, m (a flat track lasting 2 r / V is a stationary source).
+        speed_tolerance_rel: relative uncertainty of the train speed, for the glide a
+            live track must show at its place in the Doppler window.
+        glide_distance_factor: the wheels may be up to this many times farther than
+            ``receiver_distance_m`` (far rail, far track) when judging that glide.
     """
 
     relative_uncertainty: float = spec(0.02, 'relative frequency uncertainty of predicted tones that carry none of '
@@ -238,6 +246,11 @@ class MatchingConfig:
                                       1000.0, lo_open=True)
     audible_range_m: float = spec(30.0, 'distance along the track within which a squealing wheel is heard', 'm',
                                   0.0, 10000.0, lo_open=True)
+    speed_tolerance_rel: float = spec(0.1, 'relative uncertainty of the train speed, for the glide a track must show '
+                                           'in the Doppler window', '', 0.0, 0.9)
+    glide_distance_factor: float = spec(2.0, 'the wheels may be this many times farther than receiver_distance_m '
+                                             'when judging the glide of a track in the Doppler window', '', 1.0,
+                                        100.0)
 
     def __post_init__(self) -> None:
         check_fields(self, 'matching')
@@ -303,7 +316,8 @@ class Match:
 
 def match_frequency(frequency_hz: float, level_db: float | None, tones: Sequence[PredictedTone],
                     speed_m_s: float, config: MatchingConfig,
-                    simultaneous_hz: Sequence[float] = ()) -> Match | None:
+                    simultaneous_hz: Sequence[float] = (),
+                    ratios: Sequence[tuple[float, float]] | None = None) -> Match | None:
     """Match of a received frequency within the Doppler window (unresolved source frequency).
 
     Wayside with a speed > 0: the window of the module docstring, confidence
@@ -318,10 +332,12 @@ def match_frequency(frequency_hz: float, level_db: float | None, tones: Sequence
         config: the tolerance.
         simultaneous_hz: frequencies of the other tones heard at the same time, Hz
             (a harmonic matches only with its fundamental among them).
+        ratios: the received-to-source frequency ratios the track's glide allows
+            (:func:`squeal_ros.detection.doppler.track_ratios`; None: the whole window).
     """
     v = check_real('speed_m_s', speed_m_s, 0.0, SPEED_OF_SOUND_M_S, hi_open=True, unit='m/s')
     mach = v / SPEED_OF_SOUND_M_S if config.mounting == 'wayside' else 0.0
-    return _match(frequency_hz, level_db, tones, config, mach, simultaneous_hz)
+    return _match(frequency_hz, level_db, tones, config, mach, simultaneous_hz, ratios if mach > 0.0 else None)
 
 
 def match_source(source_frequency_hz: float, level_db: float | None, tones: Sequence[PredictedTone],
@@ -334,7 +350,8 @@ def match_source(source_frequency_hz: float, level_db: float | None, tones: Sequ
 
 
 def _match(frequency_hz: float, level_db: float | None, tones: Sequence[PredictedTone], config: MatchingConfig,
-           mach: float, simultaneous_hz: Sequence[float]) -> Match | None:
+           mach: float, simultaneous_hz: Sequence[float],
+           ratios: Sequence[tuple[float, float]] | None = None) -> Match | None:
     if not tones or not (frequency_hz > 0.0 and math.isfinite(frequency_hz)):
         return None
     method = 'doppler_window' if mach > 0.0 else 'source'
@@ -345,13 +362,17 @@ def _match(frequency_hz: float, level_db: float | None, tones: Sequence[Predicte
     explicit = {round(t.frequency_hz, 6) for t in tones if t.harmonic_of_hz is not None}
     others = [float(g) for g in simultaneous_hz if g > 0.0 and math.isfinite(g)]
 
-    def score(f: float, fp: float, u: float) -> tuple[float, float, float]:
+    def score(f: float, fp: float, u: float, glide: Sequence[tuple[float, float]] | None = None
+              ) -> tuple[float, float, float]:
         """(confidence before the rank factor, lower, upper band edge) of f against fp."""
         lo, hi = fp * (1.0 - u) / (1.0 + mach), fp * (1.0 + u) / (1.0 - mach)
         if not lo <= f <= hi:
             return 0.0, lo, hi
         a, b = fp / (1.0 + mach), fp / (1.0 - mach)
-        e = (a - f) / fp if f < a else ((f - b) / fp if f > b else 0.0)
+        if glide is None:
+            e = (a - f) / fp if f < a else ((f - b) / fp if f > b else 0.0)
+        else:
+            e = _distance(f / fp, glide, a / fp, b / fp)
         z = e / (0.5 * u)
         return math.exp(-0.5 * z * z) * scale, lo, hi
 
@@ -377,7 +398,7 @@ def _match(frequency_hz: float, level_db: float | None, tones: Sequence[Predicte
         else:
             cands = [(k, k * tone.frequency_hz, tone.frequency_hz) for k in range(1, config.max_harmonic + 1)]
         for k, fp, f1 in cands:
-            c, lo, hi = score(frequency_hz, fp, u)
+            c, lo, hi = score(frequency_hz, fp, u, ratios)
             if c <= 0.0:
                 continue
             if tone.harmonic_of_hz is None and k > 1 and round(fp, 6) in explicit:
@@ -396,3 +417,20 @@ def _match(frequency_hz: float, level_db: float | None, tones: Sequence[Predicte
             if best is None or key < best[:2]:
                 best = (key[0], key[1], m)
     return None if best is None else best[2]
+
+
+def _distance(q: float, ratios: Sequence[tuple[float, float]], lo: float, hi: float) -> float:
+    """Distance of the ratio q from the allowed ratios within the Doppler interval [lo, hi].
+
+    The ratios always reach beyond the interval at both ends (doppler.consistent_ratios), so the
+    set is never empty; if it were, the interval's edges stand in.
+    """
+    best = math.inf
+    for a, b in ratios:
+        a, b = max(a, lo), min(b, hi)
+        if a > b:
+            continue
+        best = min(best, 0.0 if a <= q <= b else min(abs(q - a), abs(q - b)))
+    if best == math.inf:
+        best = min(abs(q - lo), abs(q - hi)) if not lo <= q <= hi else 0.0
+    return best

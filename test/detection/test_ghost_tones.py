@@ -108,12 +108,54 @@ def test_steady_tone_at_a_predicted_line_while_the_train_passes(metro):
                       for e in ev)
 
 
-@pytest.mark.xfail(strict=True, reason='known defect: the live decision matches a flat track in the whole Doppler '
-                                       'window before it is stationary (confidence 0.43 at the line): a wheel that '
-                                       'does not glide over 2 d / V is beyond +-d, heard at f_p / (1 -/+ M cos theta) '
-                                       'with |cos theta| >= 0.71, never at f_p itself; not yet used')
 def test_steady_tone_at_a_predicted_line_requests_nothing(metro):
+    # Live, before the track is long enough to be called stationary, its flat frequency already
+    # says where a wheel could be: one that glides less than 0.25 bin over the track's span is
+    # beyond +-d (even at 0.9 V and 2 d), heard at f_p / (1 -/+ M cos theta), |cos theta| >= 0.7,
+    # never at f_p: the window match at the line loses its confidence within about 0.5 s.
     _, pred, tones = metro
     f40 = next(t.frequency_hz for t in pred.fundamentals if t.mode == '(4,0)')
-    x = syn.tone(11.0, FS, f40, 85.0, start_s=1.0, end_s=10.0) + syn.rolling_noise(11.0, FS, 72.0, 4)
-    assert run(x, tones)[1] == []
+    for length in (4.0, 9.0):
+        x = syn.tone(length + 2.0, FS, f40, 85.0, start_s=1.0, end_s=1.0 + length) + syn.rolling_noise(
+            length + 2.0, FS, 72.0, 4)
+        ev, req = run(x, tones)
+        assert req == [], length
+        assert ev and all(e.matched_frequency_hz is None for e in ev), length
+
+
+def test_steady_tones_across_the_middle_of_the_doppler_window_request_nothing(metro):
+    # A steady tone heard where a passing wheel glides fastest: at the (4,0) line times
+    # 1 + k V/c, |k| <= 0.5 (a wheel within +-0.58 d of the microphone), and at the (2,0) line.
+    # Off the line at 470 Hz it cannot be refused: a quarter bin (1.5 Hz) is 0.3 % there, and
+    # the model's 2 % lets the source sit where a far wheel is heard at 1 - V/(2c).
+    _, pred, tones = metro
+    mach = V / 343.0
+    for mode, ks in (('(2,0)', (0.0,)), ('(4,0)', (-0.5, 0.0, 0.5))):
+        fp = next(t.frequency_hz for t in pred.fundamentals if t.mode == mode)
+        for k in ks:
+            x = syn.tone(6.0, FS, fp * (1 + k * mach), 85.0, start_s=1.0, end_s=5.0) + syn.rolling_noise(
+                6.0, FS, 72.0, 5)
+            assert run(x, tones)[1] == [], (mode, k)
+
+
+@pytest.mark.parametrize('speed', [5.0, 8.33, 12.0, 20.0])
+@pytest.mark.parametrize('distance', [3.0, 7.5, 15.0])
+def test_a_real_pass_by_is_still_requested_in_time(metro, speed, distance):
+    # A wheel squealing at the (4,0) line (rank 2, confidence 0.42 in the Doppler window) from
+    # 2 d or d before its closest approach: its tone sweeps through the middle of the window
+    # while the decision counts, and must glide as fast as the physics says, so the request
+    # comes after the decision's 2 s as without the glide rule. The rule assumes the configured
+    # 7.5 m, the wheel up to 2 d farther (15 m) and the speed 10 % lower; the (2,0) line at
+    # 470 Hz (a quarter bin is 0.3 % there) up to 12 m/s.
+    _, pred, tones = metro
+    f = {t.mode: t.frequency_hz for t in pred.fundamentals}
+    modes = ('(4,0)', '(2,0)') if speed <= 12.0 else ('(4,0)',)
+    for mode in modes:
+        for x_on in (-2.0 * distance, -distance):
+            dur = 5.5
+            t = np.arange(int(dur * FS)) / FS
+            x = syn.doppler_passby(dur, FS, f[mode], 85.0, speed, distance, 1.0 - x_on / speed) * (t > 1.0)
+            x = x + syn.rolling_noise(dur, FS, 72.0, 3)
+            _, req = run(x, tones, speed)
+            assert req and req[0].time_s - 1.0 <= 2.5, (mode, x_on, [r.time_s for r in req])
+            assert req[0].fields['label'] == mode
