@@ -33,6 +33,7 @@ from squeal_ros.detection.doppler import glide_duration_s, source_frequency, tra
 from squeal_ros.detection.flanging import FlangingAnalyzer, FlangingConfig, FlangingSegmenter
 from squeal_ros.detection.matching import Match, MatchingConfig, PredictedTone, match_frequency, match_source
 from squeal_ros.detection.spectrum import SpectrumConfig, StreamingSpectrum
+from squeal_ros.detection.struck import StrikeMemory
 from squeal_ros.detection.tonal import TonalAnalyzer, TonalConfig
 from squeal_ros.detection.tracking import Event, EventBuilder, ToneTracker, Track, TrackingConfig, edge_power_fraction
 from squeal_ros.validation import SAMPLE_RATE_RANGE_HZ, ParameterError, check_real, check_speed
@@ -43,6 +44,9 @@ __all__ = ['Detector', 'DetectorConfig', 'DetectorUpdate', 'FrameResult', 'Track
 _SOURCE_EVERY_FRAMES = 20
 #: A live track's Doppler-window match is renewed after this many frames (its glide so far narrows the window).
 _RATIOS_EVERY_FRAMES = 4
+#: Struck cycles that refuse a live track's match (two: a bell struck every 1.5 s is refused
+#: 1.8 s after its first strike, before the decision's 2 s); an event's match needs three.
+_LIVE_STRIKES = 2
 
 
 @dataclass(frozen=True)
@@ -222,6 +226,7 @@ class Detector:
         self.builder = EventBuilder(cfg.tracking, self.hop_s, fraction)
         self.flanging = FlangingSegmenter(cfg.flanging, self.hop_s)
         self.flanging_analyzer = FlangingAnalyzer(cfg.flanging, sp.frequencies_hz, self.hop_s)
+        self.strikes = StrikeMemory(self.hop_s)
         self._clipped: list[tuple[int, int]] = []
         self._rebased = False
 
@@ -321,6 +326,7 @@ class Detector:
     def _close_all(self, events: list[Event]) -> None:
         for tr in self.tracker.reset():
             self.builder.add(tr)
+            self.strikes.add(tr.times_s, tr.frequencies_hz, tr.levels_db)
         events += self.builder.settle(self._last_time, [], flush=True)
         events += self.flanging.finish()
         events[:] = self._matched_all(events)
@@ -367,6 +373,10 @@ class Detector:
             m = self._partner_match(event, resolved)
         if m is None:
             return event
+        struck = self.strikes.judge(*event.history[:3]) if len(event.history) >= 3 else None
+        if struck is not None:
+            # A struck resonator (a bell, a wheel ringing after impacts) is no squeal of the mode.
+            return replace(event, source_note='; '.join(n for n in (event.source_note, struck.note) if n))
         return replace(event, matched_frequency_hz=m.predicted_frequency_hz, matched_label=m.tone.label,
                        matched_harmonic=m.harmonic, frequency_error_hz=m.frequency_error_hz,
                        level_difference_db=m.level_difference_db, matched_rank=m.rank,
@@ -431,6 +441,7 @@ class Detector:
             freqs, levels, proms = tuple(f_all[a:b]), tuple(l_all[a:b]), tuple(p_all[a:b])
             for tr in self.tracker.update(frame.index, t, freqs, levels, w_all[a:b], proms, s_all[a:b]):
                 self.builder.add(tr)
+                self.strikes.add(tr.times_s, tr.frequencies_hz, tr.levels_db)
             new, flag = self.flanging.update(t - self.flanging_analyzer.delay_s, starts[j], ratios[j], highs[j],
                                              centroids[j], holds[j])
             new += self.builder.settle(t, self.tracker.open)
@@ -509,14 +520,22 @@ class Detector:
             else:
                 m = match_frequency(f, tr.levels_db[-1], self._tones, self._speed, cfg, simultaneous_hz,
                                     self._ratios((tr.times_s, tr.frequencies_hz)))
+            m = self._unstruck(tr, m)
             tr.match_cache = (f, m, self._match_epoch, n, src)
             return m
         if cache is not None and abs(f - cache[0]) <= 1e-3 * f and n - cache[3] < _RATIOS_EVERY_FRAMES:
             return cache[1]
         m = match_frequency(f, tr.levels_db[-1], self._tones, self._speed, cfg, simultaneous_hz,
                             self._ratios((tr.times_s, tr.frequencies_hz)))
+        m = self._unstruck(tr, m)
         tr.match_cache = (f, m, self._match_epoch, n, None)
         return m
+
+    def _unstruck(self, tr: Track, m: Match | None) -> Match | None:
+        """The match, unless the track (with the earlier strikes at its frequency) is a struck tone."""
+        if m is None or self.strikes.judge(tr.times_s, tr.frequencies_hz, tr.levels_db, _LIVE_STRIKES) is None:
+            return m
+        return None
 
     def _ratios(self, history: tuple, moments: Sequence[float] = (1.0,)) -> tuple[tuple[float, float], ...] | None:
         """Ratios the glide of a wayside track allows in the Doppler window (doppler.track_ratios)."""

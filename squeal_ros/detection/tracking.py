@@ -164,7 +164,7 @@ class Event:
             how it was found, what limited it, and the speed its glide implies, m/s.
         matched_rank, frequency_error_percent, match_confidence: rank of the matched
             predicted tone, (source - predicted) / predicted in %, confidence [0, 1].
-        history: (times_s, frequencies_hz) of the dominant tone's tracks (not serialised).
+        history: (times_s, frequencies_hz, levels_db) of the dominant tone's tracks (not serialised).
     """
 
     start_s: float
@@ -530,12 +530,13 @@ class EventBuilder:
                      n_frames=len(frames), track_id=tr.id, history=_history([members[j].track for j in dom]))
 
 
-def _history(tracks: list[Track]) -> tuple[tuple[float, ...], tuple[float, ...]]:
-    """(times_s, frequencies_hz) of a tone's fragments, in time order."""
+def _history(tracks: list[Track]) -> tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]]:
+    """(times_s, frequencies_hz, levels_db) of a tone's fragments, in time order."""
     t = np.concatenate([tr.times_s for tr in tracks])
     f = np.concatenate([tr.frequencies_hz for tr in tracks])
+    lv = np.concatenate([tr.levels_db for tr in tracks])
     order = np.argsort(t, kind='stable')
-    return tuple(t[order].tolist()), tuple(f[order].tolist())
+    return tuple(t[order].tolist()), tuple(f[order].tolist()), tuple(lv[order].tolist())
 
 
 def _overlap_ratio(fund: _Pending, other: _Pending, min_overlap: float) -> float | None:
