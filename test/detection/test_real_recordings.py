@@ -143,3 +143,23 @@ def test_kreischen_at_16_and_32_768_khz(rate, tmp_path):
 def test_zischen_flanging_found_at_other_sample_rates(rate, tmp_path):
     s = resampled_score('zischen.wav', rate, tmp_path)
     assert s.flanging_found >= 0.70 and s.flanging_called_squeal <= 0.02, s
+
+
+def test_kreischen_is_no_struck_tone_and_matches_tones_at_its_own_frequencies(tmp_path):
+    # Real squeal is a limit cycle, not a struck resonator: with predicted tones at the frequencies
+    # of its own events (dominant and partner tones; no speed), every squeal event is matched and
+    # none is refused as a struck tone, and the squeal still asks for friction modifier.
+    import json
+    path = FOLDER / 'kreischen.wav'
+    events = [e for e in result('kreischen.wav')['events'] if e['kind'] == 'squeal']
+    assert events
+    freqs = sorted({f for e in events for f in (e['frequency_hz'], *e['partner_tones_hz'])})
+    tones = tmp_path / 'tones.json'
+    tones.write_text(json.dumps({'tones': [{'frequency_hz': f, 'mode': f'k{i}'} for i, f in enumerate(freqs)]}))
+    r = detect_cli.analyse(detect_cli.build_parser().parse_args([str(path), '--predicted', str(tones)]))
+    matched = [e for e in r['events'] if e['kind'] == 'squeal']
+    assert len(matched) == len(events)
+    assert all(e['matched_label'] is not None and 'struck' not in (e['source_note'] or '') for e in matched)
+    assert r['requests']
+    s = score_events(r['events'], load_labels(FOLDER / 'labels.json')['kreischen.wav'], r['duration_s'])
+    assert s.squeal_found >= 0.90, s
