@@ -367,8 +367,8 @@ class Detector:
         if resolved and src_hz is not None:
             m = match_source(src_hz, event.level_db, self._tones, cfg, others)
         else:
-            m = match_frequency(event.frequency_hz, event.level_db, self._tones, self._speed, cfg, others,
-                                self._ratios(event.history, (0.0, 0.25, 0.5, 0.75, 1.0)))
+            m = self._window_match(event.frequency_hz, event.level_db, others, event.history,
+                                   (0.0, 0.25, 0.5, 0.75, 1.0))
         if m is None and event.partner_tones_hz:
             m = self._partner_match(event, resolved)
         if m is None:
@@ -518,15 +518,16 @@ class Detector:
             elif src.method == 'glide':
                 m = match_source(src.frequency_hz, tr.levels_db[-1], self._tones, cfg, simultaneous_hz)
             else:
-                m = match_frequency(f, tr.levels_db[-1], self._tones, self._speed, cfg, simultaneous_hz,
-                                    self._ratios((tr.times_s, tr.frequencies_hz)))
+                m = self._window_match(f, tr.levels_db[-1], simultaneous_hz, (tr.times_s, tr.frequencies_hz))
             m = self._unstruck(tr, m)
             tr.match_cache = (f, m, self._match_epoch, n, src)
             return m
-        if cache is not None and abs(f - cache[0]) <= 1e-3 * f and n - cache[3] < _RATIOS_EVERY_FRAMES:
+        # A match is renewed as the track grows (its glide, its strikes can refuse it); no match stays.
+        if cache is not None and abs(f - cache[0]) <= 1e-3 * f and (cache[1] is None
+                                                                   or n - cache[3] < _RATIOS_EVERY_FRAMES):
             return cache[1]
-        m = match_frequency(f, tr.levels_db[-1], self._tones, self._speed, cfg, simultaneous_hz,
-                            self._ratios((tr.times_s, tr.frequencies_hz)))
+        m = self._window_match(f, tr.levels_db[-1], simultaneous_hz, (tr.times_s, tr.frequencies_hz),
+                               was_matched=cache is not None and cache[1] is not None)
         m = self._unstruck(tr, m)
         tr.match_cache = (f, m, self._match_epoch, n, None)
         return m
@@ -537,14 +538,27 @@ class Detector:
             return m
         return None
 
-    def _ratios(self, history: tuple, moments: Sequence[float] = (1.0,)) -> tuple[tuple[float, float], ...] | None:
-        """Ratios the glide of a wayside track allows in the Doppler window (doppler.track_ratios)."""
+    def _window_match(self, f: float, level_db: float | None, simultaneous_hz: Sequence[float], history: tuple,
+                      moments: Sequence[float] = (1.0,), was_matched: bool = False) -> Match | None:
+        """Doppler-window match of a track's frequency, within the ratios its glide allows (doppler.track_ratios).
+
+        The ratios only narrow the window: unless the track matched before, the whole window is
+        tried first and the ratios computed only if it matches.
+        """
         cfg = self.config.matching
-        if cfg.mounting != 'wayside' or len(history) < 2 or not self._tones:
-            return None
-        return track_ratios(history[0], history[1], self._speed, cfg.receiver_distance_m,
-                            self.spectrum.bin_spacing_hz, cfg.speed_tolerance_rel, cfg.glide_distance_factor,
-                            moments)
+        m = None
+        if not was_matched:
+            m = match_frequency(f, level_db, self._tones, self._speed, cfg, simultaneous_hz)
+            if m is None:
+                return None
+        ratios = None
+        if cfg.mounting == 'wayside' and len(history) >= 2:
+            ratios = track_ratios(history[0], history[1], self._speed, cfg.receiver_distance_m,
+                                  self.spectrum.bin_spacing_hz, cfg.speed_tolerance_rel, cfg.glide_distance_factor,
+                                  moments)
+        if ratios is None and m is not None:
+            return m
+        return match_frequency(f, level_db, self._tones, self._speed, cfg, simultaneous_hz, ratios)
 
     def _open_states(self) -> tuple[TrackState, ...]:
         out = []

@@ -65,6 +65,7 @@ Units SI: s, Hz, m, m/s. No ROS.
 """
 from __future__ import annotations
 
+import bisect
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -342,26 +343,30 @@ def track_ratios(times_s: Sequence[float], frequencies_hz: Sequence[float], spee
             (1: the latest frame; several: the union of their ratios, for a frequency heard
             anywhere in the track).
     """
-    if speed_m_s < 0.5:
+    n = len(times_s)
+    if speed_m_s < 0.5 or n < 6:
         return None
-    t = np.asarray(times_s, float)
-    f = np.asarray(frequencies_hz, float)
-    if t.size < 6 or t[-1] - t[0] < _MIN_SPAN_S + _END_S:
+    t_first, t_last = float(times_s[0]), float(times_s[-1])
+    if t_last - t_first < _MIN_SPAN_S + _END_S:
         return None
-    head = t <= t[0] + _END_S
-    tail = t >= t[-1] - _END_S
-    span = float(np.median(t[tail]) - np.median(t[head]))
+    # Only the end segments are read: the cost does not grow with the track.
+    h = bisect.bisect_right(times_s, t_first + _END_S)
+    k = bisect.bisect_left(times_s, t_last - _END_S)
+    head_t, tail_t = list(times_s[:h]), list(times_s[k:])
+    head_f, tail_f = list(frequencies_hz[:h]), list(frequencies_hz[k:])
+    span = _median(tail_t) - _median(head_t)
     if span < _MIN_SPAN_S:
         return None
-    f_start, f_end = float(np.median(f[head])), float(np.median(f[tail]))
+    f_start, f_end = _median(head_f), _median(tail_f)
     change = abs(math.log(f_end / f_start))
+    # Second differences remove a glide; their MAD gives the frame-to-frame jitter.
+    d2 = [a - 2.0 * b + c for seg in (head_f, tail_f) for a, b, c in zip(seg, seg[1:], seg[2:])]
     jitter = 0.0
-    if f.size >= 3:
-        # Second differences remove a glide; their MAD gives the frame-to-frame jitter.
-        d2 = np.diff(f, 2)
-        jitter = 1.4826 * float(np.median(np.abs(d2 - np.median(d2)))) / math.sqrt(6.0)
+    if d2:
+        mid = _median(d2)
+        jitter = 1.4826 * _median([abs(v - mid) for v in d2]) / math.sqrt(6.0)
     # Standard error of a median of n frames: 1.25 sigma / sqrt(n); two medians differ.
-    se = 1.25 * jitter * math.hypot(1.0 / math.sqrt(int(head.sum())), 1.0 / math.sqrt(int(tail.sum())))
+    se = 1.25 * jitter * math.hypot(1.0 / math.sqrt(len(head_f)), 1.0 / math.sqrt(len(tail_f)))
     tol = (_RESOLUTION_BINS * resolution_hz + 3.0 * se) / min(f_start, f_end)
     out: list[tuple[float, float]] = []
     for frac in moments:
@@ -375,3 +380,10 @@ def track_ratios(times_s: Sequence[float], frequencies_hz: Sequence[float], spee
         else:
             merged.append((lo, hi))
     return tuple(merged)
+
+
+def _median(v: Sequence[float]) -> float:
+    """Median of a short list (sorting a few values costs less than numpy's call)."""
+    w = sorted(v)
+    m = len(w) // 2
+    return float(w[m]) if len(w) % 2 else 0.5 * float(w[m - 1] + w[m])

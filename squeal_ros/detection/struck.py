@@ -144,30 +144,26 @@ def _cycles(t, lv, hop_s: float) -> list[tuple[float, float, float]]:
     d = np.diff(lv)
     # Onsets: maximal runs of rising steps, short and large enough. The stretch's start is one:
     # the tone rose there from below the detection, unseen.
-    onsets: list[tuple[int, int]] = [] if d[0] > 0.0 else [(0, 0)]     # (first frame, peak frame)
-    i = 0
-    while i < n - 1:
-        if d[i] > 0.0:
-            j = i
-            while j < n - 1 and d[j] > 0.0:
-                j += 1
-            if j - i <= ONSET_FRAMES and (i == 0 or lv[j] - lv[i] >= MIN_RISE_DB):
-                onsets.append((i, j))
-            i = j
-        else:
-            i += 1
+    edges = np.flatnonzero(np.diff(np.concatenate(([0], (d > 0.0).astype(np.int8), [0]))))
+    starts, peaks = edges[::2], edges[1::2]
+    keep = (peaks - starts <= ONSET_FRAMES) & ((starts == 0) | (lv[peaks] - lv[starts] >= MIN_RISE_DB))
+    onsets = list(zip(starts[keep].tolist(), peaks[keep].tolist()))      # (first frame, peak frame)
+    if d[0] <= 0.0:
+        onsets.insert(0, (0, 0))
     out = []
     for k, (start, peak) in enumerate(onsets):
         end = onsets[k + 1][0] if k + 1 < len(onsets) else n - 1
         m = end - peak + 1
-        if m < MIN_DECAY_FRAMES:
+        # Cheap refusals first: a noisy level has many short rises, few falls that qualify.
+        if m < MIN_DECAY_FRAMES or lv[peak + 1] >= lv[peak] or lv[peak] - lv[end] < 0.5 * _MIN_FALL_DB:
             continue
-        seg_t, seg_l = t[peak:end + 1], lv[peak:end + 1]
-        slope, icpt = np.polyfit(seg_t - seg_t[0], seg_l, 1)
-        fall = -slope * float(seg_t[-1] - seg_t[0])
+        seg_t, seg_l = t[peak:end + 1] - t[peak], lv[peak:end + 1]
+        tc = seg_t - seg_t.mean()
+        slope = float(tc @ (seg_l - seg_l.mean())) / float(tc @ tc)
+        fall = -slope * float(seg_t[-1])
         if not (slope <= -_MIN_RATE_DB_S and fall >= _MIN_FALL_DB and seg_l[1] < seg_l[0]):
             continue
-        resid = seg_l - (icpt + slope * (seg_t - seg_t[0]))
+        resid = seg_l - seg_l.mean() - slope * tc
         if float(np.sqrt(np.mean(resid * resid))) > _STRAIGHT_DB + _STRAIGHT_REL * fall:
             continue
         steepest = math.inf if start == 0 else float(np.max(d[start:peak])) / hop_s
