@@ -16,10 +16,13 @@ For ``metro_wheel`` at 8.33 m/s in a 100 m curve (wayside microphone at 7.5 m) p
    whose glide is resolved, onboard) and the Doppler windows f (1 -/+ V/c) that
    still apply to live tracks and to tracks too short to show their glide;
 4. the level-crossing bell (partials 1520, 2470, 3190, 4060 Hz) during a pass-by,
-   with the speed known and unknown: never matched, no request;
+   with the speed known and unknown: never matched, no request; bells of 0.3-1.5 s strike
+   intervals, 0.1-1.0 s decay times and two partial sets against tones at their own
+   partials, speed unknown (the struck-tone test);
 5. ghost tones: (a) a tone at k f_p without its fundamental, (b) each stable wheel mode
    struck once a revolution and ringing as the wheel passes, (c) a steady tone at a
-   predicted line for 4 s and 9 s.
+   predicted line for 4 s and 9 s, and the real pass-bys at that line that must still be
+   requested (5-20 m/s, 3-15 m).
 
 The site calibration is learnt from a synthetic fleet: 60 trains, each squealing at
 two modes of a wheel whose modes all ring 2.5 % below the preset, with a
@@ -40,8 +43,14 @@ import numpy as np  # noqa: E402
 
 from squeal_ros.detection import synthetic as syn  # noqa: E402
 from squeal_ros.detection.detector import Detector, DetectorConfig  # noqa: E402
-from squeal_ros.detection.doppler import source_frequency  # noqa: E402
-from squeal_ros.detection.matching import MatchingConfig, match_frequency, match_source, tones_from_rows  # noqa: E402
+from squeal_ros.detection.doppler import consistent_ratios, source_frequency  # noqa: E402
+from squeal_ros.detection.matching import (  # noqa: E402
+    MatchingConfig,
+    PredictedTone,
+    match_frequency,
+    match_source,
+    tones_from_rows,
+)
 from squeal_ros.model.prediction import SquealPredictor  # noqa: E402
 from squeal_ros.model.scenario import load_scenario  # noqa: E402
 from squeal_ros.runtime.calibration import (  # noqa: E402
@@ -107,6 +116,11 @@ def coverage(tones, speed, window, lo=400.0, hi=10000.0, n=40000):
     f = np.linspace(lo, hi, n)
     if window == 'source':
         hit = [match_source(x, None, tones, cfg) is not None for x in f]
+    elif window == 'flat':
+        # A live track that stayed flat (within a quarter bin) for 1 s: its glide narrows the window.
+        bin_hz = FS / 8192
+        hit = [match_frequency(x, None, tones, speed, cfg, ratios=consistent_ratios(1.0, 0.0, 0.25 * bin_hz / x, speed,
+                                                                                   D)) is not None for x in f]
     else:
         hit = [match_frequency(x, None, tones, speed, cfg) is not None for x in f]
     return float(np.mean(hit))
@@ -212,13 +226,16 @@ def main() -> int:
 
     # 3. coverage of 400 Hz-10 kHz
     print('\n3. fraction of 400 Hz-10 kHz covered by match windows (a lone tone there would match)')
-    print(f'  {"":>34} {"source frequency":>17} {"Doppler window":>15}')
-    print(f'  {"before calibration":>34} {coverage(tones, V, "source"):17.1%} {coverage(tones, V, "doppler"):15.1%}')
+    print(f'  {"":>34} {"source frequency":>17} {"Doppler window":>15} {"flat for 1 s":>13}')
+    print(f'  {"before calibration":>34} {coverage(tones, V, "source"):17.1%} {coverage(tones, V, "doppler"):15.1%} '
+          f'{coverage(tones, V, "flat", n=2000):13.1%}')
     for scatter, (_, _, _, cal_tones) in cals.items():
         label = f'after, wheel scatter {scatter:.1%}'
-        print(f'  {label:>34} {coverage(cal_tones, V, "source"):17.1%} {coverage(cal_tones, V, "doppler"):15.1%}')
+        print(f'  {label:>34} {coverage(cal_tones, V, "source"):17.1%} {coverage(cal_tones, V, "doppler"):15.1%} '
+              f'{coverage(cal_tones, V, "flat", n=2000):13.1%}')
     print('  targets: <= 20 % before, <= 5 % after (source-frequency windows: events whose glide is resolved; '
-          'the Doppler window applies to live tracks and to tracks too short to show their glide)')
+          'the Doppler window applies to live tracks and to tracks too short to show their glide; "flat for 1 s": '
+          'the window left to a live track that has not glided for 1 s)')
 
     # 4. the bell
     x = syn.warning_bell(8.0, FS, 85.0, start_s=0.5, end_s=7.5) + syn.rolling_noise(8.0, FS, 70.0, 8)
@@ -230,6 +247,24 @@ def main() -> int:
     hits = sorted({f'{e.matched_label} at {e.matched_frequency_hz:.0f} Hz' for e in ev if e.matched_frequency_hz})
     print(f'  same, train speed unknown: {len(ev)} tonal events, {len(hits)} matched ({", ".join(hits) or "none"}), '
           f'{len(req)} requests (target: never matched)')
+    # Bells of other strike intervals, decay times and partials, the predicted tones at their own
+    # partials and no speed: only the struck-tone test (detection/struck.py) tells them from squeal.
+    grid = [(iv, tau) for iv in (0.3, 0.5, 1.0, 1.5) for tau in (0.1, 0.35, 1.0)]
+    n_ev = n_hit = n_req = n_early = 0
+    for partials in ((1520.0, 2470.0, 3190.0, 4060.0), (880.0, 1990.0, 2730.0, 5120.0)):
+        own = [PredictedTone(p, None, label=f'{p:.0f}') for p in partials]
+        for iv, tau in grid:
+            x = syn.warning_bell(8.0, FS, 85.0, partials_hz=partials, strike_interval_s=iv, decay_s=tau, start_s=0.5,
+                                 end_s=7.5) + syn.rolling_noise(8.0, FS, 70.0, 8)
+            ev, req = detect(x, own, speed=0.0)
+            hit = [e for e in ev if e.matched_frequency_hz is not None]
+            n_ev += len(ev)
+            n_hit += len(hit)
+            n_early += sum(e.start_s < 0.5 + 3 * iv - 0.1 for e in hit)
+            n_req += len(req)
+    print(f'  bells struck every 0.3-1.5 s, decay 0.1-1.0 s, two partial sets, tones predicted at their own partials, '
+          f'speed unknown: {n_ev} events, {n_hit} matched ({n_early} of them among the first three strikes of bells '
+          f'whose strikes are separate events), {n_req} requests (target 0)')
 
     # 5. ghost tones (test/detection/test_ghost_tones.py)
     print('\n5. ghost tones during a pass-by (85 dB re 20 uPa at 7.5 m, rolling noise 72 dB)')
@@ -262,6 +297,22 @@ def main() -> int:
         ev, req = detect(x, tones)
         print(f'  (c) steady tone at the (4,0) line, {length:.0f} s: events {", ".join(e.source_method for e in ev)}, '
               f'{sum(e.matched_frequency_hz is not None for e in ev)} matched, {len(req)} requests (target 0)')
+    # The glide-rate rule that refuses (c) must keep real pass-bys: the (4,0) tone from 2 d and
+    # from d before the closest approach, 5-20 m/s, 3-15 m (the rule assumes 7.5 m).
+    late, n, got = [], 0, 0
+    for v in (5.0, 8.33, 12.0, 20.0):
+        for d in (3.0, 7.5, 15.0):
+            for x_on in (-2.0 * d, -d):
+                tt = np.arange(int(5.5 * FS)) / FS
+                x = syn.doppler_passby(5.5, FS, f['(4,0)'], 85.0, v, d, 1.0 - x_on / v) * (tt > 1.0) + syn.rolling_noise(
+                    5.5, FS, 72.0, 3)
+                _, req = detect(x, tones, speed=v)
+                n += 1
+                if req:
+                    got += 1
+                    late.append(req[0].time_s - 1.0)
+    print(f'  (c) real pass-bys at the (4,0) line, 5-20 m/s, 3-15 m, squealing from 2 d or d before the pass: '
+          f'{got}/{n} requested, {min(late):.2f}-{max(late):.2f} s after the onset (decision: 2 s of matched squeal)')
     return 0
 
 
