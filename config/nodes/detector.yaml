@@ -10,6 +10,8 @@ detector:
     relative_uncertainty: 0.02     # relative frequency uncertainty of predicted tones without their own
     receiver_distance_m: 7.5       # m, wheels to a wayside microphone (glide duration)
     audible_range_m: 30.0          # m along the track within which a squealing wheel is heard
+    speed_tolerance_rel: 0.1       # train speed may be this much lower when judging a track's glide
+    glide_distance_factor: 2.0     # wheels up to this many receiver distances away (far rail, far track)
     policy: matched                # matched | any_tonal
     min_duration_s: 2.0            # s, squeal duration that requests friction modifier
     release_s: 5.0                 # s, absence that re-arms (hysteresis)

@@ -116,6 +116,8 @@ PARAMS = (
     Param.from_field(_M, 'relative_uncertainty'),
     Param.from_field(_M, 'receiver_distance_m'),
     Param.from_field(_M, 'audible_range_m'),
+    Param.from_field(_M, 'speed_tolerance_rel'),
+    Param.from_field(_M, 'glide_distance_factor'),
     Param.from_field(_D, 'policy'),
     Param.from_field(_D, 'min_duration_s'),
     Param.from_field(_D, 'release_s'),
@@ -258,7 +260,9 @@ class DetectorNode(ManagedSquealNode):
                                   max_per_hour=p['max_per_hour'], stale_after_s=p['stale_after_s'],
                                   min_match_confidence=p['min_match_confidence'], train_gap_s=p['train_gap_s'])
         matching = MatchingConfig(relative_uncertainty=p['relative_uncertainty'], mounting=p['mounting'],
-                                  receiver_distance_m=p['receiver_distance_m'], audible_range_m=p['audible_range_m'])
+                                  receiver_distance_m=p['receiver_distance_m'], audible_range_m=p['audible_range_m'],
+                                  speed_tolerance_rel=p['speed_tolerance_rel'],
+                                  glide_distance_factor=p['glide_distance_factor'])
         return DetectorConfig(sample_rate_hz=p['sample_rate_hz'], sensitivity_pa_per_unit=p['sensitivity_pa_per_unit'],
                               full_scale=p['full_scale'] or None, matching=matching, decision=decision)
 

@@ -93,7 +93,7 @@ GENERATED = [(detector_node.DetectorNode, DecisionConfig, ('policy', 'min_durati
                                                              'stale_after_s', 'min_match_confidence',
                                                              'train_gap_s')),
              (detector_node.DetectorNode, MatchingConfig, ('mounting', 'relative_uncertainty', 'receiver_distance_m',
-                                                           'audible_range_m')),
+                                                           'audible_range_m', 'speed_tolerance_rel', 'glide_distance_factor')),
              (curvature_estimator_node.CurvatureEstimatorNode, CurvatureConfig,
               ('time_constant_s', 'min_speed_m_s', 'max_radius_m', 'hysteresis', 'max_yaw_rate_rad_s')),
              (lubricator_sim_node.LubricatorSimNode, LubricatorConfig, ('apply_duration_s', 'lockout_s',
