@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from squeal_ros.detection.passby import summary_csv_rows
 from squeal_ros.runtime.analysis import AnalysisResult
@@ -171,14 +172,13 @@ def plot_report(result: AnalysisResult, path: Path, title: str = '') -> Path:
     """Report picture: spectrogram with predicted and detected tones and requests (colour bar in the
     level reference); speed and radius where the input has them; one-third-octave Leq spectrum of the
     recording and its trains; the longest events ("and N more" in events.csv)."""
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
+    # The figure without pyplot (its import and figure manager are not needed to write a file).
+    from matplotlib.figure import Figure
     from matplotlib.lines import Line2D
 
     ref = result.level_reference
     has_traces = bool(result.speed) or bool(result.radius)
-    fig = plt.figure(figsize=(15, 11 if has_traces else 9.5))
+    fig = Figure(figsize=(15, 11 if has_traces else 9.5))
     ratios = [3.0, 1.0, 1.9] if has_traces else [3.0, 1.9]
     gs = fig.add_gridspec(len(ratios), 2, height_ratios=ratios, width_ratios=[1.0, 1.25],
                           hspace=0.42 if has_traces else 0.3,
@@ -186,6 +186,7 @@ def plot_report(result: AnalysisResult, path: Path, title: str = '') -> Path:
     ax = fig.add_subplot(gs[0, :])
     dur = max(result.duration_s, 1e-3)
     f_top = min(10000.0, result.sample_rate_hz / 2.0)
+    spectrogram = None
     if (result.spectrogram_db is not None and result.spectrogram_times_s is not None
             and result.spectrogram_freqs_hz is not None):
         db, times = result.spectrogram_db, result.spectrogram_times_s
@@ -196,9 +197,12 @@ def plot_report(result: AnalysisResult, path: Path, title: str = '') -> Path:
             n = db.shape[0] // step * step
             db, times = db[:n].reshape(-1, step, db.shape[1]).max(axis=1), times[:n:step]
         vmax = float(np.max(db[np.isfinite(db)])) if np.isfinite(db).any() else 100.0
-        mesh = ax.pcolormesh(times, result.spectrogram_freqs_hz, db.T, shading='auto',
-                             cmap='Greys', vmin=vmax - 60.0, vmax=vmax)
-        fig.colorbar(mesh, ax=ax, pad=0.01, fraction=0.03, label=f'narrowband level (FFT bin) [{ref}]')
+        from matplotlib import colormaps
+        from matplotlib.cm import ScalarMappable
+        from matplotlib.colors import Normalize
+        shade = ScalarMappable(Normalize(vmax - 60.0, vmax), colormaps['Greys'])
+        fig.colorbar(shade, ax=ax, pad=0.01, fraction=0.03, label=f'narrowband level (FFT bin) [{ref}]')
+        spectrogram = (times, result.spectrogram_freqs_hz, db, shade)
     col = {c: i for i, c in enumerate(PREDICTED_COLUMNS)}
     for k, (t, rows) in enumerate(result.predictions):
         t_end = result.predictions[k + 1][0] if k + 1 < len(result.predictions) else dur
@@ -214,6 +218,8 @@ def plot_report(result: AnalysisResult, path: Path, title: str = '') -> Path:
     ax.set_yscale('log')
     ax.set_ylim(100, f_top)
     ax.set_xlim(0, dur)
+    if spectrogram is not None:
+        _draw_spectrogram(ax, *spectrogram)
     ax.set_ylabel('frequency [Hz]')
     ax.set_xlabel('time [s]')
     ax.legend(handles=[Line2D([], [], color='tab:blue', ls='--', label='predicted tone (dotted: harmonic)'),
@@ -222,7 +228,7 @@ def plot_report(result: AnalysisResult, path: Path, title: str = '') -> Path:
                        Line2D([], [], color='tab:orange', lw=3, label='flanging'),
                        Line2D([], [], color='tab:green', lw=2, label='friction-modifier request')],
               loc='upper center', bbox_to_anchor=(0.5, 1.075), ncol=5, fontsize=8, frameon=False)
-    ax.set_title(title or result.source, fontsize=10, loc='left', pad=22)
+    ax.set_title(title or result.source, fontsize=10, loc='left', pad=22, y=1.0)
     row = 1
     if has_traces:
         ax2 = fig.add_subplot(gs[1, :], sharex=ax)
@@ -247,9 +253,38 @@ def plot_report(result: AnalysisResult, path: Path, title: str = '') -> Path:
         row = 2
     _plot_bands(fig.add_subplot(gs[row, 0]), result)
     _plot_event_table(fig.add_subplot(gs[row, 1]), result)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    # zlib level 3: written in half the time of the default level 6, within 1 % of its size.
+    png: dict[str, Any] = {'pil_kwargs': {'compress_level': 3}} if Path(path).suffix.lower() == '.png' else {}
+    fig.savefig(path, dpi=100, **png)
     return path
+
+
+def _draw_spectrogram(ax: Any, times: NDArray, freqs: NDArray, db: NDArray, shade: Any) -> None:
+    """The spectrogram's cells (edges half-way between the centres, as pcolormesh draws them) sampled
+    at the centre of every pixel of the axes and drawn as one image: the quad mesh's picture at a
+    tenth of its drawing time. The axes' limits and size must be final."""
+    if times.size < 2 or freqs.size < 2:
+        ax.pcolormesh(times, freqs, db.T, shading='auto', cmap=shade.get_cmap(), norm=shade.norm)
+        return
+    from matplotlib.image import AxesImage
+
+    def edges(c: NDArray) -> NDArray:
+        d = np.diff(c) / 2.0
+        return np.concatenate(([c[0] - d[0]], c[:-1] + d, [c[-1] + d[-1]]))
+    fig = ax.get_figure()
+    box = ax.get_position()
+    width = max(1, round(box.width * fig.get_figwidth() * fig.dpi))
+    height = max(1, round(box.height * fig.get_figheight() * fig.dpi))
+    (t0, t1), (f0, f1) = ax.get_xlim(), ax.get_ylim()
+    t = t0 + (np.arange(width) + 0.5) / width * (t1 - t0)
+    f = f0 * (f1 / f0) ** ((np.arange(height)[::-1] + 0.5) / height)   # log axis, top row first
+    col = np.searchsorted(edges(times), t) - 1
+    row = np.searchsorted(edges(freqs), f) - 1
+    rgba = shade.to_rgba(db[np.clip(col, 0, times.size - 1)][:, np.clip(row, 0, freqs.size - 1)].T, bytes=True)
+    rgba[..., 3] *= ((row >= 0) & (row < freqs.size))[:, None] & ((col >= 0) & (col < times.size))[None, :]
+    image = AxesImage(ax, interpolation='nearest', extent=(0.0, 1.0, 0.0, 1.0), transform=ax.transAxes)
+    image.set_data(rgba)
+    ax.add_image(image)
 
 
 def _plot_bands(ax: Any, result: AnalysisResult) -> None:
@@ -279,7 +314,7 @@ def _plot_bands(ax: Any, result: AnalysisResult) -> None:
         return '-' if v is None else f'{v:.1f}'
     ax.set_title(f'{s0.label}: LAeq {f(s0.laeq_db)}, LAFmax {f(s0.lafmax_db)}, LCpeak {f(s0.lcpeak_db)} '
                  f'[{ref}]; squeal {s0.squeal_duration_s:.1f} s ({100 * s0.squeal_share:.0f} %), '
-                 f'flanging {s0.flanging_duration_s:.1f} s', fontsize=8)
+                 f'flanging {s0.flanging_duration_s:.1f} s', fontsize=8, y=1.0)
 
 
 def _plot_event_table(ax: Any, result: AnalysisResult) -> None:
@@ -300,13 +335,22 @@ def _plot_event_table(ax: Any, result: AnalysisResult) -> None:
     more = len(result.events) - len(shown)
     head = (f'{len(result.events)} events: the {len(shown)} longest, and {more} more in events.csv' if more
             else f'{len(result.events)} event' + ('s' if len(result.events) != 1 else ''))
-    ax.set_title(f'{head}; levels in {result.level_reference}', fontsize=9)
+    ax.set_title(f'{head}; levels in {result.level_reference}', fontsize=9, y=1.0)
     if not rows:
         ax.text(0.5, 0.5, 'no squeal or flanging detected', ha='center', va='center', fontsize=10)
         return
-    h = min(1.0, (len(rows) + 1) / (REPORT_TABLE_ROWS + 1))   # rows of one height, from the top
-    table = ax.table(cellText=rows, colLabels=['start [s]', 'end [s]', 'kind', 'f [Hz]', 'tone level',
-                                               'LAFmax', 'band [Hz]', 'matched [Hz]'],
-                     cellLoc='center', bbox=[0.0, 1.0 - h, 1.0, h])
-    table.auto_set_font_size(False)
-    table.set_fontsize(7.5)
+    from matplotlib.collections import LineCollection
+
+    # The grid as one line collection and a text per cell: a matplotlib table costs about 2 ms per
+    # cell to draw (each a patch and a text laid out on its own), 0.2 s for this one.
+    cells = [['start [s]', 'end [s]', 'kind', 'f [Hz]', 'tone level', 'LAFmax', 'band [Hz]', 'matched [Hz]']] + rows
+    n_rows, n_cols = len(cells), len(cells[0])
+    h = min(1.0, n_rows / (REPORT_TABLE_ROWS + 1))   # rows of one height, from the top
+    dy = h / n_rows
+    grid = ([[(j / n_cols, 1.0 - h), (j / n_cols, 1.0)] for j in range(n_cols + 1)]
+            + [[(0.0, 1.0 - i * dy), (1.0, 1.0 - i * dy)] for i in range(n_rows + 1)])
+    ax.add_collection(LineCollection(grid, colors='k', linewidths=1.0, transform=ax.transAxes, clip_on=False))
+    for i, cells_row in enumerate(cells):
+        for j, text in enumerate(cells_row):
+            ax.text((j + 0.5) / n_cols, 1.0 - (i + 0.5) * dy, text, ha='center', va='center', fontsize=7.5,
+                    transform=ax.transAxes)
