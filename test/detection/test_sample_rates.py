@@ -80,7 +80,7 @@ def test_same_squeal_event_at_every_sample_rate(seed):
         # the hop is 50 ms to the sample (49.99 ms at 32768 Hz)
         assert abs(det.hop_s - HOP_S) <= 0.5 / fs
         assert e.start_s == pytest.approx(ON_S, abs=HOP_S) and e.end_s == pytest.approx(OFF_S, abs=HOP_S), fs
-        times, freqs = (np.asarray(v) for v in e.history)
+        times, freqs = (np.asarray(v) for v in e.history[:2])
         inside = steady(times)
         assert inside.sum() >= 35, fs
         # Two-bin interpolation of a gliding, modulated tone 25 dB over its critical-band noise:
@@ -92,10 +92,10 @@ def test_same_squeal_event_at_every_sample_rate(seed):
         at = times[np.argmin(np.abs(freqs - e.frequency_hz))]
         assert e.frequency_hz == pytest.approx(float(true_frequency_hz(at)), rel=0.002), (fs, at)
     ref = found[48000.0]
-    t_ref, f_ref = (np.asarray(v) for v in ref.history)
+    t_ref, f_ref = (np.asarray(v) for v in ref.history[:2])
     common = steady(t_ref)
     for fs, e in found.items():
         assert abs(e.start_s - ref.start_s) <= HOP_S and abs(e.end_s - ref.end_s) <= HOP_S, (fs, e, ref)
-        t, f = (np.asarray(v) for v in e.history)
+        t, f = (np.asarray(v) for v in e.history[:2])
         other = np.interp(t_ref[common], t, f)
         assert np.abs(other / f_ref[common] - 1.0).max() <= 0.002, fs
