@@ -59,7 +59,10 @@ def rows(entries, after=-math.inf):
 def test_chain_request_lubrication_and_restarts(nodes, ros, probe, spin):
     ctx, node = ros
     pred = nodes.start('predictor_node')
-    det = nodes.start('detector_node', '-p', 'min_duration_s:=0.5', '-p', 'release_s:=1.0')
+    # Onboard: the synthetic squeal below is a steady tone, which is what a microphone on the bogie hears.
+    # At a wayside microphone a tone that keeps the predicted line without its Doppler glide is no passing
+    # wheel, and is refused (test/detection/test_ghost_tones.py).
+    det = nodes.start('detector_node', '-p', 'min_duration_s:=0.5', '-p', 'release_s:=1.0', '-p', 'mounting:=onboard')
     nodes.start('lubricator_sim_node', '-p', 'apply_duration_s:=2.0', '-p', 'lockout_s:=0.0')
     tones = probe.record(Float64MultiArray, '/squeal/predicted_tones', LATCHED)
     detections = probe.record(Float64MultiArray, '/squeal/detections', EVENTS)
@@ -74,8 +77,7 @@ def test_chain_request_lubrication_and_restarts(nodes, ros, probe, spin):
     table = rows(tones)
     c = {n: i for i, n in enumerate(PREDICTED_COLUMNS)}
     fund = table[np.isnan(table[:, c['harmonic_of_hz']])]
-    # The dominant tone (rank 1): at a wayside microphone a steady tone is matched within the Doppler window
-    # until its track could show its glide, and there only a likely tone reaches the decision's confidence.
+    # The dominant tone (rank 1): only a likely tone reaches the decision's confidence.
     tone = fund[fund[:, c['rank']] == 1.0][0]
     f0, spl = tone[c['frequency_hz']], tone[c['spl_db']]
     assert tone[c['dominant']] == 1.0 and 400.0 < f0 < 10000.0 and 40.0 < spl < 140.0
@@ -134,7 +136,7 @@ def test_chain_request_lubrication_and_restarts(nodes, ros, probe, spin):
 
     # Restart the detector mid-stream: detections again within 2 s of coming up.
     t_kill = crash(det, '/detector')
-    nodes.start('detector_node', '-p', 'min_duration_s:=0.5')
+    nodes.start('detector_node', '-p', 'min_duration_s:=0.5', '-p', 'mounting:=onboard')
     # Up = its start-up publication of the request (False, latched), then the first detection.
     up = lambda: next((t for t, m in req if t > t_kill), None)
     back = lambda: next((t for t, m in detections if up() is not None and t > up()

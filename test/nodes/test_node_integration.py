@@ -315,12 +315,16 @@ def test_two_microphone_site_in_a_namespace(nodes, ros, probe, spin):
     c = {n: i for i, n in enumerate(PREDICTED_COLUMNS)}
     table = rows()
     fund = table[np.isnan(table[:, c['harmonic_of_hz']])]
-    # The dominant tone (rank 1): at a wayside microphone a steady tone is matched within the Doppler window
-    # until its track could show its glide, and there only a likely tone reaches the decision's confidence.
+    # The dominant tone (rank 1): only a likely tone reaches the decision's confidence.
     tone = fund[fund[:, c['rank']] == 1.0][0]
     f0, spl = tone[c['frequency_hz']], tone[c['spl_db']]
     assert tone[c['dominant']] == 1.0 and 400.0 < f0 < 10000.0
-    x = (sy.tone(20.0, FS, f0, spl) + sy.rolling_noise(20.0, FS, spl - 15.0, 5)).astype(np.float32)
+    # A squealing wheel passing the wayside microphone at 7.5 m with the Doppler glide of 30 km/h, heard from
+    # 30 m before to 30 m after the closest approach (a steady tone at f0 would be no passing wheel).
+    t = np.arange(int(20.0 * FS)) / FS
+    heard = np.abs(t - 6.0) <= 30.0 / 8.333
+    x = (sy.doppler_passby(20.0, FS, f0, spl, 8.333, 7.5, 6.0) * heard
+         + sy.rolling_noise(20.0, FS, spl - 15.0, 5)).astype(np.float32)
     next_t[0] = time.monotonic()
     assert spin(node, feed(lambda: any(m.data for _, m in req2)), 20.0, step_s=0.005), \
         probe.values('/site1/mic2_detector')
