@@ -10,9 +10,9 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from squeal_run import run_squeal
 
 from squeal_ros.detection import synthetic as syn
-from squeal_ros.detection.detector import Detector, DetectorConfig
 from squeal_ros.detection.matching import tones_from_rows
 from squeal_ros.model.prediction import SquealPredictor
 from squeal_ros.model.scenario import load_scenario
@@ -31,16 +31,7 @@ def metro():
 
 
 def run(x, tones, speed=V):
-    det = Detector(DetectorConfig())
-    det.set_predicted(tones)
-    det.set_speed(speed)
-    events, requests = [], []
-    for i in range(0, x.size, 4800):
-        u = det.push(x[i:i + 4800])
-        events += u.events
-        requests += u.requests
-    u = det.finish()
-    return [e for e in events + list(u.events) if e.kind == 'squeal'], requests + list(u.requests)
+    return run_squeal(x, tones, speed)
 
 
 def passby(f, level=85.0, seed=1):

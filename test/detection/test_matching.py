@@ -3,6 +3,7 @@ import json
 
 import numpy as np
 import pytest
+from squeal_run import run_squeal
 
 from squeal_ros.acoustics import SPEED_OF_SOUND_M_S
 from squeal_ros.detection import synthetic as syn
@@ -262,17 +263,7 @@ def test_passby_squeal_at_a_predicted_mode_requests_the_friction_modifier():
 
 
 def _run(x, tones, speed=8.33, mounting='wayside'):
-    from squeal_ros.detection.detector import Detector, DetectorConfig
-    det = Detector(DetectorConfig(matching=MatchingConfig(mounting=mounting)))
-    det.set_predicted(tones)
-    det.set_speed(speed)
-    events, requests = [], []
-    for i in range(0, x.size, 4800):
-        u = det.push(x[i:i + 4800])
-        events += u.events
-        requests += u.requests
-    u = det.finish()
-    return [e for e in events + list(u.events) if e.kind == 'squeal'], requests + list(u.requests)
+    return run_squeal(x, tones, speed, mounting)
 
 
 def _metro_tones():

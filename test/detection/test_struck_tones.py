@@ -10,9 +10,9 @@ import math
 
 import numpy as np
 import pytest
+from squeal_run import run_squeal
 
 from squeal_ros.detection import synthetic as syn
-from squeal_ros.detection.detector import Detector, DetectorConfig
 from squeal_ros.detection.matching import PredictedTone
 from squeal_ros.detection.struck import StrikeMemory, struck_tone
 
@@ -21,16 +21,7 @@ DB_PER_NEPER = 20.0 / math.log(10.0)
 
 
 def run(x, tones, speed=0.0):
-    det = Detector(DetectorConfig())
-    det.set_predicted(tones)
-    det.set_speed(speed)
-    events, requests = [], []
-    for i in range(0, x.size, 4800):
-        u = det.push(x[i:i + 4800])
-        events += u.events
-        requests += u.requests
-    u = det.finish()
-    return [e for e in events + list(u.events) if e.kind == 'squeal'], requests + list(u.requests)
+    return run_squeal(x, tones, speed)
 
 
 def test_sawtooth_level_history_gives_its_decay_rate_and_interval():
