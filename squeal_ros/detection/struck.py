@@ -12,7 +12,7 @@ dB). A cycle is an onset, a run of at most :data:`ONSET_FRAMES` rising frames th
 rise by at least :data:`MIN_RISE_DB` (or the start of a stretch: the tone rose from below the
 detection, unseen), followed by a fall to the next onset (or the track's end)
 of at least :data:`MIN_DECAY_FRAMES` frames that is straight in dB (a least-squares line with an
-rms residual of at most 0.3 dB plus 10 % of the fall), falls by at least 1 dB at 2 dB/s or
+rms residual of at most 0.1 dB plus 3 % of the fall), falls by at least 1 dB at 2 dB/s or
 more, and starts at once (no plateau: its first step is already falling). It is a struck cycle
 when its onset rises at least :data:`MIN_ASYMMETRY` times as fast as it then falls: the steepest
 onset step over the hop against the fitted decay rate. A sinusoidal modulation rises and falls
