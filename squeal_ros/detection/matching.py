@@ -349,17 +349,92 @@ def match_source(source_frequency_hz: float, level_db: float | None, tones: Sequ
     return _match(source_frequency_hz, level_db, tones, config, 0.0, simultaneous_hz)
 
 
+class _Candidates:
+    """The candidates of one tuple of predicted tones, in the order :func:`_match` tries them.
+
+    Each is (tone, u, k, k f_p, f_1, rank factor), a listed harmonic once, a fundamental for
+    k = 1..max_harmonic. Built once per tuple of tones and tolerance, so that a call scores only
+    the candidates whose band can hold the frequency (``near``) instead of every one of them.
+    """
+
+    __slots__ = ('tones', 'relative_uncertainty', 'max_harmonic', 'items', 'fp', 'u', '_bands')
+
+    def __init__(self, tones: Sequence[PredictedTone], config: MatchingConfig) -> None:
+        self.tones = tones
+        self.relative_uncertainty = config.relative_uncertainty
+        self.max_harmonic = config.max_harmonic
+        p_max = max((t.likelihood for t in tones if t.likelihood is not None and t.harmonic_of_hz is None),
+                    default=0.0)
+        funds = {round(t.frequency_hz, 6): t for t in tones if t.harmonic_of_hz is None}
+        explicit = {round(t.frequency_hz, 6) for t in tones if t.harmonic_of_hz is not None}
+
+        def rank_factor(t: PredictedTone) -> float:
+            fund = t if t.harmonic_of_hz is None else funds.get(round(t.harmonic_of_hz, 6), t)
+            if fund.likelihood is None or p_max <= 0.0:
+                return 1.0
+            return 0.5 * (1.0 + fund.likelihood / p_max)
+
+        items: list[tuple[PredictedTone, float, int, float, float, float]] = []
+        for tone in tones:
+            u = tone.relative_uncertainty or config.relative_uncertainty
+            if tone.harmonic_of_hz is not None:
+                k = max(2, round(tone.frequency_hz / tone.harmonic_of_hz))
+                cands = [(k, tone.frequency_hz, tone.harmonic_of_hz)]
+            else:
+                # The prediction lists some harmonics itself, with their level: not generated here.
+                cands = [(k, k * tone.frequency_hz, tone.frequency_hz) for k in range(1, config.max_harmonic + 1)
+                         if k == 1 or round(k * tone.frequency_hz, 6) not in explicit]
+            rf = rank_factor(tone)
+            items += [(tone, u, k, fp, f1, rf) for k, fp, f1 in cands]
+        self.items = items
+        self.fp = np.array([it[3] for it in items], float)
+        self.u = np.array([it[1] for it in items], float)
+        self._bands: dict[float, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
+
+    def near(self, frequency_hz: float, mach: float) -> list[int]:
+        """Indices, ascending, of the candidates whose band at Mach number ``mach`` may hold the frequency.
+
+        The bands are widened by 1e-9 relative so that rounding never drops a candidate; the exact
+        test is the caller's.
+        """
+        bands = self._bands.get(mach)
+        if bands is None:
+            if len(self._bands) > 16:
+                self._bands.clear()
+            bands = self._bands[mach] = (self.fp * (1.0 - self.u) / (1.0 + mach) * (1.0 - 1e-9),
+                                         self.fp * (1.0 + self.u) / (1.0 - mach) * (1.0 + 1e-9))
+        lo, hi = bands
+        return np.flatnonzero((lo <= frequency_hz) & (frequency_hz <= hi)).tolist()
+
+
+#: Candidates of the tuples of tones matched lately (a tuple of frozen tones cannot change; the
+#: entry holds it, so its id is not reused while it is here).
+_CANDIDATES: dict[int, _Candidates] = {}
+
+
+def _candidates(tones: Sequence[PredictedTone], config: MatchingConfig) -> _Candidates:
+    if not isinstance(tones, tuple):
+        return _Candidates(tones, config)
+    c = _CANDIDATES.get(id(tones))
+    if c is None or c.tones is not tones or c.relative_uncertainty != config.relative_uncertainty \
+            or c.max_harmonic != config.max_harmonic:
+        if len(_CANDIDATES) > 16:
+            _CANDIDATES.clear()
+        c = _CANDIDATES[id(tones)] = _Candidates(tones, config)
+    return c
+
+
 def _match(frequency_hz: float, level_db: float | None, tones: Sequence[PredictedTone], config: MatchingConfig,
            mach: float, simultaneous_hz: Sequence[float],
            ratios: Sequence[tuple[float, float]] | None = None) -> Match | None:
     if not tones or not (frequency_hz > 0.0 and math.isfinite(frequency_hz)):
         return None
+    table = _candidates(tones, config)
+    near = table.near(frequency_hz, mach)
+    if not near:
+        return None
     method = 'doppler_window' if mach > 0.0 else 'source'
     scale = WINDOW_CONFIDENCE if mach > 0.0 else 1.0
-    p_max = max((t.likelihood for t in tones if t.likelihood is not None and t.harmonic_of_hz is None),
-                default=0.0)
-    funds = {round(t.frequency_hz, 6): t for t in tones if t.harmonic_of_hz is None}
-    explicit = {round(t.frequency_hz, 6) for t in tones if t.harmonic_of_hz is not None}
     others = [float(g) for g in simultaneous_hz if g > 0.0 and math.isfinite(g)]
 
     def score(f: float, fp: float, u: float, glide: Sequence[tuple[float, float]] | None = None
@@ -376,12 +451,6 @@ def _match(frequency_hz: float, level_db: float | None, tones: Sequence[Predicte
         z = e / (0.5 * u)
         return math.exp(-0.5 * z * z) * scale, lo, hi
 
-    def rank_factor(t: PredictedTone) -> float:
-        fund = t if t.harmonic_of_hz is None else funds.get(round(t.harmonic_of_hz, 6), t)
-        if fund.likelihood is None or p_max <= 0.0:
-            return 1.0
-        return 0.5 * (1.0 + fund.likelihood / p_max)
-
     def has_fundamental(fund_hz: float, k: int, u: float) -> bool:
         tol = config.harmonic_tolerance_rel
         for g in others:
@@ -390,32 +459,25 @@ def _match(frequency_hz: float, level_db: float | None, tones: Sequence[Predicte
         return False
 
     best: tuple[float, int, Match] | None = None
-    for tone in tones:
-        u = tone.relative_uncertainty or config.relative_uncertainty
-        if tone.harmonic_of_hz is not None:
-            k = max(2, round(tone.frequency_hz / tone.harmonic_of_hz))
-            cands = [(k, tone.frequency_hz, tone.harmonic_of_hz)]
-        else:
-            cands = [(k, k * tone.frequency_hz, tone.frequency_hz) for k in range(1, config.max_harmonic + 1)]
-        for k, fp, f1 in cands:
-            c, lo, hi = score(frequency_hz, fp, u, ratios)
-            if c <= 0.0:
-                continue
-            if tone.harmonic_of_hz is None and k > 1 and round(fp, 6) in explicit:
-                continue  # the prediction lists this harmonic itself, with its level
-            if k > 1 and not has_fundamental(f1, k, u):
-                continue  # a harmonic without its fundamental is no squeal harmonic
-            c *= rank_factor(tone)
-            if c < config.min_confidence:
-                continue
-            diff = None
-            if (k == 1 or tone.harmonic_of_hz is not None) and tone.spl_db is not None and level_db is not None:
-                diff = float(level_db) - tone.spl_db
-            harmonic = 1 if tone.harmonic_of_hz is not None else k
-            m = Match(tone, harmonic, fp, frequency_hz - fp, (frequency_hz - fp) / fp, diff, (lo, hi), c, method)
-            key = (-c, 0 if tone.harmonic_of_hz is not None else 1)
-            if best is None or key < best[:2]:
-                best = (key[0], key[1], m)
+    items = table.items
+    for i in near:
+        tone, u, k, fp, f1, rf = items[i]
+        c, lo, hi = score(frequency_hz, fp, u, ratios)
+        if c <= 0.0:
+            continue
+        if k > 1 and not has_fundamental(f1, k, u):
+            continue  # a harmonic without its fundamental is no squeal harmonic
+        c *= rf
+        if c < config.min_confidence:
+            continue
+        diff = None
+        if (k == 1 or tone.harmonic_of_hz is not None) and tone.spl_db is not None and level_db is not None:
+            diff = float(level_db) - tone.spl_db
+        harmonic = 1 if tone.harmonic_of_hz is not None else k
+        m = Match(tone, harmonic, fp, frequency_hz - fp, (frequency_hz - fp) / fp, diff, (lo, hi), c, method)
+        key = (-c, 0 if tone.harmonic_of_hz is not None else 1)
+        if best is None or key < best[:2]:
+            best = (key[0], key[1], m)
     return None if best is None else best[2]
 
 
