@@ -308,21 +308,28 @@ class FrictionModifierDecision:
             self._recurrence_armed = True
         due = []
         run = self.run_duration_s
-        if (cfg.use_duration and self._duration_armed and self._run_start is not None
-                and self._last_relevant == t and run >= cfg.min_duration_s):
+        duration_due = (cfg.use_duration and self._duration_armed and self._run_start is not None
+                        and self._last_relevant == t and run >= cfg.min_duration_s)
+        recurrence_due = cfg.use_recurrence and self._recurrence_armed and k >= cfg.recurrence_n
+        if not (duration_due or recurrence_due):
+            self._last_suppression.clear()
+            return [], []
+        cause, why = self._blocked(t)
+        if cause is not None and all(self._last_suppression.get(rule) == cause for rule, is_due in
+                                     (('duration', duration_due), ('recurrence', recurrence_due)) if is_due):
+            # Still blocked by the same cause: every due rule was reported suppressed already, and a
+            # held squeal lands here every frame until the block ends (no reason text to build).
+            return [], []
+        if duration_due:
             squeal = 'matched squeal' if cfg.policy == 'matched' else 'tonal squeal'
             text = f'{squeal}{_describe(self._detail)} lasted {run:.2f} s >= {cfg.min_duration_s:.2f} s'
             due.append(('duration', text, {'duration_s': round(run, 4), 'min_duration_s': cfg.min_duration_s}))
-        if cfg.use_recurrence and self._recurrence_armed and k >= cfg.recurrence_n:
+        if recurrence_due:
             text = (f'squeal on {k} of the last {len(self._trains)} trains '
                     f'(rule: {cfg.recurrence_n} of {cfg.recurrence_m})')
             due.append(('recurrence', text, {'trains_with_squeal': k, 'trains_considered': len(self._trains),
                                              'recurrence_n': cfg.recurrence_n, 'recurrence_m': cfg.recurrence_m}))
-        if not due:
-            self._last_suppression.clear()
-            return [], []
         base = {'policy': cfg.policy, **{key: v for key, v in self._detail.items()}}
-        cause, why = self._blocked(t)
         if cause is not None:
             sups = []
             for rule, text, fields in due:

@@ -80,6 +80,36 @@ def test_min_interval_defers_the_request():
     assert reqs[0].time_s == pytest.approx(first[0].time_s + 30.0, abs=HOP)
 
 
+def test_a_held_block_reports_each_rule_once_per_cause():
+    # Squeal held through a min_interval block: the duration rule is reported when it falls due,
+    # the recurrence rule when the second train ends (same cause, the other rule), both again when
+    # the cause changes (clipped, then min_interval again), and the request comes 30 s after the
+    # first one, naming both rules.
+    dec = FrictionModifierDecision(cfg(release_s=1.0, min_interval_s=30.0, use_recurrence=True, recurrence_n=2,
+                                       recurrence_m=5, segmentation='explicit'))
+    dec.train_start(0.0)
+    first = feed(dec, 0.0, 2.5, squeal=True, matched=True)[0]
+    assert dec.train_end(2.5) == ([], [])
+    feed(dec, 2.5, 4.0, squeal=False)
+    dec.train_start(4.0)
+    reqs, sups = feed(dec, 4.0, 7.0, squeal=True, matched=True)
+    assert [r.time_s for r in first] == [2.0] and reqs == []
+    assert [(s.time_s, s.rule, s.cause) for s in sups] == [(6.0, 'duration', 'min_interval')]
+    assert 'the last request was 4.0 s ago < min interval 30 s' in sups[0].reason
+    reqs, sups = dec.train_end(7.0)
+    assert reqs == [] and [(s.rule, s.cause) for s in sups] == [('recurrence', 'min_interval')]
+    assert sups[0].reason.startswith('squeal on 2 of the last 2 trains (rule: 2 of 5), but the last request was 5.0 s')
+    reqs, sups = feed(dec, 7.0, 8.0, squeal=True, matched=True, clipped=True)
+    assert reqs == [] and [(s.time_s, s.rule, s.cause) for s in sups] == [(7.0, 'duration', 'clipped'),
+                                                                          (7.0, 'recurrence', 'clipped')]
+    assert 'lasted 3.00 s' in sups[0].reason
+    reqs, sups = feed(dec, 8.0, 40.0, squeal=True, matched=True)
+    assert [(s.time_s, s.rule, s.cause) for s in sups] == [(8.0, 'duration', 'min_interval'),
+                                                           (8.0, 'recurrence', 'min_interval')]
+    assert [(r.time_s, r.rule, r.fields['also_due']) for r in reqs] == [(32.0, 'duration', ['recurrence'])]
+    assert 'lasted 28.00 s' in reqs[0].reason
+
+
 def test_max_per_hour():
     dec = FrictionModifierDecision(cfg(min_duration_s=1.0, release_s=1.0, max_per_hour=3))
     reqs, sups = [], []
