@@ -151,20 +151,23 @@ def _cycles(t, lv, hop_s: float) -> list[tuple[float, float, float]]:
     if d[0] <= 0.0:
         onsets.insert(0, (0, 0))
     out = []
+    # The refusals index single levels: a list's items cost less to read than an array's.
+    lvl = lv.tolist()
     for k, (start, peak) in enumerate(onsets):
         end = onsets[k + 1][0] if k + 1 < len(onsets) else n - 1
         m = end - peak + 1
         # Cheap refusals first: a noisy level has many short rises, few falls that qualify.
-        if m < MIN_DECAY_FRAMES or lv[peak + 1] >= lv[peak] or lv[peak] - lv[end] < 0.5 * _MIN_FALL_DB:
+        if m < MIN_DECAY_FRAMES or lvl[peak + 1] >= lvl[peak] or lvl[peak] - lvl[end] < 0.5 * _MIN_FALL_DB:
             continue
         seg_t, seg_l = t[peak:end + 1] - t[peak], lv[peak:end + 1]
-        tc = seg_t - seg_t.mean()
-        slope = float(tc @ (seg_l - seg_l.mean())) / float(tc @ tc)
+        # sum / count: the value of ndarray.mean without its call overhead (many short segments).
+        tc = seg_t - seg_t.sum() / m
+        slope = float(tc @ (seg_l - seg_l.sum() / m)) / float(tc @ tc)
         fall = -slope * float(seg_t[-1])
         if not (slope <= -_MIN_RATE_DB_S and fall >= _MIN_FALL_DB and seg_l[1] < seg_l[0]):
             continue
-        resid = seg_l - seg_l.mean() - slope * tc
-        if float(np.sqrt(np.mean(resid * resid))) > _STRAIGHT_DB + _STRAIGHT_REL * fall:
+        resid = seg_l - seg_l.sum() / m - slope * tc
+        if math.sqrt(float((resid * resid).sum()) / m) > _STRAIGHT_DB + _STRAIGHT_REL * fall:
             continue
         steepest = math.inf if start == 0 else float(np.max(d[start:peak])) / hop_s
         if steepest < MIN_ASYMMETRY * -slope:
@@ -204,12 +207,16 @@ class StrikeMemory:
         ended before it started, at most ``memory_s`` earlier."""
         if len(times_s) == 0:
             return None
-        f = float(np.median(frequencies_hz))
         t0 = float(times_s[0])
         ts: list[float] = []
         ls: list[float] = []
+        f = None    # the track's median frequency, only if a remembered track ended in time (a long track's costs)
         for g, end, t, lv in self._items:
-            if end < t0 and t0 - end <= self.memory_s and abs(g / f - 1.0) <= _SAME_TONE_REL:
+            if not (end < t0 and t0 - end <= self.memory_s):
+                continue
+            if f is None:
+                f = float(np.median(frequencies_hz))
+            if abs(g / f - 1.0) <= _SAME_TONE_REL:
                 ts += t
                 ls += lv
         if not ts:
