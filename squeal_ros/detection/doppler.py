@@ -332,15 +332,13 @@ def consistent_ratios(span_s: float, change_rel: float, tolerance_rel: float, sp
     d_far = d * check_real('distance_factor', distance_factor, 1.0, 100.0)
     mach = v_slow / speed_of_sound_m_s
     before = max(float(span_s) - float(after_s), 0.0)
-    c = _COS[1:-1]
-    x = -d_far * c / np.sqrt(1.0 - c * c)
+    x, ratio = _positions(d_far, mach)
 
     def cos_at(xx):
         return -xx / np.hypot(xx, d_far)
 
     change = np.abs(np.log1p(-mach * cos_at(x + v_slow * float(after_s))) - np.log1p(-mach * cos_at(x - v_slow * before)))
     ok = np.concatenate(([True], change <= float(change_rel) + float(tolerance_rel), [True]))
-    ratio = 1.0 / (1.0 - mach * _COS)
     # Runs of consistent positions, as ratio intervals widened by the tolerance.
     edges = np.flatnonzero(np.diff(np.concatenate(([0], ok.astype(np.int8), [0]))))
     widen = 1.0 + float(tolerance_rel)
@@ -353,6 +351,25 @@ def consistent_ratios(span_s: float, change_rel: float, tolerance_rel: float, sp
         else:
             out.append((lo, hi))
     return tuple(out)
+
+
+#: (distance, Mach number) -> the positions along the track of the cosines _COS[1:-1], m, and the
+#: ratios 1 / (1 - M cos theta) of all of _COS: one configuration asks for the same few every call.
+_POSITIONS: dict[tuple[float, float], tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
+
+
+def _positions(d_far: float, mach: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    key = (d_far, mach)
+    out = _POSITIONS.get(key)
+    if out is None:
+        if len(_POSITIONS) > 64:
+            _POSITIONS.clear()
+        c = _COS[1:-1]
+        out = (-d_far * c / np.sqrt(1.0 - c * c), 1.0 / (1.0 - mach * _COS))
+        for a in out:
+            a.setflags(write=False)
+        _POSITIONS[key] = out
+    return out
 
 
 def track_ratios(times_s: Sequence[float], frequencies_hz: Sequence[float], speed_m_s: float, distance_m: float,
