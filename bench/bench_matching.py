@@ -157,7 +157,9 @@ def main() -> int:
     print(f'metro_wheel at {V} m/s, R = {R:.0f} m: {len(pred.fundamentals)} fundamentals, {len(pred.tones)} tones; '
           f'{len(funds)} fundamentals in 400 Hz-10 kHz')
 
-    # 1. pass-bys at every in-band fundamental
+    # 1. pass-bys at every in-band fundamental (a first detector outside the timing: the
+    # scipy.signal import of its window is no cost of the matching)
+    Detector(DetectorConfig()).push(np.zeros(4800))
     seeds = (0,) if quick else (0, 1, 2)
     hits, errs, n, cpu = 0, [], 0, 0.0
     dur = 8.0
@@ -185,7 +187,8 @@ def main() -> int:
     print('\n'.join(rows))
     e = np.abs(errs) if errs else np.array([np.nan])
     print(f'  matched {hits}/{n} = {hits / n:.0%} (target >= 90 %); |source-frequency error| median '
-          f'{np.median(e):.3f} %, max {np.max(e):.3f} %; detector {cpu / (n * dur) * 100:.1f} % of real time')
+          f'{np.median(e):.3f} %, max {np.max(e):.3f} %; detector {cpu / (n * dur) * 100:.2f} % of real time '
+          f'({n * dur / cpu:.0f}x CPU time)')
 
     # 2. stationary tones at random frequencies
     rng = np.random.default_rng(5)
