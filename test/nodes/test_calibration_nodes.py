@@ -67,6 +67,10 @@ def test_predictor_applies_and_reloads_the_calibration(nodes, ros, probe, spin, 
         speed.publish(Float64(data=V))
         return decode_table(got[-1][1])[1]
 
+    def fed(condition):
+        # Speed keeps coming while the test waits: older than input_timeout_s (2 s), the status is STALE.
+        return lambda: latest_rows() is not None and condition()
+
     def shows(table):
         rows = latest_rows()
         return rows is not None and rows.shape == table.shape and np.allclose(rows, table, equal_nan=True)
@@ -82,14 +86,14 @@ def test_predictor_applies_and_reloads_the_calibration(nodes, ros, probe, spin, 
         1.8946 * 0.001 * math.sqrt(1 + 1 / 8) / (math.sqrt(2 * math.log(2.5)) / 2), rel=1e-3)
     assert before[C['relative_uncertainty']] == pytest.approx(0.02)
     assert moved[C['calibration_ratio']] == SHIFT and before[C['calibration_ratio']] == 1.0
-    assert spin(node, lambda: '(4,0) x0.9750' in probe.values('/predictor').get('calibrated modes', ''), 5.0)
+    assert spin(node, fed(lambda: '(4,0) x0.9750' in probe.values('/predictor').get('calibrated modes', '')), 5.0)
     assert probe.values('/predictor')['calibration file'] == str(path)
-    assert probe.level('/predictor') == 0
+    assert spin(node, fed(lambda: probe.level('/predictor') == 0), 5.0), probe.status['/predictor'].message
 
     # The file goes bad (e.g. edited by hand): reported in one line, the model runs uncalibrated.
     path.write_text('site_calibration: 1\nmodes:\n  - {mode: "(4,0)", ratio: 0.5}\n')
     assert spin(node, lambda: shows(plain), 15.0)
-    assert spin(node, lambda: probe.level('/predictor') == 1, 5.0)
+    assert spin(node, fed(lambda: probe.level('/predictor') == 1), 5.0)
     msg = probe.status['/predictor'].message
     assert 'calibration: calibration.modes[0]' in msg and 'uncalibrated model' in msg, msg
     assert probe.values('/predictor')['calibrated modes'] == 'none'
@@ -98,7 +102,7 @@ def test_predictor_applies_and_reloads_the_calibration(nodes, ros, probe, spin, 
     site_file(path, ratio=0.98)
     again = SquealPredictor(apply_calibration(sc, load_calibration(path)), receiver='wayside').compute(V, R)
     assert spin(node, lambda: shows(again.rows(PREDICTED_COLUMNS, {'(4,0)': 0.98})), 15.0)
-    assert spin(node, lambda: probe.level('/predictor') == 0, 5.0)
+    assert spin(node, fed(lambda: probe.level('/predictor') == 0), 5.0)
 
     # The parameter: '' is the uncalibrated model at once, a path is loaded at once.
     client = AsyncParameterClient(node, 'predictor')
@@ -107,7 +111,7 @@ def test_predictor_applies_and_reloads_the_calibration(nodes, ros, probe, spin, 
         fut = client.set_parameters([Parameter('calibration_file', Parameter.Type.STRING, value)])
         assert spin(node, fut.done, 20.0) and fut.result().results[0].successful
         assert spin(node, lambda: shows(table), 5.0)
-        assert spin(node, lambda: probe.values('/predictor').get('calibration file') == (value or 'none'), 5.0)
+        assert spin(node, fed(lambda: probe.values('/predictor').get('calibration file') == (value or 'none')), 5.0)
 
 
 def bursts(n, fs, f, seed):
