@@ -27,9 +27,10 @@ from pathlib import Path as _Path
 _sys.path.insert(0, str(_Path(__file__).resolve().parent))
 import common  # noqa: E402,F401  (before numpy: one core, one BLAS thread)
 import numpy as np  # noqa: E402
+from bench_real_recordings import labels_of  # noqa: E402
 
 from squeal_ros.cli import detect as detect_cli  # noqa: E402
-from squeal_ros.detection.scoring import load_labels, score_events  # noqa: E402
+from squeal_ros.detection.scoring import score_events  # noqa: E402
 from squeal_ros.detection.spectrum import SpectrumConfig  # noqa: E402
 from squeal_ros.detection.wavio import read_wav, write_wav  # noqa: E402
 
@@ -77,11 +78,9 @@ def found_over_offsets(x: np.ndarray, rate: int, labels: dict, n_offsets: int, t
 
 
 def report(folder: _Path, rates: tuple[int, ...], n_offsets: int) -> None:
-    labels_path = folder / 'labels.json'
-    if not labels_path.is_file():
-        print(f'no labelled recordings: {labels_path} is absent; nothing to measure')
+    labels = labels_of(folder)
+    if labels is None:
         return
-    labels = load_labels(labels_path)
     print(f'recordings: {folder}; {n_offsets} frame-grid offsets per rate, spread over one hop')
     print(f'{"file":16s} {"rate Hz":>7s} {"frame s":>8s} {"found@0":>7s} {"min":>5s} {"median":>6s} {"max":>5s} '
           f'{">=90":>5s} | {"orig. frame s":>13s} {"found@0":>7s} {"min":>5s} {"median":>6s} {"max":>5s}')

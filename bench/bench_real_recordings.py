@@ -41,13 +41,20 @@ def run_file(path: _Path) -> tuple[dict, float]:
     return result, result['duration_s'] / (time.perf_counter() - t0)
 
 
-def report(folder: _Path) -> None:
-    """Print the table for the recordings in ``folder`` (a message when it holds no labels)."""
+def labels_of(folder: _Path) -> dict | None:
+    """The labels of the recordings in ``folder``, or None (said in a line) when it holds none."""
     labels_path = folder / 'labels.json'
     if not labels_path.is_file():
         print(f'no labelled recordings: {labels_path} is absent; nothing to measure')
+        return None
+    return load_labels(labels_path)
+
+
+def report(folder: _Path) -> None:
+    """Print the table for the recordings in ``folder`` (a message when it holds no labels)."""
+    labels = labels_of(folder)
+    if labels is None:
         return
-    labels = load_labels(labels_path)
     print(f'recordings: {folder}')
     print(f'{"file":22s} {"fs Hz":>6s} {"sq found":>8s} {"false sq":>8s} {"fl found":>8s} {"sq->fl":>6s} '
           f'{"fl->sq":>6s} {"n sq":>5s} {"n fl":>5s} {"median sq s":>11s} {"x RT":>5s}')
