@@ -181,7 +181,6 @@ def test_bell_near_predicted_metro_tones_never_matched_at_the_wayside():
     # of (4,1) at 4051 Hz. The partials ring steadily for 9 s while the train passes: stationary
     # sources once a wheel would have crossed +-30 m (7.2 s); before that, through the Doppler
     # window, the least likely (4,1) scores 0.35, below the decision's 0.4.
-    from squeal_ros.detection.detector import Detector, DetectorConfig
     from squeal_ros.detection.matching import tones_from_rows
     from squeal_ros.model.prediction import SquealPredictor
     from squeal_ros.model.scenario import load_scenario
@@ -191,16 +190,7 @@ def test_bell_near_predicted_metro_tones_never_matched_at_the_wayside():
     assert any(abs(t.frequency_hz / 4060.0 - 1) < 0.01 for t in tones)
     fs = 48000.0
     x = syn.warning_bell(10.0, fs, 85.0, start_s=0.5, end_s=9.5) + syn.rolling_noise(10.0, fs, 70.0, 8)
-    det = Detector(DetectorConfig())
-    det.set_predicted(tones)
-    det.set_speed(8.33)
-    events, requests = [], []
-    for i in range(0, x.size, 4800):
-        u = det.push(x[i:i + 4800])
-        events += u.events
-        requests += u.requests
-    events += det.finish().events
-    squeal = [e for e in events if e.kind == 'squeal']
+    squeal, requests = run_squeal(x, tones, 8.33)
     assert squeal, 'the bell partials are tonal'
     heard = [f for e in squeal for f in (e.frequency_hz, *e.partner_tones_hz, *e.harmonics_hz)]
     assert any(abs(f - 4060.0) < 3.0 for f in heard) and any(abs(f - 3190.0) < 3.0 for f in heard)
@@ -238,7 +228,6 @@ def test_passby_squeal_at_a_predicted_mode_requests_the_friction_modifier():
     # A wheel squealing at the metro (4,0), 0.5 % above its predicted line, heard from 33 m before
     # to 33 m after the pass (8.33 m/s, 7.5 m): its approach is nearly flat (a distant wheel), which
     # must not be taken for a stationary source; the request comes after 2 s of matched squeal.
-    from squeal_ros.detection.detector import Detector, DetectorConfig
     from squeal_ros.detection.matching import tones_from_rows
     from squeal_ros.model.prediction import SquealPredictor
     from squeal_ros.model.scenario import load_scenario
@@ -247,17 +236,9 @@ def test_passby_squeal_at_a_predicted_mode_requests_the_friction_modifier():
     f40 = next(t.frequency_hz for t in pred.fundamentals if t.mode == '(4,0)')
     fs = 48000.0
     x = syn.doppler_passby(8.0, fs, f40 * 1.005, 85.0, 8.33, 7.5, 4.0) + syn.rolling_noise(8.0, fs, 70.0, 1)
-    det = Detector(DetectorConfig())
-    det.set_predicted(tones_from_rows(PREDICTED_COLUMNS, pred.rows()))
-    det.set_speed(8.33)
-    events, requests = [], []
-    for i in range(0, x.size, 4800):
-        u = det.push(x[i:i + 4800])
-        events += u.events
-        requests += u.requests
-    events += det.finish().events
+    events, requests = run_squeal(x, tones_from_rows(PREDICTED_COLUMNS, pred.rows()), 8.33)
     assert len(requests) == 1 and requests[0].fields['matched_frequency_hz'] == pytest.approx(f40, abs=1e-3)
-    e = max((e for e in events if e.kind == 'squeal'), key=lambda e: e.duration_s)
+    e = max(events, key=lambda e: e.duration_s)
     assert e.source_method == 'glide' and e.matched_frequency_hz == pytest.approx(f40)
     assert e.frequency_error_percent == pytest.approx(0.5, abs=0.05)
 
