@@ -46,6 +46,7 @@ from squeal_ros.detection.detector import Detector, DetectorConfig  # noqa: E402
 from squeal_ros.detection.doppler import consistent_ratios, source_frequency  # noqa: E402
 from squeal_ros.detection.matching import (  # noqa: E402
     MatchingConfig,
+    PredictedSet,
     PredictedTone,
     match_frequency,
     match_source,
@@ -113,6 +114,7 @@ def scaled(sc, factor):
 def coverage(tones, speed, window, lo=400.0, hi=10000.0, n=40000):
     """Fraction of [lo, hi] (linear in Hz) where a lone tone would be matched."""
     cfg = MatchingConfig()
+    tones = PredictedSet(tones, cfg)   # prepared once for the n frequencies
     f = np.linspace(lo, hi, n)
     if window == 'source':
         hit = [match_source(x, None, tones, cfg) is not None for x in f]
@@ -207,7 +209,8 @@ def main() -> int:
               f'matched, {requested}/{n_audio} requests (stationary only after 2 r / V = {2 * 30.0 / V:.1f} s)')
     f_many = rng.uniform(1000.0, 8000.0, 4000)
     cfg = MatchingConfig()
-    before = np.mean([match_source(f, None, tones, cfg) is not None for f in f_many])
+    prepared = PredictedSet(tones, cfg)
+    before = np.mean([match_source(f, None, prepared, cfg) is not None for f in f_many])
     print(f'  by frequency alone (as if the speed were unknown), before calibration: {before:.1%} (target <= 20 %)')
     cals = {}
     for scatter in (0.001, 0.002, 0.005):
@@ -215,10 +218,11 @@ def main() -> int:
         cal_pred = SquealPredictor(apply_calibration(sc, cal)).predict_for(V, R)
         cal_tones = tones_of(cal_pred)
         cals[scatter] = (cal, true, cal_pred, cal_tones)
-        after = np.mean([match_source(f, None, cal_tones, cfg) is not None for f in f_many])
+        cal_prepared = PredictedSet(cal_tones, cfg)
+        after = np.mean([match_source(f, None, cal_prepared, cfg) is not None for f in f_many])
         real = [true[m] * (1 + scatter * rng.standard_normal()) for m in sorted(true) for _ in range(20)]
-        real_before = np.mean([match_source(f, None, tones, cfg) is not None for f in real])
-        real_after = np.mean([match_source(f, None, cal_tones, cfg) is not None for f in real])
+        real_before = np.mean([match_source(f, None, prepared, cfg) is not None for f in real])
+        real_after = np.mean([match_source(f, None, cal_prepared, cfg) is not None for f in real])
         applied = sum(m.applied for m in cal.modes)
         u = [t.relative_uncertainty for t in in_band(cal_pred)]
         print(f'  after calibration, wheel scatter {scatter:.1%}: {after:.1%} (target <= 5 %); '

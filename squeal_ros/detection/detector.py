@@ -31,7 +31,14 @@ from squeal_ros.detection.audio import AudioConditioner, AudioConfig, BlockRepor
 from squeal_ros.detection.decision import DecisionConfig, FrictionModifierDecision, Request, Suppression
 from squeal_ros.detection.doppler import glide_duration_s, source_frequency, track_ratios
 from squeal_ros.detection.flanging import FlangingAnalyzer, FlangingConfig, FlangingSegmenter
-from squeal_ros.detection.matching import Match, MatchingConfig, PredictedTone, match_frequency, match_source
+from squeal_ros.detection.matching import (
+    Match,
+    MatchingConfig,
+    PredictedSet,
+    PredictedTone,
+    match_frequency,
+    match_source,
+)
 from squeal_ros.detection.spectrum import FrameBatch, SpectrumConfig, StreamingSpectrum
 from squeal_ros.detection.struck import StrikeMemory
 from squeal_ros.detection.tonal import TonalAnalyzer, TonalConfig
@@ -203,6 +210,7 @@ class Detector:
             raise ParameterError('config', type(config).__name__, 'a DetectorConfig')
         self.decision = FrictionModifierDecision(self.config.decision, clock)
         self._tones: tuple[PredictedTone, ...] = ()
+        self._predicted = PredictedSet((), self.config.matching)  # the tones prepared for matching
         self._speed = 0.0
         self._glide_s = glide_duration_s(0.0, self.config.matching.receiver_distance_m)  # track that shows a glide
         self._match_epoch = 0  # bumped when tones or speed change: invalidates the tracks' match caches
@@ -240,6 +248,7 @@ class Detector:
             if not isinstance(t, PredictedTone):
                 raise ParameterError(f'tones[{i}]', type(t).__name__, 'a PredictedTone')
         self._tones = tones
+        self._predicted = PredictedSet(tones, self.config.matching)
         self._match_epoch += 1
 
     def set_speed(self, speed_m_s: float) -> None:
@@ -369,7 +378,7 @@ class Detector:
         src_hz = event.source_frequency_hz
         resolved = event.source_method in ('glide', 'onboard') and src_hz is not None
         if resolved and src_hz is not None:
-            m = match_source(src_hz, event.level_db, self._tones, cfg, others)
+            m = match_source(src_hz, event.level_db, self._predicted, cfg, others)
         else:
             m = self._window_match(event.frequency_hz, event.level_db, others, event.history,
                                    (0.0, 0.25, 0.5, 0.75, 1.0))
@@ -402,9 +411,9 @@ class Detector:
         best: Match | None = None
         for f in event.partner_tones_hz:
             if resolved:
-                m = match_source(scale * f, None, self._tones, cfg)
+                m = match_source(scale * f, None, self._predicted, cfg)
             else:
-                m = match_frequency(f, None, self._tones, self._speed, cfg)
+                m = match_frequency(f, None, self._predicted, self._speed, cfg)
             if m is not None and m.harmonic == 1 and m.tone.harmonic_of_hz is None and (
                     best is None or m.confidence > best.confidence):
                 best = m
@@ -545,7 +554,7 @@ class Detector:
             if src.method == 'stationary':
                 m = None
             elif src.method == 'glide':
-                m = match_source(src.frequency_hz, tr.levels_db[-1], self._tones, cfg, simultaneous_hz)
+                m = match_source(src.frequency_hz, tr.levels_db[-1], self._predicted, cfg, simultaneous_hz)
             else:
                 m = self._window_match(f, tr.levels_db[-1], simultaneous_hz, (tr.times_s, tr.frequencies_hz))
             m = self._unstruck(tr, m)
@@ -577,7 +586,7 @@ class Detector:
         cfg = self.config.matching
         m = None
         if not was_matched:
-            m = match_frequency(f, level_db, self._tones, self._speed, cfg, simultaneous_hz)
+            m = match_frequency(f, level_db, self._predicted, self._speed, cfg, simultaneous_hz)
             if m is None:
                 return None
         ratios = None
@@ -587,7 +596,7 @@ class Detector:
                                   moments)
         if ratios is None and m is not None:
             return m
-        return match_frequency(f, level_db, self._tones, self._speed, cfg, simultaneous_hz, ratios)
+        return match_frequency(f, level_db, self._predicted, self._speed, cfg, simultaneous_hz, ratios)
 
     def _open_states(self) -> tuple[TrackState, ...]:
         out = []

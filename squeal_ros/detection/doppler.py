@@ -69,6 +69,7 @@ import bisect
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
@@ -353,22 +354,14 @@ def consistent_ratios(span_s: float, change_rel: float, tolerance_rel: float, sp
     return tuple(out)
 
 
-#: (distance, Mach number) -> the positions along the track of the cosines _COS[1:-1], m, and the
-#: ratios 1 / (1 - M cos theta) of all of _COS: one configuration asks for the same few every call.
-_POSITIONS: dict[tuple[float, float], tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
-
-
+@lru_cache(maxsize=64)
 def _positions(d_far: float, mach: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    key = (d_far, mach)
-    out = _POSITIONS.get(key)
-    if out is None:
-        if len(_POSITIONS) > 64:
-            _POSITIONS.clear()
-        c = _COS[1:-1]
-        out = (-d_far * c / np.sqrt(1.0 - c * c), 1.0 / (1.0 - mach * _COS))
-        for a in out:
-            a.setflags(write=False)
-        _POSITIONS[key] = out
+    """The positions along the track of the cosines _COS[1:-1], m, and the ratios 1 / (1 - M cos theta)
+    of all of _COS (read-only): one configuration asks for the same few at every call."""
+    c = _COS[1:-1]
+    out = (-d_far * c / np.sqrt(1.0 - c * c), 1.0 / (1.0 - mach * _COS))
+    for a in out:
+        a.setflags(write=False)
     return out
 
 

@@ -57,7 +57,7 @@ from squeal_ros.validation import ParameterError, check_choice, check_fields, ch
 from squeal_ros.wire import mode_label
 
 __all__ = [
-    'MOUNTINGS', 'WINDOW_CONFIDENCE', 'Match', 'MatchingConfig', 'PredictedTone', 'doppler_band_hz',
+    'MOUNTINGS', 'WINDOW_CONFIDENCE', 'Match', 'MatchingConfig', 'PredictedSet', 'PredictedTone', 'doppler_band_hz',
     'load_predicted_tones', 'match_frequency', 'match_source', 'tones_from_rows',
 ]
 
@@ -314,7 +314,7 @@ class Match:
         return 100.0 * self.relative_error
 
 
-def match_frequency(frequency_hz: float, level_db: float | None, tones: Sequence[PredictedTone],
+def match_frequency(frequency_hz: float, level_db: float | None, tones: Sequence[PredictedTone] | PredictedSet,
                     speed_m_s: float, config: MatchingConfig,
                     simultaneous_hz: Sequence[float] = (),
                     ratios: Sequence[tuple[float, float]] | None = None) -> Match | None:
@@ -327,7 +327,7 @@ def match_frequency(frequency_hz: float, level_db: float | None, tones: Sequence
     Args:
         frequency_hz: measured frequency, Hz.
         level_db: measured level, dB re 20 uPa (``None``: no level comparison).
-        tones: the predicted tones.
+        tones: the predicted tones, or a :class:`PredictedSet` of them (prepared once).
         speed_m_s: train speed, m/s (0 when unknown: only the model uncertainty).
         config: the tolerance.
         simultaneous_hz: frequencies of the other tones heard at the same time, Hz
@@ -340,7 +340,7 @@ def match_frequency(frequency_hz: float, level_db: float | None, tones: Sequence
     return _match(frequency_hz, level_db, tones, config, mach, simultaneous_hz, ratios if mach > 0.0 else None)
 
 
-def match_source(source_frequency_hz: float, level_db: float | None, tones: Sequence[PredictedTone],
+def match_source(source_frequency_hz: float, level_db: float | None, tones: Sequence[PredictedTone] | PredictedSet,
                  config: MatchingConfig, simultaneous_hz: Sequence[float] = ()) -> Match | None:
     """Match of a resolved source frequency (the glide's, or onboard) within each tone's uncertainty only.
 
@@ -349,18 +349,26 @@ def match_source(source_frequency_hz: float, level_db: float | None, tones: Sequ
     return _match(source_frequency_hz, level_db, tones, config, 0.0, simultaneous_hz)
 
 
-class _Candidates:
-    """The candidates of one tuple of predicted tones, in the order :func:`_match` tries them.
+class PredictedSet:
+    """Predicted tones prepared for matching: their candidates, in the order the matching tries them.
 
-    Each is (tone, u, k, k f_p, f_1, rank factor), a listed harmonic once, a fundamental for
-    k = 1..max_harmonic. Built once per tuple of tones and tolerance, so that a call scores only
-    the candidates whose band can hold the frequency (``near``) instead of every one of them.
+    Each candidate is (tone, u, k, k f_p, f_1, rank factor): a listed harmonic once, a fundamental
+    for k = 1..max_harmonic. Whoever matches many frequencies against one set of tones (the
+    detector, from one ``set_predicted`` to the next) builds it once and passes it to
+    :func:`match_frequency` and :func:`match_source`, which then score only the candidates whose
+    band can hold the frequency (``near``) instead of every one of them. A plain sequence of tones
+    is prepared anew at each call.
+
+    Args:
+        tones: the predicted tones.
+        config: the tolerance (``relative_uncertainty``, ``max_harmonic``) the candidates are built with.
     """
 
     __slots__ = ('tones', 'relative_uncertainty', 'max_harmonic', 'items', 'fp', 'u', '_bands')
 
     def __init__(self, tones: Sequence[PredictedTone], config: MatchingConfig) -> None:
-        self.tones = tones
+        self.tones = tuple(tones)
+        tones = self.tones
         self.relative_uncertainty = config.relative_uncertainty
         self.max_harmonic = config.max_harmonic
         p_max = max((t.likelihood for t in tones if t.likelihood is not None and t.harmonic_of_hz is None),
@@ -391,6 +399,10 @@ class _Candidates:
         self.u = np.array([it[1] for it in items], float)
         self._bands: dict[float, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
 
+    def fits(self, config: MatchingConfig) -> bool:
+        """Whether the candidates were built with the tolerance of ``config``."""
+        return self.relative_uncertainty == config.relative_uncertainty and self.max_harmonic == config.max_harmonic
+
     def near(self, frequency_hz: float, mach: float) -> list[int]:
         """Indices, ascending, of the candidates whose band at Mach number ``mach`` may hold the frequency.
 
@@ -407,29 +419,21 @@ class _Candidates:
         return np.flatnonzero((lo <= frequency_hz) & (frequency_hz <= hi)).tolist()
 
 
-#: Candidates of the tuples of tones matched lately (a tuple of frozen tones cannot change; the
-#: entry holds it, so its id is not reused while it is here).
-_CANDIDATES: dict[int, _Candidates] = {}
+def _prepared(tones: Sequence[PredictedTone] | PredictedSet, config: MatchingConfig) -> PredictedSet:
+    if isinstance(tones, PredictedSet):
+        return tones if tones.fits(config) else PredictedSet(tones.tones, config)
+    return PredictedSet(tones, config)
 
 
-def _candidates(tones: Sequence[PredictedTone], config: MatchingConfig) -> _Candidates:
-    if not isinstance(tones, tuple):
-        return _Candidates(tones, config)
-    c = _CANDIDATES.get(id(tones))
-    if c is None or c.tones is not tones or c.relative_uncertainty != config.relative_uncertainty \
-            or c.max_harmonic != config.max_harmonic:
-        if len(_CANDIDATES) > 16:
-            _CANDIDATES.clear()
-        c = _CANDIDATES[id(tones)] = _Candidates(tones, config)
-    return c
-
-
-def _match(frequency_hz: float, level_db: float | None, tones: Sequence[PredictedTone], config: MatchingConfig,
+def _match(frequency_hz: float, level_db: float | None, tones: Sequence[PredictedTone] | PredictedSet,
+           config: MatchingConfig,
            mach: float, simultaneous_hz: Sequence[float],
            ratios: Sequence[tuple[float, float]] | None = None) -> Match | None:
-    if not tones or not (frequency_hz > 0.0 and math.isfinite(frequency_hz)):
+    if not (frequency_hz > 0.0 and math.isfinite(frequency_hz)):
         return None
-    table = _candidates(tones, config)
+    table = _prepared(tones, config)
+    if not table.items:
+        return None
     near = table.near(frequency_hz, mach)
     if not near:
         return None

@@ -18,6 +18,7 @@ from squeal_ros.detection.matching import (
     WINDOW_CONFIDENCE,
     Match,
     MatchingConfig,
+    PredictedSet,
     PredictedTone,
     match_frequency,
     match_source,
@@ -159,3 +160,22 @@ def test_prepared_candidates_follow_new_tones_and_tolerance(metro_tones):
     assert match_frequency(f, None, tones, 0.0, cfg) is None
     tones[0] = moved[0]
     assert match_frequency(f, None, tones, 0.0, cfg) == plain_match(f, None, tones, cfg, 0.0)
+
+
+def test_a_prepared_set_matches_as_its_tones_and_follows_the_tolerance(metro_tones):
+    cfg = MatchingConfig()
+    prepared = PredictedSet(metro_tones, cfg)
+    for f in frequencies(metro_tones, 200, 11):
+        for speed in (0.0, V):
+            assert match_frequency(f, 85.0, prepared, speed, cfg) == match_frequency(f, 85.0, metro_tones, speed, cfg)
+        assert match_source(f, 85.0, prepared, cfg) == plain_match(f, 85.0, metro_tones, cfg, 0.0)
+    # Built for 2 %, asked for 4 %: the candidates of the 4 % tolerance (3 % off a tone without an
+    # uncertainty of its own matches only then).
+    tones = listed_harmonics()
+    prepared = PredictedSet(tones, cfg)
+    f = 3010.0 * 1.03
+    wide = MatchingConfig(relative_uncertainty=0.04)
+    assert match_source(f, None, prepared, cfg) is None
+    m = match_source(f, None, prepared, wide)
+    assert m == plain_match(f, None, tones, wide, 0.0) and m is not None and m.tone.label == 'c'
+    assert match_source(f, None, PredictedSet((), cfg), cfg) is None
