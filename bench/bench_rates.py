@@ -35,7 +35,7 @@ from squeal_ros.detection.spectrum import SpectrumConfig  # noqa: E402
 from squeal_ros.detection.wavio import read_wav, write_wav  # noqa: E402
 
 DEFAULT_FOLDER = _Path(__file__).resolve().parents[1].parent / 'shared' / 'recordings'
-RATES = (16000, 22050, 32768, 44100, 48000, 96000)
+RATES = (8000, 11025, 16000, 22050, 32768, 44100, 48000, 96000)
 
 
 def _resample_poly(x: np.ndarray, up: int, down: int) -> np.ndarray:

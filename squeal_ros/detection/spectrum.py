@@ -291,15 +291,25 @@ class _BandSummer:
     band [u_j, u_j+1] holds C(u_j+1) - C(u_j): one ``add.reduceat`` over the
     whole bins plus two fractional corrections per band, O(bins) per frame.
     Contiguous bands share their edges (f_m 10^(1/20) = f_m+1 10^(-1/20)).
+
+    The last band may be measured over part of its width only (a band that Nyquist cuts):
+    ``last_band_scale`` = its full width / the measured width then gives its power at the measured
+    part's mean power density: exact for white noise (measured within 0.05 dB at 8 and 16 kHz),
+    0.25 dB high for pink noise, whose density falls over the band (at 8 and 16 kHz, where half
+    the band is measured). An anti-aliasing filter that attenuates below Nyquist lowers it: 1.65 dB
+    for white noise brought from 48 kHz to 8 or 16 kHz by scipy's resample_poly (its Kaiser
+    filter is -6 dB at Nyquist). The tone test beside the Annex K rule (a tone's own bins hold
+    half its band's power) keeps broadband noise out of the rule all the same.
     """
 
-    def __init__(self, edges_hz: NDArray[np.float64], df: float) -> None:
+    def __init__(self, edges_hz: NDArray[np.float64], df: float, last_band_scale: float = 1.0) -> None:
         u = edges_hz / df + 0.5
         self.floor = np.floor(u).astype(np.intp)
         self.frac = u - self.floor
         self.stop = int(self.floor[-1]) + 1
         # reduceat returns p[i] (not 0) for an empty segment i == i+1
         self.empty = self.floor[1:] == self.floor[:-1]
+        self.last_band_scale = float(last_band_scale)
 
     def __call__(self, power: NDArray) -> NDArray[np.float64]:
         """Band powers (n_frames, n_bands) from bin powers (n_frames, n_bins)."""
@@ -307,7 +317,10 @@ class _BandSummer:
         whole = np.add.reduceat(p, self.floor, axis=1)[:, :-1]
         whole[:, self.empty] = 0.0
         edge = p[:, self.floor] * self.frac
-        return (whole + edge[:, 1:] - edge[:, :-1]).astype(np.float64)
+        out = (whole + edge[:, 1:] - edge[:, :-1]).astype(np.float64)
+        if self.last_band_scale != 1.0:
+            out[:, -1] *= self.last_band_scale
+        return out
 
 
 class StreamingSpectrum:
@@ -324,10 +337,15 @@ class StreamingSpectrum:
             f_min..f_max plus one neighbour band on each side (so that every
             band of the analysis range has both neighbours for the ISO 1996-2
             Annex K test), keeping only bands whose upper edge is at most
-            the Nyquist frequency.
+            the Nyquist frequency, and the first band that Nyquist cuts when
+            the range needs it (see :attr:`band_partial`).
         band_edges_hz: (lower, upper) band-edge frequencies, Hz.
         band_resolved: per band, True where the band is at least four bins
             wide (see the module notes on narrow low-frequency bands).
+        band_partial: per band, True for a band that Nyquist cuts: its level
+            is that of the part below Nyquist at the part's mean power density
+            (8 kHz: the 4 kHz band, 52 % measured; 16 kHz: 8 kHz, 50 %;
+            22.05 kHz: 10 kHz, 91 %; none at 32768 Hz and above).
         bin_spacing_hz: sample_rate / nfft, Hz.
         window_enbw_bins: equivalent noise bandwidth of the window, bins.
         frame_duration_s: nfft / sample_rate, s.
@@ -370,12 +388,28 @@ class StreamingSpectrum:
         centres = np.concatenate(([inner[0] / g], inner, [inner[-1] * g]))
         lo, hi = third_octave_edges_hz(centres)
         ok = hi <= nyquist
+        # The first band that Nyquist cuts, when it is one the analysis range needs (the upper
+        # neighbour of a band with a centre in range, or such a band itself): its level from the
+        # part below Nyquist at that part's mean power density (see _BandSummer). Without it the
+        # top bands of the range have no upper neighbour and the Annex K rule cannot judge them:
+        # at 8 kHz the 3150 Hz band, where a squeal cluster of sidebands fails the TNR rule but
+        # stands 10-30 dB out of its band's neighbours.
+        cut = int(np.count_nonzero(ok))
+        top = cut < centres.size and nyquist - df / 2.0 - lo[cut] >= 4.0 * df   # 4 bins: as band_resolved
+        if top:
+            ok[cut] = True
         self.band_centres_hz = centres[ok]
-        self.band_edges_hz = (lo[ok], hi[ok])
-        self.band_resolved = (hi[ok] - lo[ok]) >= 4.0 * df
-        for arr in (self.band_centres_hz, self.band_resolved, *self.band_edges_hz):
+        lo_b, hi_b = lo[ok], hi[ok]
+        self.band_edges_hz = (lo_b, hi_b)
+        #: per band, True where Nyquist cuts it and its power is extrapolated from the part below
+        self.band_partial = hi_b > nyquist
+        self.band_resolved = (hi_b - lo_b) >= 4.0 * df
+        for arr in (self.band_centres_hz, self.band_resolved, self.band_partial, *self.band_edges_hz):
             arr.flags.writeable = False
-        self._bands = _BandSummer(np.append(lo[ok], hi[ok][-1]), df)
+        # Measured part of a cut band: up to the lower edge of the Nyquist bin, whose interval has no
+        # upper half in a one-sided spectrum.
+        edges = np.append(lo_b, min(hi_b[-1], nyquist - df / 2.0))
+        self._bands = _BandSummer(edges, df, (hi_b[-1] - lo_b[-1]) / (edges[-1] - lo_b[-1]) if top else 1.0)
         with np.errstate(under='ignore'):
             a_lin = 10.0 ** (a_weighting_db(f_all) / 10.0)  # 0 at 0 Hz
         self._a_w: NDArray[Any] = a_lin.astype(self._dtype)

@@ -116,7 +116,7 @@ def resampled_score(name: str, rate: int, tmp_path: Path):
     return score_events(r['events'], load_labels(FOLDER / 'labels.json')[name], r['duration_s'])
 
 
-@pytest.mark.parametrize('rate', [16000, 44100, 96000])
+@pytest.mark.parametrize('rate', [8000, 16000, 22050, 44100, 96000])
 @pytest.mark.parametrize('name', ['SR157.wav', 'zug_m0104_mic6.wav', 'zischen.wav'])
 def test_no_false_squeal_at_other_sample_rates(name, rate, tmp_path):
     s = resampled_score(name, rate, tmp_path)
@@ -132,6 +132,17 @@ def test_kreischen_at_other_sample_rates_as_at_48_khz(rate, tmp_path):
     # tone), so the target applies to the whole labelled time.
     s = resampled_score('kreischen.wav', rate, tmp_path)
     assert s.squeal_found >= 0.90 and s.median_squeal_s >= 1.0 and s.squeal_called_flanging <= 0.05, s
+
+
+def test_kreischen_at_8_khz_keeps_the_squeal_below_its_nyquist(tmp_path):
+    # At 8 kHz a tone can be judged up to 3.68 kHz (its critical band ends at Nyquist): 89.1 % of the
+    # labelled frames hold a detected tone below that at 48 kHz; in the rest the squeal lies at
+    # 3.8-5.4 kHz, beyond an 8 kHz recording. The tones at 3.2-3.4 kHz are a carrier with sidebands
+    # that only the band rule passes, with the 4 kHz band as its upper neighbour, half of it above
+    # Nyquist (StreamingSpectrum.band_partial): 78.4 % found in 6 events without that band.
+    s = resampled_score('kreischen.wav', 8000, tmp_path)
+    assert s.squeal_found >= 0.86 and s.n_squeal_events <= 3 and s.median_squeal_s >= 1.0, s
+    assert s.squeal_called_flanging <= 0.05, s
 
 
 @pytest.mark.parametrize('offset_ms', [12.5, 25.0, 37.5])

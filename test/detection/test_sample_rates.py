@@ -99,3 +99,33 @@ def test_same_squeal_event_at_every_sample_rate(seed):
         t, f = (np.asarray(v) for v in e.history[:2])
         other = np.interp(t_ref[common], t, f)
         assert np.abs(other / f_ref[common] - 1.0).max() <= 0.002, fs
+
+
+@pytest.mark.parametrize('fs', [8000.0, 16000.0, 48000.0])
+def test_squeal_with_sidebands_below_nyquist_is_one_event_at_every_rate(fs):
+    # A 3.3 kHz squeal that starts pure and then is amplitude-modulated 100 % at 30 Hz: its sidebands
+    # at +-30 Hz (a quarter of the carrier's power each) lie in its critical band, so the TNR
+    # rule (carrier over the rest of the band: 3 dB < 8 dB) fails and only the one-third-octave rule
+    # (the 3150 Hz band stands out of its neighbours) keeps the track. At 8 kHz that band's upper
+    # neighbour, the 4 kHz band, is half above Nyquist: read from its part below, the rule works as at
+    # 48 kHz (without it the event ended where the modulation began, at 1.5 s).
+    f0, on_s, am_s, off_s, dur_s = 3300.0, 1.0, 1.5, 3.0, 4.0
+    t = np.arange(int(dur_s * fs)) / fs
+    depth = np.where(t >= am_s, 1.0, 0.0)
+    amplitude = syn.amplitude_from_level(80.0)
+    gate = ((t >= on_s) & (t < off_s)).astype(float)
+    tone = amplitude * gate * (1.0 + depth * np.sin(2.0 * np.pi * 30.0 * t)) * np.sin(2.0 * np.pi * f0 * t)
+    noise = syn.scale_to_snr(syn.rolling_noise(dur_s, fs, 60.0, 0), fs, amplitude**2 / 2.0, 25.0,
+                             tone_frequency_hz=f0)
+    det = Detector(DetectorConfig(sample_rate_hz=fs))
+    x = tone + noise
+    block = int(fs / 10)
+    events = []
+    for i in range(0, x.size, block):
+        events += det.push(x[i:i + block]).events
+    events += det.finish().events
+    squeal = [e for e in events if e.kind == 'squeal']
+    assert len(squeal) == 1, (fs, [e.to_dict() for e in events])
+    e = squeal[0]
+    assert e.start_s == pytest.approx(on_s, abs=HOP_S) and e.end_s == pytest.approx(off_s, abs=HOP_S), fs
+    assert e.frequency_hz == pytest.approx(f0, rel=0.002)

@@ -90,15 +90,41 @@ def test_band_sum_matches_explicit_overlap_weights():
     fr = spec.push(x)[0]
     df = spec.bin_spacing_hz
     lo, hi = spec.band_edges_hz
+    # The band that Nyquist cuts (the 25 kHz band at 48 kHz) is measured up to the Nyquist bin's
+    # lower edge and scaled to its full width.
+    assert spec.band_partial.tolist() == [False] * (lo.size - 1) + [True]
+    top = FS / 2 - df / 2
     expected = []
     for a, b in zip(lo, hi):
         total = 0.0
-        for k in range(int(a / df) - 1, int(b / df) + 2):
-            overlap = min(b, (k + 0.5) * df) - max(a, (k - 0.5) * df)
+        for k in range(int(a / df) - 1, int(min(b, top) / df) + 2):
+            overlap = min(b, top, (k + 0.5) * df) - max(a, (k - 0.5) * df)
             if overlap > 0.0:
                 total += fr.power_pa2[k] * overlap / df
-        expected.append(total)
+        expected.append(total * (b - a) / (min(b, top) - a))
     np.testing.assert_allclose(10.0 ** (fr.band_levels_db / 10.0) * P_REF_PA**2, expected, rtol=1e-9)
+
+
+@pytest.mark.parametrize('fs, cut_band_hz', [(8000.0, 3981.07), (16000.0, 7943.28), (22050.0, 10000.0),
+                                              (32768.0, None), (44100.0, None), (96000.0, None)])
+def test_band_cut_by_nyquist_reads_the_level_of_white_noise(fs, cut_band_hz):
+    # White noise of variance s^2 has s^2 / (fs / 2) per Hz: a band of width B holds s^2 B / (fs / 2),
+    # a band cut by Nyquist too, from the part below Nyquist at that part's density. Only the first
+    # band beyond Nyquist that the analysis range needs is kept (as the upper neighbour of the last
+    # band with a centre in range), none where every needed band fits below Nyquist.
+    sigma = 0.2
+    x = np.random.default_rng(5).normal(0.0, sigma, int(30 * fs))
+    spec = StreamingSpectrum(SpectrumConfig(fs, precision='double'))
+    lo, hi = spec.band_edges_hz
+    if cut_band_hz is None:
+        assert not spec.band_partial.any() and hi[-1] <= fs / 2
+        return
+    assert spec.band_partial.tolist() == [False] * (lo.size - 1) + [True]
+    assert spec.band_centres_hz[-1] == pytest.approx(cut_band_hz, abs=0.01) and lo[-1] < fs / 2 < hi[-1]
+    batch = spec.push_batch(x)
+    band_ms = np.mean(10.0 ** (batch.band_levels_db / 10.0), axis=0) * P_REF_PA**2
+    expected = sigma**2 * (hi - lo) / (fs / 2.0)
+    np.testing.assert_allclose(level_db(band_ms[-3:]), level_db(expected[-3:]), atol=0.15)
 
 
 def test_band_set_and_neighbours():
@@ -114,8 +140,10 @@ def test_band_set_and_neighbours():
     # resolved: bandwidth 0.2316 f_m >= 4 bins of 5.86 Hz -> f_m >= 101 Hz
     assert spec.band_centres_hz[spec.band_resolved][0] == pytest.approx(125.89, abs=0.01)
     low = StreamingSpectrum(SpectrumConfig(8000.0))
-    assert low.band_edges_hz[1][-1] <= 4000.0
-    assert low.band_centres_hz[-1] == pytest.approx(3162.28, abs=0.01)
+    # up to the 3150 Hz band, and the 4 kHz band above it (cut by Nyquist: its part below)
+    assert low.band_edges_hz[1][-2] <= 4000.0 < low.band_edges_hz[1][-1]
+    assert low.band_centres_hz[-2] == pytest.approx(3162.28, abs=0.01)
+    assert low.band_partial.tolist() == [False] * (low.band_centres_hz.size - 1) + [True]
     assert low.frequencies_hz[-1] <= 4000.0
 
 
