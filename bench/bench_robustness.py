@@ -1,0 +1,326 @@
+"""The detector on the real recordings under the changes another site, microphone or recorder brings.
+
+Every case is a physically plausible transformation of the four labelled recordings in the
+recordings folder (default ``../shared/recordings`` beside the repository), analysed as
+``squeal-detect FILE`` does (uncalibrated, dBFS: the case is written as a 32-bit float WAV, so a
+gain above full scale is not clipped) and scored as :mod:`bench_real_recordings` scores the
+originals (:func:`squeal_ros.detection.scoring.score_events` against the labels, carried through
+the transformation):
+
+- ``gain``: overall gain -20 / +20 dB (uncalibrated input: nothing but the dBFS readings may
+  change);
+- ``hp200``, ``lp8k``: a first-order high-pass at 200 Hz, a first-order low-pass at 8 kHz
+  (microphone and recorder responses); ``tilt+3``, ``tilt-3``: a +-3 dB per octave response tilt
+  (about 1 kHz, over the whole band);
+- ``pink``, ``brown``: pink (f^-1) or brown (f^-2) Gaussian noise from 20 Hz up (rolling and wind
+  noise), its RMS 20 or 10 dB below the recording's RMS over the whole file;
+- ``+kreischen``: kreischen.wav (resampled to the host's rate) added into SR157 or zug, its RMS
+  10 or 20 dB below the host's: squeal in a real pass-by. The host's own sounds (SR157's
+  stationary 650 Hz tone, zug's bursts) must not become squeal: ``foreign s`` counts the time of
+  squeal events whose dominant frequency is none of the added squeal's tones;
+- ``+zischen``: zischen.wav added into SR157 at the same RMS and 10 dB below it: flanging in
+  pass-by noise;
+- ``@16k``, ``@44.1k``: the mixes resampled (scipy ``resample_poly``);
+- ``reversed``: zischen.wav played backwards (its noise statistics, the spectrum and its
+  fluctuations, are unchanged: flanging must still be found).
+
+Columns as in bench_real_recordings, plus ``f ok``: the share of the squeal found whose event's
+dominant frequency lies within 1 % of a tonal peak that the detector found, during the event, in the
+frames of the unchanged squeal recording (its tones, with their glides), and ``foreign s``. A line
+is marked ``MISS`` where a target of issue 9 fails (squeal found >= 90 %, f ok >= 90 %, false
+squeal <= 2 %, flanging found >= 70 %, squeal->flanging <= 5 %, flanging->squeal <= 2 %, median
+squeal event >= 1 s where squeal is labelled, foreign squeal 0 s). Figures only; nothing here
+asserts.
+Run: .venv/bin/python bench/bench_robustness.py [FOLDER] [--quick] [--only SUBSTRING]
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys as _sys
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from fractions import Fraction
+from pathlib import Path as _Path
+
+_sys.path.insert(0, str(_Path(__file__).resolve().parent))
+import common  # noqa: E402  (before numpy: one core, one BLAS thread)
+import numpy as np  # noqa: E402
+from bench_real_recordings import labels_of, pct  # noqa: E402
+
+from squeal_ros.cli import detect as detect_cli  # noqa: E402
+from squeal_ros.detection.scoring import score_events  # noqa: E402
+from squeal_ros.detection.wavio import read_wav, write_wav  # noqa: E402
+
+DEFAULT_FOLDER = _Path(__file__).resolve().parents[1].parent / 'shared' / 'recordings'
+Labels = dict[str, tuple[tuple[float, float], ...]]
+KINDS = ('squeal', 'flanging', 'not_squeal', 'unscored')
+SQUEAL_FILE, FLANGING_FILE = 'kreischen.wav', 'zischen.wav'
+HOSTS = ('SR157.wav', 'zug_m0104_mic6.wav')
+
+
+@dataclass
+class Clip:
+    """Samples (full scale 1), their rate, Hz, their labels (s from the start) and the reference tones
+    of the squeal in them: (times_s, frequencies_hz) of the tonal peaks the detector found in the
+    frames of the unchanged squeal recording, or None (no squeal)."""
+
+    x: np.ndarray
+    fs: int
+    labels: Labels
+    tones: tuple[np.ndarray, np.ndarray] | None = None
+
+
+# --- transformations ------------------------------------------------------------------------------
+def rms(x: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(x * x)))
+
+
+def spectral(x: np.ndarray, fs: int, gain: Callable[[np.ndarray], np.ndarray]) -> np.ndarray:
+    """x filtered by the complex frequency response ``gain(f)`` (f in Hz), through one FFT of the whole
+    signal (zero-padded to twice its length: the filter's circular wrap-around falls in the padding)."""
+    n = x.size
+    nfft = 1 << int(math.ceil(math.log2(2 * n)))
+    f = np.fft.rfftfreq(nfft, 1.0 / fs)
+    return np.fft.irfft(np.fft.rfft(x, nfft) * gain(f), nfft)[:n]
+
+
+def highpass(fc: float) -> Callable[[np.ndarray], np.ndarray]:
+    """First-order high-pass (-3 dB at fc, 6 dB per octave below)."""
+    return lambda f: (1j * f / fc) / (1.0 + 1j * f / fc)
+
+
+def lowpass(fc: float) -> Callable[[np.ndarray], np.ndarray]:
+    """First-order low-pass (-3 dB at fc, 6 dB per octave above)."""
+    return lambda f: 1.0 / (1.0 + 1j * f / fc)
+
+
+def tilt(db_per_octave: float, f_ref: float = 1000.0, f_lo: float = 20.0) -> Callable[[np.ndarray], np.ndarray]:
+    """Magnitude (f / f_ref)^(tilt / 6.02): db_per_octave dB per octave, 0 dB at f_ref, held below f_lo."""
+    e = db_per_octave / (20.0 * math.log10(2.0))
+    return lambda f: (np.maximum(f, f_lo) / f_ref) ** e
+
+
+def coloured_noise(n: int, fs: int, exponent: float, seed: int) -> np.ndarray:
+    """Gaussian noise whose power density falls as f^-exponent from 20 Hz up (flat below), RMS 1."""
+    w = np.random.default_rng(seed).standard_normal(n)
+    y = spectral(w, fs, lambda f: (np.maximum(f, 20.0) / 1000.0) ** (-exponent / 2.0))
+    return y / rms(y)
+
+
+def resample(x: np.ndarray, fs: int, rate: int) -> np.ndarray:
+    if rate == fs:
+        return x
+    from scipy.signal import resample_poly  # where used: scipy.signal costs about 1 s at import
+    r = Fraction(rate, fs).limit_denominator(1000)
+    return np.asarray(resample_poly(x, r.numerator, r.denominator))
+
+
+def _subtract(intervals: tuple[tuple[float, float], ...], a: float, b: float) -> tuple[tuple[float, float], ...]:
+    out = []
+    for lo, hi in intervals:
+        if hi <= a or lo >= b:
+            out.append((lo, hi))
+            continue
+        if lo < a:
+            out.append((lo, a))
+        if hi > b:
+            out.append((b, hi))
+    return tuple(out)
+
+
+def mix(host: Clip, guest: Clip, offset_s: float, rel_db: float) -> Clip:
+    """``guest`` (resampled to the host's rate) added into ``host`` from ``offset_s`` on, its RMS
+    ``rel_db`` relative to the host's. Labels: the guest's squeal and flanging (shifted) are squeal
+    and flanging, also where the host's labels were unsure; the host's not-squeal time keeps its label
+    where the guest adds no squeal; unscored: the host's outside the guest's labelled squeal and
+    flanging, and the guest's own (shifted)."""
+    g = resample(guest.x, guest.fs, host.fs)
+    i0 = int(round(offset_s * host.fs))
+    g = g[:max(0, host.x.size - i0)]
+    y = host.x.copy()
+    y[i0:i0 + g.size] += g * (rms(host.x) / rms(g) * 10.0 ** (rel_db / 20.0))
+    end = offset_s + g.size / host.fs
+    shift = lambda ivs: tuple((a + offset_s, min(b + offset_s, end)) for a, b in ivs if a + offset_s < end)  # noqa: E731
+    sq, fl = shift(guest.labels['squeal']), shift(guest.labels['flanging'])
+    unscored = host.labels['unscored']
+    for a, b in sq + fl:
+        unscored = _subtract(unscored, a, b)
+    not_squeal = host.labels['not_squeal']
+    if sq:
+        not_squeal = _subtract(not_squeal, offset_s, end)
+    tones = None if guest.tones is None else (guest.tones[0] + offset_s, guest.tones[1])
+    return Clip(y, host.fs, {'squeal': sq, 'flanging': fl, 'not_squeal': not_squeal,
+                             'unscored': unscored + shift(guest.labels['unscored'])}, tones)
+
+
+def reverse(c: Clip) -> Clip:
+    d = c.x.size / c.fs
+    flip = lambda ivs: tuple(sorted((d - b, d - a) for a, b in ivs))  # noqa: E731
+    return Clip(c.x[::-1].copy(), c.fs, {k: flip(v) for k, v in c.labels.items()})
+
+
+# --- running and scoring ------------------------------------------------------------------------
+def analyse(c: Clip, tmp: _Path) -> dict:
+    path = tmp / 'case.wav'
+    write_wav(path, c.x, c.fs, bits=32, format='float')
+    try:
+        return detect_cli.analyse(detect_cli.build_parser().parse_args([str(path)]))
+    finally:
+        path.unlink()
+
+
+def frame_tones(result: dict) -> tuple[np.ndarray, np.ndarray]:
+    """(times_s, frequencies_hz) of every tonal peak of the analysed frames."""
+    t = [fr.time_s for fr in result['_frames'] for _ in fr.tone_frequencies_hz]
+    f = [v for fr in result['_frames'] for v in fr.tone_frequencies_hz]
+    return np.asarray(t, float), np.asarray(f, float)
+
+
+def freq_ok(e: dict, tones: tuple[np.ndarray, np.ndarray], rel: float = 0.01) -> bool:
+    """Whether the event's dominant frequency lies within ``rel`` of a reference tone of its time span."""
+    t, f = tones
+    sel = (t >= e['start_s']) & (t <= e['end_s'])
+    return bool(np.any(np.abs(f[sel] - e['frequency_hz']) <= rel * f[sel]))
+
+
+def covered(events: list[dict], intervals: tuple[tuple[float, float], ...], unscored) -> float:
+    """Seconds of ``intervals`` (less ``unscored``) covered by ``events``, on a 1 ms grid."""
+    if not events or not intervals:
+        return 0.0
+    n = int(math.ceil(max(b for _, b in list(intervals) + [(0, e['end_s']) for e in events]) * 1e3)) + 2
+
+    def mask(ivs) -> np.ndarray:
+        m = np.zeros(n, bool)
+        for a, b in ivs:
+            m[max(0, int(round(a * 1e3))):max(0, int(round(b * 1e3)))] = True
+        return m
+    return float((mask([(e['start_s'], e['end_s']) for e in events]) & mask(intervals) & ~mask(unscored)).sum()
+                 * 1e-3)
+
+
+def score_line(name: str, c: Clip, result: dict, seconds: float) -> str:
+    events = result['events']
+    s = score_events(events, c.labels, result['duration_s'])
+    squeal = [e for e in events if e['kind'] == 'squeal']
+    f_ok, foreign = math.nan, 0.0
+    if c.tones is not None:
+        good = [e for e in squeal if freq_ok(e, c.tones)]
+        bad = [e for e in squeal if not freq_ok(e, c.tones)]
+        labelled = covered(squeal, c.labels['squeal'], c.labels['unscored'])
+        if labelled > 0:
+            f_ok = covered(good, c.labels['squeal'], c.labels['unscored']) / labelled
+        foreign = sum(e['end_s'] - e['start_s'] for e in bad)
+    med = '-' if math.isnan(s.median_squeal_s) else f'{s.median_squeal_s:.2f}'
+    miss = []
+    checks = (('sq', s.squeal_found, lambda v: v >= 0.9), ('f', f_ok, lambda v: v >= 0.9),
+              ('false', s.false_squeal, lambda v: v <= 0.02), ('fl', s.flanging_found, lambda v: v >= 0.7),
+              ('sq->fl', s.squeal_called_flanging, lambda v: v <= 0.05),
+              ('fl->sq', s.flanging_called_squeal, lambda v: v <= 0.02))
+    for tag, v, ok in checks:
+        if not math.isnan(v) and not ok(v):
+            miss.append(tag)
+    if c.labels['squeal'] and (math.isnan(s.median_squeal_s) or s.median_squeal_s < 1.0):
+        miss.append('median')
+    if foreign > 0.0:
+        miss.append('foreign')
+    return (f'{name:38s} {c.fs:6d} {pct(s.squeal_found):>6s} {pct(f_ok):>5s} {pct(s.false_squeal):>6s} '
+            f'{pct(s.flanging_found):>6s} {pct(s.squeal_called_flanging):>6s} {pct(s.flanging_called_squeal):>6s} '
+            f'{s.n_squeal_events:4d} {s.n_flanging_events:4d} {med:>6s} {foreign:8.2f} {seconds:5.1f}  '
+            + ('MISS ' + ','.join(miss) if miss else 'ok'))
+
+
+# --- the cases ------------------------------------------------------------------------------------
+def cases(clips: dict[str, Clip], quick: bool) -> list[tuple[str, Callable[[], Clip]]]:
+    """(name, builder) of every case."""
+    out: list[tuple[str, Callable[[], Clip]]] = []
+
+    def per_file(tag: str, fn: Callable[[Clip], np.ndarray]) -> None:
+        for name, c in clips.items():
+            out.append((f'{name[:14]} {tag}', lambda c=c, fn=fn: Clip(fn(c), c.fs, c.labels, c.tones)))
+
+    per_file('original', lambda c: c.x)
+    per_file('gain -20 dB', lambda c: c.x * 0.1)
+    per_file('gain +20 dB', lambda c: c.x * 10.0)
+    per_file('hp200', lambda c: spectral(c.x, c.fs, highpass(200.0)))
+    if not quick:
+        per_file('lp8k', lambda c: spectral(c.x, c.fs, lowpass(8000.0)))
+    per_file('tilt+3', lambda c: spectral(c.x, c.fs, tilt(3.0)))
+    per_file('tilt-3', lambda c: spectral(c.x, c.fs, tilt(-3.0)))
+    for colour, exponent in (('pink', 1.0), ('brown', 2.0)):
+        for snr in ((10.0,) if quick else (20.0, 10.0)):
+            per_file(f'{colour} SNR {snr:.0f} dB',
+                     lambda c, e=exponent, s=snr: c.x + coloured_noise(c.x.size, c.fs, e, 7) * rms(c.x)
+                     * 10.0 ** (-s / 20.0))
+    sq, fl = clips.get(SQUEAL_FILE), clips.get(FLANGING_FILE)
+    # Where the guest goes: SR157's stationary tone (0-11 s) and bursts (8-13 s) under the squeal;
+    # zug's bogie bursts (5.5-14.8 s) under it; the flanging in SR157's scored pass-by noise.
+    offsets = {'SR157.wav': 2.0, 'zug_m0104_mic6.wav': 1.0}
+    mixes: list[tuple[str, Callable[[], Clip]]] = []
+    for host in HOSTS:
+        if sq is None or host not in clips:
+            continue
+        for rel in ((-10.0,) if quick else (-10.0, -20.0)):
+            mixes.append((f'{host[:14]} +kreischen {rel:.0f} dB',
+                          lambda h=clips[host], r=rel, o=offsets[host]: mix(h, sq, o, r)))
+    if fl is not None and 'SR157.wav' in clips:
+        for rel in ((-10.0,) if quick else (0.0, -10.0)):
+            mixes.append((f'SR157.wav +zischen {rel:.0f} dB', lambda r=rel: mix(clips['SR157.wav'], fl, 14.0, r)))
+    out += mixes
+    for rate in ((16000,) if quick else (16000, 44100)):
+        for name, build in mixes:
+            if '-20 dB' in name:
+                continue
+            out.append((f'{name} @{rate / 1000:g}k', lambda b=build, r=rate: resampled(b(), r)))
+    if fl is not None:
+        out.append((f'{FLANGING_FILE[:14]} reversed', lambda: reverse(fl)))
+    return out
+
+
+def resampled(c: Clip, rate: int) -> Clip:
+    return Clip(resample(c.x, c.fs, rate), rate, c.labels, c.tones)
+
+
+def report(folder: _Path, quick: bool, only: str | None) -> None:
+    labels = labels_of(folder)
+    if labels is None:
+        return
+    clips = {}
+    for name in sorted(labels):
+        if (folder / name).is_file():
+            w = read_wav(folder / name)
+            clips[name] = Clip(w.samples.astype(float) / w.full_scale, int(w.sample_rate_hz), labels[name])
+    print(f'recordings: {folder}; {common.speed_note()}')
+    print(f'{"case":38s} {"fs Hz":>6s} {"sq fnd":>6s} {"f ok":>5s} {"false":>6s} {"fl fnd":>6s} {"sq->fl":>6s} '
+          f'{"fl->sq":>6s} {"n sq":>4s} {"n fl":>4s} {"med s":>6s} {"foreign s":>8s} {"cpu s":>5s}')
+    with tempfile.TemporaryDirectory() as tmp_name:
+        tmp = _Path(tmp_name)
+        if SQUEAL_FILE in clips:
+            clips[SQUEAL_FILE].tones = frame_tones(analyse(clips[SQUEAL_FILE], tmp))
+        for name, build in cases(clips, quick):
+            if only is not None and only not in name:
+                continue
+            c = build()
+            t0 = time.process_time()
+            result = analyse(c, tmp)
+            print(score_line(name, c, result, time.process_time() - t0), flush=True)
+    print('shares in % of the labelled time (unscored excluded); f ok: share of the squeal found whose event\'s '
+          'dominant frequency is within 1 % of a tonal peak the detector found in the unchanged '
+          f'{SQUEAL_FILE} during the event; foreign s: duration of the squeal events at none of those '
+          'frequencies, s; cpu s: process time of the analysis')
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    ap.add_argument('folder', nargs='?', type=_Path, default=DEFAULT_FOLDER)
+    ap.add_argument('--quick', action='store_true', help='a subset: one noise SNR, one mix level, one rate')
+    ap.add_argument('--only', metavar='SUBSTRING', help='only the cases whose name contains SUBSTRING')
+    a = ap.parse_args()
+    report(a.folder, a.quick, a.only)
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
