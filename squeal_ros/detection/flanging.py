@@ -31,7 +31,10 @@ amplitude-modulated and intermittent) while frames keep the weaker
 ``hold_*`` bounds, bridging gaps up to ``max_gap_s``; a run is an event when
 it lasts ``min_duration_s``. For ``resume_s`` after an event, frames within
 the hold bounds start a new run: flanging once heard resumes at the next
-wheelset without having to pass the start bounds again. The defaults place the bounds between the two
+wheelset without having to pass the start bounds again. The hysteresis works
+alike forwards and backwards in time (:class:`FlangingSegmenter`): the frames
+within the hold bounds before the first start frame belong to the run, and a
+run within the hold bounds that ends within ``resume_s`` before an event is one. The defaults place the bounds between the two
 sources: rolling noise with its corner at 1.5 kHz (the synthetic model)
 gives a ratio of -15.3 dB and a slope of -12 dB per octave; a run starts
 at a ratio of -6 dB and a slope of -6 dB per octave (f^-2) or flatter, and
@@ -297,8 +300,43 @@ def flanging_features(power_pa2: ArrayLike, frequencies_hz: ArrayLike, config: F
     return FlangingAnalyzer(config, frequencies_hz, hop_s).push(power_pa2)
 
 
+@dataclass
+class _Run:
+    """A run of flanging frames (see :class:`FlangingSegmenter`): first and last frame time, s, frame
+    count, peak high-band level, dB, and ratio, dB, the level-weighted centroid's moment and weight,
+    and whether a frame passed the start bounds (or the run lies in a resumption window)."""
+
+    start: float
+    last: float
+    n: int = 0
+    peak_level: float = -math.inf
+    peak_ratio: float = -math.inf
+    moment: float = 0.0
+    weight: float = 0.0
+    confirmed: bool = False
+
+    def add(self, time_s: float, ratio_db: float, high_level_db: float, centroid_hz: float) -> None:
+        self.last = time_s
+        self.n += 1
+        self.peak_level = max(self.peak_level, high_level_db)
+        self.peak_ratio = max(self.peak_ratio, ratio_db)
+        w = 10.0 ** (high_level_db / 10.0)
+        self.moment += w * centroid_hz
+        self.weight += w
+
+
 class FlangingSegmenter:
     """Streams per-frame flanging flags into :class:`Event` objects of kind ``'flanging'``.
+
+    The start and hold bounds are a hysteresis, and it is applied alike forwards and backwards in
+    time: an event is a run of frames within the hold bounds (gaps up to ``max_gap_s`` bridged)
+    that holds a frame within the start bounds, whether that frame comes first or last, and a run
+    within the hold bounds that ends within ``resume_s`` before an event starts is an event as well
+    as one that starts within ``resume_s`` after an event ends. The flange noise grows out of the
+    rolling noise and fades back into it; the frames of its rise before the first frame loud enough
+    to start a run are the same noise as those of its fade after the last (a recording played
+    backwards has the same noise statistics and gives the same events). The frame flag is causal:
+    a frame is flagged once its run holds a start frame (or lies in a resumption window).
 
     Args:
         config: the rule.
@@ -309,26 +347,23 @@ class FlangingSegmenter:
         self.config = config
         self.hop_s = hop_s
         self._resume_until = -np.inf
+        #: Closed runs within the hold bounds only, long enough to be events, that a later event
+        #: starting within resume_s of their end (chained) makes events.
+        self._waiting: list[_Run] = []
         self.reset()
 
     def reset(self) -> None:
         """Drop the open run without emitting it."""
-        self._start: float | None = None
-        self._last = 0.0
-        self._n = 0
-        self._peak_level = -np.inf
-        self._peak_ratio = -np.inf
-        self._moment = 0.0
-        self._weight = 0.0
+        self._run: _Run | None = None
 
     @property
     def active(self) -> bool:
-        """A flanging run is open."""
-        return self._start is not None
+        """A flanging run is open (one that holds a start frame)."""
+        return self._run is not None and self._run.confirmed
 
     def update(self, time_s: float, start: bool, ratio_db: float, high_level_db: float,
                centroid_hz: float, hold: bool | None = None) -> tuple[list[Event], bool]:
-        """Feed one frame; return the flanging event that ended, if any, and whether the frame is flanging.
+        """Feed one frame; return the flanging events that ended, if any, and whether the frame is flanging.
 
         Args:
             time_s: frame time, s.
@@ -337,32 +372,57 @@ class FlangingSegmenter:
             hold: the frame may continue an open run (:attr:`FlangingFeatures.hold`); default ``start``.
         """
         out: list[Event] = []
-        if self._start is not None and time_s - self._last > self.config.max_gap_s + 1e-9:
+        run = self._run
+        if run is not None and time_s - run.last > self.config.max_gap_s + 1e-9:
             out = self.finish()
-        flag = bool(start or (hold and (self._start is not None or time_s <= self._resume_until + 1e-9)))
-        if flag:
-            if self._start is None:
-                self._start = time_s
-            self._last = time_s
-            self._n += 1
-            self._peak_level = max(self._peak_level, high_level_db)
-            self._peak_ratio = max(self._peak_ratio, ratio_db)
-            w = 10.0 ** (high_level_db / 10.0)
-            self._moment += w * centroid_hz
-            self._weight += w
-        return out, flag
+            run = None
+        within = bool(start or hold)
+        if not within:
+            return out, False
+        if run is None:
+            run = self._run = _Run(time_s, time_s, confirmed=time_s <= self._resume_until + 1e-9)
+        run.add(time_s, ratio_db, high_level_db, centroid_hz)
+        if start and not run.confirmed:
+            run.confirmed = True
+            out += self._resumed_before(run.start)
+        return out, run.confirmed
+
+    def _chain_before(self, start_s: float) -> list[_Run]:
+        """The waiting runs that end within resume_s before ``start_s``, each of the earlier ones
+        within resume_s before the start of the next (latest first)."""
+        chain: list[_Run] = []
+        ref = start_s
+        for w in reversed(self._waiting):
+            if ref - (w.last + 0.5 * self.hop_s) > self.config.resume_s + 1e-9:
+                break
+            chain.append(w)
+            ref = w.start - 0.5 * self.hop_s
+        return chain
+
+    def _resumed_before(self, start_s: float) -> list[Event]:
+        chain = self._chain_before(start_s)
+        self._waiting = []
+        return [self._event(w) for w in reversed(chain)]
+
+    def _event(self, run: _Run) -> Event:
+        return Event(start_s=run.start - 0.5 * self.hop_s, end_s=run.last + 0.5 * self.hop_s, kind='flanging',
+                     frequency_hz=run.moment / run.weight, level_db=float(run.peak_level),
+                     prominence_db=float(run.peak_ratio), n_frames=run.n)
 
     def finish(self) -> list[Event]:
-        """Close the open run; return it as an event if it lasted long enough."""
-        if self._start is None:
+        """Close the open run; return it as an event if it lasted long enough and holds a start frame."""
+        run = self._run
+        if run is None:
             return []
-        start = self._start - 0.5 * self.hop_s
-        end = self._last + 0.5 * self.hop_s
-        ev = Event(start_s=start, end_s=end, kind='flanging', frequency_hz=self._moment / self._weight,
-                   level_db=float(self._peak_level), prominence_db=float(self._peak_ratio), n_frames=self._n)
-        long_enough = end - start >= self.config.min_duration_s - 1e-9
         self.reset()
+        long_enough = run.last - run.start + self.hop_s >= self.config.min_duration_s - 1e-9
         if not long_enough:
             return []
+        if not run.confirmed:
+            # Kept while a later event could still start within resume_s of it (or of a run chained to it).
+            self._waiting.append(run)
+            self._waiting = list(reversed(self._chain_before(run.last + 0.5 * self.hop_s)))
+            return []
+        end = run.last + 0.5 * self.hop_s
         self._resume_until = end + self.config.resume_s
-        return [ev]
+        return [self._event(run)]

@@ -81,19 +81,76 @@ def test_config_errors():
 def test_hold_frames_continue_a_run_but_never_start_one():
     seg = FlangingSegmenter(FlangingConfig(min_duration_s=0.2, max_gap_s=0.3), 0.05)
     # (start, hold) per frame: hold-only frames, then a start, hold-only frames, a gap of 0.25 s
-    # (4 frames: bridged, time between flagged frames 0.25 s <= 0.3 s), hold-only frames, nothing
-    frames = [(0, 1)] * 6 + [(1, 1)] + [(0, 1)] * 5 + [(0, 0)] * 4 + [(0, 1)] * 3 + [(0, 0)] * 10
+    # (4 frames: bridged, time between flagged frames 0.25 s <= 0.3 s), hold-only frames, nothing,
+    # and a last run of hold-only frames without any start frame
+    frames = ([(0, 1)] * 6 + [(1, 1)] + [(0, 1)] * 5 + [(0, 0)] * 4 + [(0, 1)] * 3 + [(0, 0)] * 40
+              + [(0, 1)] * 10 + [(0, 0)] * 10)
     events, flags = [], []
     for i, (start, hold) in enumerate(frames):
         new, flag = seg.update(i * 0.05, bool(start), 0.0, 70.0, 6000.0, bool(hold))
         events += new
         flags.append(flag)
     events += seg.finish()
-    assert flags[:6] == [False] * 6                      # hold alone starts nothing
-    assert all(flags[6:12]) and not any(flags[12:16]) and all(flags[16:19])
+    assert flags[:6] == [False] * 6                      # the frame flag is causal: not yet flanging
+    assert all(flags[6:12]) and not any(flags[12:16]) and all(flags[16:19]) and not any(flags[19:])
+    # one event: the hold frames before the start frame belong to its run (the hysteresis works
+    # backwards as forwards); the hold-only run 2 s later is none
     assert len(events) == 1
-    assert events[0].start_s == pytest.approx(6 * 0.05 - 0.025)
-    assert events[0].end_s == pytest.approx(18 * 0.05 + 0.025) and events[0].n_frames == 9
+    assert events[0].start_s == pytest.approx(-0.025)
+    assert events[0].end_s == pytest.approx(18 * 0.05 + 0.025) and events[0].n_frames == 15
+
+
+@pytest.mark.parametrize('resume_s', [0.0, 1.0])
+def test_segmenter_gives_the_same_events_backwards_in_time(resume_s):
+    # A frame sequence and the same played backwards: the events are each other's mirror image.
+    # Hold-only frames before a start frame, a bridged gap, a hold-only run 0.5 s before an event
+    # (resumed backwards when resume_s = 1 s), a hold-only run 0.5 s after one (resumed forwards),
+    # a lone hold-only run far from any event (never an event).
+    frames = ([(0, 0)] * 5 + [(0, 1)] * 6 + [(0, 0)] * 10 + [(0, 1)] * 8 + [(1, 1)] + [(0, 1)] * 3 + [(0, 0)] * 3
+              + [(0, 1)] * 4 + [(0, 0)] * 10 + [(0, 1)] * 5 + [(0, 0)] * 50 + [(0, 1)] * 8 + [(0, 0)] * 5)
+    hop = 0.05
+
+    def run(seq):
+        seg = FlangingSegmenter(FlangingConfig(min_duration_s=0.2, max_gap_s=0.15, resume_s=resume_s), hop)
+        events = []
+        for i, (start, hold) in enumerate(seq):
+            events += seg.update(i * hop, bool(start), 0.0, 70.0, 6000.0, bool(hold))[0]
+        return sorted((round(e.start_s, 6), round(e.end_s, 6)) for e in events + seg.finish())
+
+    forward = run(frames)
+    t_end = (len(frames) - 1) * hop
+    backward = sorted((round(t_end - b, 6), round(t_end - a, 6)) for a, b in run(frames[::-1]))
+    assert forward == backward
+    # the event: 8 hold frames, the start, 3 hold frames; then a 3-frame gap (0.2 s between
+    # detections: more than max_gap_s, a new run) of 4 hold frames, resumed, and the 5 hold frames
+    # 0.55 s after those, resumed in turn; the 6 hold frames 0.55 s before the event are resumed
+    # only backwards, and only there does the old one-way hysteresis fail.
+    core = (round(21 * hop - 0.5 * hop, 6), round(32 * hop + 0.5 * hop, 6))
+    assert core in forward
+    assert len(forward) == (4 if resume_s > 0 else 1)
+
+
+def test_flanging_that_rises_slowly_is_found_as_long_as_its_mirror_image():
+    # Rolling noise and flanging noise whose level rises by 20 dB over 2 s, holds 1 s and stops:
+    # its rise passes the hold bounds well before the start bounds. Played backwards (a fade over
+    # 2 s after an abrupt onset) the noise is the same; the flanging events cover the same time.
+    from squeal_ros.detection.detector import Detector
+    dur = 6.0
+    t = np.arange(int(dur * FS)) / FS
+    env_db = np.clip((t - 1.0) / 2.0, 0.0, 1.0) * 20.0 - 20.0
+    env = 10.0 ** (env_db / 20.0) * ((t >= 1.0) & (t < 4.0))
+    x = syn.rolling_noise(dur, FS, 78.0, 11) + env * syn.flanging_noise(dur, FS, 80.0, 12, modulation_depth=0.3)
+
+    def flanging_time(sig):
+        det = Detector()
+        events = list(det.push(sig).events) + list(det.finish().events)
+        spans = [(e.start_s, e.end_s) for e in events if e.kind == 'flanging']
+        return spans, sum(b - a for a, b in spans)
+
+    fwd, t_fwd = flanging_time(x)
+    bwd, t_bwd = flanging_time(x[::-1].copy())
+    assert t_fwd > 1.5 and t_bwd > 1.5
+    assert abs(t_fwd - t_bwd) <= 0.25, (fwd, bwd)
 
 
 def test_trailing_mean_of_the_floors_does_not_depend_on_the_batches():
