@@ -233,7 +233,7 @@ class Detector:
         fraction = cfg.tracking.edge_fraction or edge_power_fraction(sp.config.window, cfg.tonal.tone_half_width_bins)
         self.builder = EventBuilder(cfg.tracking, self.hop_s, fraction)
         self.flanging = FlangingSegmenter(cfg.flanging, self.hop_s)
-        self.flanging_analyzer = FlangingAnalyzer(cfg.flanging, sp.frequencies_hz, self.hop_s)
+        self.flanging_analyzer = FlangingAnalyzer(cfg.flanging, sp.frequencies_hz, self.hop_s, sample_rate_hz)
         self.strikes = StrikeMemory(self.hop_s)
         self._clipped: list[tuple[int, int]] = []
         self._rebased = False

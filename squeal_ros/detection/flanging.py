@@ -196,20 +196,38 @@ def _trailing_mean(history: NDArray[np.float64], new: NDArray[np.float64], n: in
     return acc / count[:, None]
 
 
+#: Share of the sample rate up to which a recording's spectrum is the sound's: the anti-aliasing
+#: filter of a converter passes up to about 0.45 fs (the passband of delta-sigma decimation
+#: filters, 0.45-0.4535 fs) and rolls off between there and fs/2 (scipy's resample_poly is -6 dB
+#: at fs/2). A floor measured above would fall with the filter, not with the sound.
+USABLE_BAND_FRACTION = 0.45
+
+
 class FlangingAnalyzer:
     """Per-frame flanging features of a stream of spectra, the broadband floors averaged over the
     last ``config.smooth_s`` (the rule judges the noise's spectral shape, whose estimate from one
     frame scatters; the trailing mean carries across batches).
 
+    Where the sample rate cuts the high band (``USABLE_BAND_FRACTION`` fs below ``high_hz``: fs
+    below 22.2 kHz), the band ends there, and its floor power is that of the nominal band [split,
+    high] at the mean floor of the part seen: the ratio compares the same bands of the sound at every
+    rate (a flat noise gives the same ratio at 16 kHz as at 48 kHz, instead of 1.5 dB less for a
+    band 5 instead of 7 kHz wide, and its slope is not bent by the anti-aliasing roll-off).
+
     Args:
         config: the rule.
         frequencies_hz: bin frequencies of the spectra, Hz (uniform, sorted).
         hop_s: frame hop, s; None: no averaging.
+        sample_rate_hz: the sample rate of the spectra, Hz; None: the bins up to ``high_hz`` are
+            all taken as the sound's.
     """
 
-    def __init__(self, config: FlangingConfig, frequencies_hz: ArrayLike, hop_s: float | None = None) -> None:
+    def __init__(self, config: FlangingConfig, frequencies_hz: ArrayLike, hop_s: float | None = None,
+                 sample_rate_hz: float | None = None) -> None:
         self.config = config
         self.frequencies_hz = np.asarray(frequencies_hz, dtype=float)
+        self._top_hz = config.high_hz if sample_rate_hz is None else min(
+            config.high_hz, USABLE_BAND_FRACTION * float(sample_rate_hz))
         self.n_smooth = 1 if hop_s is None else max(1, int(round(config.smooth_s / hop_s)))
         #: The trailing mean describes the time this much before the newest frame, s (the centre of
         #: the frames averaged): flanging events are placed there.
@@ -220,6 +238,9 @@ class FlangingAnalyzer:
         # Sub-band width of the floor, bins sampled (odd, at least 9).
         self._width = max(9, int(round(config.floor_width_hz / (_STEP * (f[1] - f[0])))) | 1) if f.size > 1 else 9
         self._bins: tuple[NDArray[np.intp], int, int, int, int, NDArray[np.float64]] | None = None
+        #: (upper end of the sub-bands seen, nominal upper end of the high band), Hz, where the sample
+        #: rate cuts the high band; None where it does not.
+        self._hidden: tuple[float, float] | None = None
 
     def push(self, power_pa2: ArrayLike) -> FlangingFeatures:
         """Features of a batch of spectra, (n_frames, n_bins) bin powers in Pa^2."""
@@ -249,8 +270,6 @@ class FlangingAnalyzer:
         # Floor power of a band: mean bin power times the bins (every bin, not only the ones sampled).
         p_low = np.maximum(low.sum(axis=1) * _STEP * width, tiny)
         p_high = np.maximum(high.sum(axis=1) * _STEP * width, tiny)
-        ratio = 10.0 * np.log10(p_high / p_low)
-        level = 10.0 * np.log10(p_high / P_REF_PA**2)
         centroid = (high @ centres) / np.maximum(high.sum(axis=1), tiny)
         # Slope: mean floor of the upper half of the sub-bands over that of the lower half, per octave
         # between the halves' geometric centres.
@@ -258,8 +277,26 @@ class FlangingAnalyzer:
         # sum / h: np.mean's arithmetic without its wrapper.
         d_lo = np.maximum(high[:, :h].sum(axis=1) / h, tiny)
         d_hi = np.maximum(high[:, -h:].sum(axis=1) / h, tiny)
-        octaves = math.log2(math.sqrt(centres[-1] * centres[-h]) / math.sqrt(centres[0] * centres[h - 1]))
+        f_upper = math.sqrt(centres[-1] * centres[-h])
+        octaves = math.log2(f_upper / math.sqrt(centres[0] * centres[h - 1]))
         slope = 10.0 * np.log10(d_hi / d_lo) / octaves
+        p_band = p_high
+        if self._hidden is not None:
+            # The part of the nominal high band above what the sample rate lets be seen: the floor
+            # continued as the power law of its slope, D(f) = D(f_u) (f / f_u)^e, from the upper
+            # half's mean floor at its centre f_u (the floor's own shape: flat noise counts in full,
+            # rolling noise falling as f^-4 adds little), so that the ratio and level compare the
+            # same bands of the sound as at a rate that sees them whole.
+            f_a, f_b = self._hidden
+            e = slope / (10.0 * math.log10(2.0))
+            xa, xb = f_a / f_upper, f_b / f_upper
+            with np.errstate(divide='ignore', invalid='ignore', over='ignore'):
+                near = np.abs(e + 1.0) < 1e-6
+                span = np.where(near, math.log(xb / xa), (xb ** (e + 1.0) - xa ** (e + 1.0)) / np.where(near, 1.0, e + 1.0))
+            df = float(self.frequencies_hz[1] - self.frequencies_hz[0])
+            p_band = p_high + d_hi / df * f_upper * span
+        ratio = 10.0 * np.log10(p_band / p_low)
+        level = 10.0 * np.log10(p_band / P_REF_PA**2)
         tonal = np.clip(1.0 - p_high / np.maximum(high_total, tiny), 0.0, 1.0)
         base = (level >= config.min_level_db) & (tonal <= config.max_tonal_fraction) & config.enabled
         start = base & (ratio >= config.min_ratio_db) & (slope >= config.min_slope_db_per_octave)
@@ -274,8 +311,16 @@ class FlangingAnalyzer:
             f, c, width = self.frequencies_hz, self.config, self._width
             f0, df = float(f[0]), float(f[1] - f[0])
             i_lo, n_lo, _ = _grid(f0, df, f.size, c.low_hz, c.split_hz, width)
-            i_hi, n_hi, centres = _grid(f0, df, f.size, c.split_hz, c.high_hz * (1 + 1e-12), width)
+            i_hi, n_hi, centres = _grid(f0, df, f.size, c.split_hz, self._top_hz * (1 + 1e-12), width)
             n_lo, n_hi = max(n_lo, 0), max(n_hi, 0)
+            if n_hi >= 2 and self._top_hz < c.high_hz:
+                # Upper ends of the sub-bands seen and of those the grid would hold up to high_hz
+                # (the band a rate that sees it whole measures), Hz.
+                seen_hz = f0 + df * (i_hi + _STEP * n_hi * width)
+                i_end = math.ceil((c.high_hz * (1 + 1e-12) - f0) / df)
+                nominal_hz = f0 + df * (i_hi + _STEP * ((i_end - i_hi) // (_STEP * width)) * width)
+                if nominal_hz > seen_hz:
+                    self._hidden = (seen_hz, nominal_hz)
             sampled = np.concatenate((i_lo + _STEP * np.arange(n_lo * width), i_hi + _STEP * np.arange(n_hi * width)))
             self._bins = (sampled.astype(np.intp), n_lo, n_hi, i_hi, _STEP * n_hi * width, centres)
         sampled, n_lo, n_hi, i_hi, span, centres = self._bins
@@ -288,7 +333,7 @@ class FlangingAnalyzer:
 
 
 def flanging_features(power_pa2: ArrayLike, frequencies_hz: ArrayLike, config: FlangingConfig,
-                      hop_s: float | None = None) -> FlangingFeatures:
+                      hop_s: float | None = None, sample_rate_hz: float | None = None) -> FlangingFeatures:
     """Flanging features of one batch of spectra (see :class:`FlangingAnalyzer`).
 
     Args:
@@ -296,8 +341,9 @@ def flanging_features(power_pa2: ArrayLike, frequencies_hz: ArrayLike, config: F
         frequencies_hz: bin frequencies, Hz (uniform, sorted).
         config: the rule.
         hop_s: frame hop, s, for the trailing mean over ``config.smooth_s``; None: frame by frame.
+        sample_rate_hz: sample rate of the spectra, Hz (see :class:`FlangingAnalyzer`); None: not known.
     """
-    return FlangingAnalyzer(config, frequencies_hz, hop_s).push(power_pa2)
+    return FlangingAnalyzer(config, frequencies_hz, hop_s, sample_rate_hz).push(power_pa2)
 
 
 @dataclass

@@ -209,3 +209,40 @@ def test_both_floors_from_one_partition_equal_the_floor_of_each_band(fs):
         assert np.array_equal(low, low_ref) and np.array_equal(high, high_ref)
         assert np.array_equal(centres, centres_ref) and np.array_equal(total, total_ref)
     assert low_ref.shape[1] >= 1
+
+
+def _ratio_and_slope(x, fs, sample_rate_hz):
+    sp = StreamingSpectrum(SpectrumConfig(fs))
+    p = np.vstack([fr.power_pa2 for fr in sp.push(x)])
+    feat = flanging_features(p, sp.frequencies_hz, FlangingConfig(), 0.05, sample_rate_hz)
+    return float(np.median(feat.ratio_db)), float(np.median(feat.slope_db_per_octave))
+
+
+@pytest.mark.parametrize('fs, up, down', [(16000.0, 1, 3), (11025.0, 147, 640)])
+def test_band_features_do_not_depend_on_a_sample_rate_that_cuts_the_high_band(fs, up, down):
+    # Flanging noise (flat, 2-12 kHz) over rolling noise, and rolling noise alone, recorded at 48 kHz
+    # and at a rate whose Nyquist frequency lies below the high band's 10 kHz (resample_poly: the
+    # anti-aliasing filter of a recorder at that rate). The sound is the same: its ratio and slope
+    # must be too. Measured on the bins up to Nyquist, the ratio of the flat noise fell by the band
+    # the rate hides (1.6 dB at 16 kHz, 4.8 dB at 11.025 kHz) and the slope by the anti-aliasing
+    # roll-off of the top sub-bands.
+    from scipy.signal import resample_poly
+    for x in (syn.rolling_noise(4.0, FS, 80.0, 5) + syn.flanging_noise(4.0, FS, 80.0, 6, band_hz=(2000.0, 12000.0)),
+              syn.rolling_noise(4.0, FS, 80.0, 5)):
+        ratio_48, slope_48 = _ratio_and_slope(x, FS, FS)
+        ratio, slope = _ratio_and_slope(resample_poly(x, up, down), fs, fs)
+        assert ratio == pytest.approx(ratio_48, abs=1.0)
+        assert slope == pytest.approx(slope_48, abs=1.0)
+
+
+def test_detector_passes_its_sample_rate_to_the_flanging_rule():
+    from scipy.signal import resample_poly
+
+    from squeal_ros.detection.detector import Detector, DetectorConfig
+    x = syn.rolling_noise(3.0, FS, 80.0, 5) + syn.flanging_noise(3.0, FS, 80.0, 6, band_hz=(2000.0, 12000.0))
+
+    def median_ratio(sig, fs):
+        det = Detector(DetectorConfig(sample_rate_hz=fs))
+        return float(np.median([fr.flanging_ratio_db for fr in det.push(sig).frames]))
+
+    assert median_ratio(resample_poly(x, 147, 640), 11025.0) == pytest.approx(median_ratio(x, FS), abs=1.0)
