@@ -15,12 +15,13 @@ the transformation):
 - ``pink``, ``brown``: pink (f^-1) or brown (f^-2) Gaussian noise from 20 Hz up (rolling and wind
   noise), its RMS 20 or 10 dB below the recording's RMS over the whole file;
 - ``+kreischen``: kreischen.wav (resampled to the host's rate) added into SR157 or zug, its RMS
-  10 or 20 dB below the host's: squeal in a real pass-by. The host's own sounds (SR157's
+  that of the host or 10 or 20 dB below it: squeal in a real pass-by. The host's own sounds (SR157's
   stationary 650 Hz tone, zug's bursts) must not become squeal: ``foreign s`` counts the time of
   squeal events whose dominant frequency is none of the added squeal's tones;
 - ``+zischen``: zischen.wav added into SR157 at the same RMS and 10 dB below it: flanging in
   pass-by noise;
-- ``@16k``, ``@44.1k``: the mixes resampled (scipy ``resample_poly``);
+- ``@16k``, ``@44.1k``: the squeal mixes at -10 dB and the flanging mixes resampled (scipy
+  ``resample_poly``);
 - ``reversed``: zischen.wav played backwards (its noise statistics, the spectrum and its
   fluctuations, are unchanged: flanging must still be found).
 
@@ -265,7 +266,7 @@ def cases(clips: dict[str, Clip], quick: bool) -> list[tuple[str, Callable[[], C
     for host in HOSTS:
         if sq is None or host not in clips:
             continue
-        for rel in ((-10.0,) if quick else (-10.0, -20.0)):
+        for rel in ((-10.0,) if quick else (0.0, -10.0, -20.0)):
             mixes.append((f'{host[:14]} +kreischen {rel:.0f} dB',
                           lambda h=clips[host], r=rel, o=offsets[host]: mix(h, sq, o, r)))
     if fl is not None and 'SR157.wav' in clips:
@@ -274,8 +275,8 @@ def cases(clips: dict[str, Clip], quick: bool) -> list[tuple[str, Callable[[], C
     out += mixes
     for rate in ((16000,) if quick else (16000, 44100)):
         for name, build in mixes:
-            if '-20 dB' in name:
-                continue
+            if '-10 dB' not in name and '+zischen' not in name:
+                continue   # the squeal mixes at -10 dB only: a few minutes in all
             out.append((f'{name} @{rate / 1000:g}k', lambda b=build, r=rate: resampled(b(), r)))
     if fl is not None:
         out.append((f'{FLANGING_FILE[:14]} reversed', lambda: reverse(fl)))
