@@ -21,12 +21,18 @@ hides flanging. Per frame:
   (1 + (f/f_c)^3) in :func:`squeal_ros.detection.synthetic.rolling_noise`),
   -12 dB per octave; the flange's broadband noise is flat or falls slowly.
 
+- fluctuation: the standard deviation of the high band's floor level over the last
+  ``fluctuation_s`` (1 s), dB. Flanging is the flange's intermittent rubbing: its level fluctuates
+  by several dB within a second; a steady hiss of the same spectral shape (equipment, wind, a
+  recorder's own noise) does not. A run starts only where the fluctuation exceeds three times the
+  scatter of one frame's floor estimate of a steady noise (:meth:`FlangingAnalyzer._fluctuation`).
+
 The floors are averaged over the last ``smooth_s`` (0.15 s, three frames): the rule judges
 the spectral shape of a noise, whose estimate from one frame scatters; the events are placed at
 the centre of the frames averaged.
 
-A run starts on a frame with ratio >= ``min_ratio_db`` and slope >=
-``min_slope_db_per_octave`` and continues (the noise fluctuates: it is
+A run starts on a frame with ratio >= ``min_ratio_db``, slope >=
+``min_slope_db_per_octave`` and the fluctuation above, and continues (the noise fluctuates: it is
 amplitude-modulated and intermittent) while frames keep the weaker
 ``hold_*`` bounds, bridging gaps up to ``max_gap_s``; a run is an event when
 it lasts ``min_duration_s``. For ``resume_s`` after an event, frames within
@@ -81,6 +87,11 @@ class FlangingConfig:
             resumes at the next wheelset or bogie once it has been heard).
         floor_width_hz: width of the sub-bands whose median gives the broadband floor, Hz.
         smooth_s: the floors are averaged over the frames of this trailing time, s.
+        fluctuation_s: the time over which the high band's floor level must have fluctuated for a
+            run to start, s.
+        min_fluctuation_factor: that fluctuation (the standard deviation of the level, dB, over
+            ``fluctuation_s``) as a multiple of the scatter of one frame's floor estimate of a
+            steady noise (see :class:`FlangingAnalyzer`); 0 switches the test off.
     """
 
     enabled: bool = True
@@ -98,6 +109,8 @@ class FlangingConfig:
     resume_s: float = 1.0
     floor_width_hz: float = 500.0
     smooth_s: float = 0.15
+    fluctuation_s: float = 1.0
+    min_fluctuation_factor: float = 3.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.enabled, bool):
@@ -118,6 +131,8 @@ class FlangingConfig:
         check_real('flanging.resume_s', self.resume_s, 0.0, 60.0, unit='s')
         check_real('flanging.floor_width_hz', self.floor_width_hz, 20.0, 2000.0, unit='Hz')
         check_real('flanging.smooth_s', self.smooth_s, 0.0, 2.0, unit='s')
+        check_real('flanging.fluctuation_s', self.fluctuation_s, 0.1, 10.0, unit='s')
+        check_real('flanging.min_fluctuation_factor', self.min_fluctuation_factor, 0.0, 20.0)
 
 
 @dataclass(frozen=True)
@@ -130,6 +145,10 @@ class FlangingFeatures:
         slope_db_per_octave: broadband spectral slope across the high band, dB per octave.
         tonal_fraction: share of the high-band power above the broadband floor (narrow peaks), 0-1.
         centroid_hz: power-weighted mean frequency of the broadband high band, Hz.
+        fluctuation_db: standard deviation of the high band's measured floor level over the last
+            ``fluctuation_s``, dB (NaN until that much of the stream has been seen).
+        fluctuation_limit_db: the fluctuation a steady noise stays under (the factor times the
+            scatter of one frame's estimate), dB.
         start: the frame may start a flanging run.
         hold: the frame may continue an open run.
     """
@@ -139,6 +158,8 @@ class FlangingFeatures:
     slope_db_per_octave: NDArray[np.float64]
     tonal_fraction: NDArray[np.float64]
     centroid_hz: NDArray[np.float64]
+    fluctuation_db: NDArray[np.float64]
+    fluctuation_limit_db: NDArray[np.float64]
     start: NDArray[np.bool_]
     hold: NDArray[np.bool_]
 
@@ -234,6 +255,10 @@ class FlangingAnalyzer:
         self.delay_s = 0.0 if hop_s is None else 0.5 * (self.n_smooth - 1) * hop_s
         self._history: NDArray[np.float64] | None = None
         self._seen = 0
+        #: frames over which the fluctuation is judged (``fluctuation_s``); 0 without a hop (frames
+        #: without a time axis: the test is not applied)
+        self.n_fluctuation = 0 if hop_s is None else max(2, int(round(config.fluctuation_s / hop_s)))
+        self._level_history = np.zeros(0)
         f = self.frequencies_hz
         # Sub-band width of the floor, bins sampled (odd, at least 9).
         self._width = max(9, int(round(config.floor_width_hz / (_STEP * (f[1] - f[0])))) | 1) if f.size > 1 else 9
@@ -255,7 +280,7 @@ class FlangingAnalyzer:
             # The sample rate leaves no high band (fs/2 below the split): no flanging can be seen.
             nan = np.full(n, np.nan)
             no = np.zeros(n, bool)
-            return FlangingFeatures(nan, np.full(n, -np.inf), nan, nan, nan, no, no)
+            return FlangingFeatures(nan, np.full(n, -np.inf), nan, nan, nan, nan, nan, no, no)
         if self.n_smooth > 1:
             # One array for the three floors: one trailing mean.
             nl, nh = low.shape[1], high.shape[1]
@@ -299,9 +324,50 @@ class FlangingAnalyzer:
         level = 10.0 * np.log10(p_band / P_REF_PA**2)
         tonal = np.clip(1.0 - p_high / np.maximum(high_total, tiny), 0.0, 1.0)
         base = (level >= config.min_level_db) & (tonal <= config.max_tonal_fraction) & config.enabled
+        fluctuation, limit = self._fluctuation(p_high, high)
         start = base & (ratio >= config.min_ratio_db) & (slope >= config.min_slope_db_per_octave)
+        if config.min_fluctuation_factor > 0.0 and self.n_fluctuation:
+            start &= fluctuation >= limit   # NaN (too little stream seen) is False
         hold = base & (ratio >= config.hold_ratio_db) & (slope >= config.hold_slope_db_per_octave)
-        return FlangingFeatures(ratio, level, slope, tonal, centroid, start, hold)
+        return FlangingFeatures(ratio, level, slope, tonal, centroid, fluctuation, limit, start, hold)
+
+    def _fluctuation(self, p_high: NDArray[np.float64], high: NDArray[np.float64]
+                     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Per frame: the standard deviation, dB, of the measured high-band floor level (``p_high``,
+        Pa^2, the sub-bands seen, not the part continued above them) over the last
+        :attr:`n_fluctuation` frames, NaN before so many have been seen (and without a hop); and the
+        limit a steady noise stays under, dB.
+
+        The limit is ``min_fluctuation_factor`` times the scatter of one frame's floor estimate of a
+        steady Gaussian noise: each sub-band's mean is a median of ``w`` exponential bin powers
+        over ln 2, whose relative standard deviation is 1 / (ln 2 sqrt(w)) (the median's asymptotic
+        variance 1 / (4 w f(m)^2) with the density f(m) = 1 / (2 mu) at the median); the sum over
+        sub-bands of unequal floors has n_eff = (sum D)^2 / sum D^2 equal ones, so one frame's level
+        scatters by 10 lg(e) / (ln 2 sqrt(w n_eff)) dB: 0.37 dB at 48 kHz for a flat noise (14
+        sub-bands of 21 bins), more for a floor that falls across the band. The trailing mean and
+        the frames' overlap only lower the scatter of a steady noise (its 1-s standard deviation
+        measured 0.19-0.41 dB for white and pink noise at 16-96 kHz, 0.33-0.71 dB for the rolling
+        noise model, against limits of 1.1 dB and more). Flanging, the flange's intermittent rubbing,
+        fluctuates by several dB within a second (zischen.wav: median 2.5 dB); a steady hiss of the
+        same spectral shape (equipment, wind, a recorder's noise) does not start a run.
+        """
+        n = self.n_fluctuation
+        n_eff = high.sum(axis=1) ** 2 / np.maximum((high**2).sum(axis=1), 1e-300)
+        scatter = 10.0 * math.log10(math.e) / (math.log(2.0) * np.sqrt(self._width * np.maximum(n_eff, 1.0)))
+        limit = self.config.min_fluctuation_factor * scatter
+        if n == 0:
+            return np.full(p_high.size, np.nan), limit
+        with np.errstate(divide='ignore'):
+            level = 10.0 * np.log10(np.maximum(p_high, 1e-30))
+        stack = np.concatenate((self._level_history, level))
+        out = np.full(level.size, np.nan)
+        if stack.size >= n:
+            windows = np.lib.stride_tricks.sliding_window_view(stack, n)
+            first = stack.size - n + 1 - level.size   # the windows that end at the new frames
+            std = windows.std(axis=1)
+            out[max(0, -first):] = std[max(0, first):]
+        self._level_history = stack[-(n - 1):]
+        return out, limit
 
     def _floors(self, p: NDArray[np.floating]) -> tuple[NDArray[np.float64], NDArray[np.float64],
                                                         NDArray[np.float64], NDArray[np.float64]]:

@@ -246,3 +246,80 @@ def test_detector_passes_its_sample_rate_to_the_flanging_rule():
         return float(np.median([fr.flanging_ratio_db for fr in det.push(sig).frames]))
 
     assert median_ratio(resample_poly(x, 147, 640), 11025.0) == pytest.approx(median_ratio(x, FS), abs=1.0)
+
+
+def _detector_events(x, fs=FS):
+    from squeal_ros.detection.detector import Detector, DetectorConfig
+    det = Detector(DetectorConfig(sample_rate_hz=fs))
+    events, frames = [], []
+    block = int(fs / 10)
+    for i in range(0, x.size, block):
+        u = det.push(x[i:i + block])
+        events += u.events
+        frames += u.frames
+    events += det.finish().events
+    return events, frames
+
+
+@pytest.mark.parametrize('seed', [0, 1])
+def test_steady_hiss_of_the_shape_of_flanging_does_not_start_flanging(seed):
+    # The same 3-9 kHz noise over rolling noise, once steady, once fluctuating as the flange's rubbing
+    # does (3 Hz, depth 0.6: +-4.6 dB): the spectral shape passes the start bounds in both; only the
+    # fluctuation of its level tells the intermittent flanging from a steady hiss (equipment, a fan).
+    rolling = syn.rolling_noise(8.0, FS, 80.0, 10 + seed)
+    steady = rolling + syn.flanging_noise(8.0, FS, 84.0, 20 + seed, modulation_depth=0.0)
+    rubbing = rolling + syn.flanging_noise(8.0, FS, 84.0, 20 + seed, modulation_depth=0.6)
+    for x, expect in ((steady, False), (rubbing, True)):
+        sp, p, _ = analyse(x)
+        shape = flanging_features(p, sp.frequencies_hz, FlangingConfig())   # no hop: shape only
+        assert np.mean(shape.start) > 0.9
+        events, _ = _detector_events(x)
+        flanging = [e for e in events if e.kind == 'flanging']
+        assert bool(flanging) is expect, [e.to_dict() for e in events]
+        if expect:
+            assert sum(e.end_s - e.start_s for e in flanging) >= 6.5
+
+
+def test_fluctuation_limit_is_three_times_the_scatter_of_one_frames_floor():
+    # One frame's floor level of a steady white noise scatters as the median of w exponential bin
+    # powers per sub-band predicts, 10 lg(e) / (ln 2 sqrt(w n_sub)) dB (0.37 dB at 48 kHz: 14
+    # sub-bands of 21 bins); the limit is three times that, and a steady noise's 1-s standard
+    # deviation (trailing mean of three frames) stays under it.
+    from squeal_ros.detection.flanging import FlangingAnalyzer
+    x = np.random.default_rng(7).normal(0.0, 0.1, int(60 * FS))
+    sp = StreamingSpectrum(SpectrumConfig(FS))
+    p = sp.push_batch(x).power_pa2
+    single = FlangingAnalyzer(FlangingConfig(smooth_s=0.0), sp.frequencies_hz, sp.hop / FS, FS)
+    f1 = single.push(p)
+    width = single._width
+    n_sub = 14
+    predicted = 10.0 * np.log10(np.e) / (np.log(2.0) * np.sqrt(width * n_sub))
+    assert width == 21 and predicted == pytest.approx(0.37, abs=0.01)
+    # high_level_db adds no hidden part at 48 kHz: the level of the floor seen
+    assert np.std(f1.high_level_db) == pytest.approx(predicted, rel=0.15)
+    # n_eff of one frame's scattered sub-band floors is a little under n_sub: the limit a little over
+    assert np.all(f1.fluctuation_limit_db >= 3.0 * predicted * (1.0 - 1e-9))
+    assert np.median(f1.fluctuation_limit_db) == pytest.approx(3.0 * predicted, rel=0.06)
+    smooth = FlangingAnalyzer(FlangingConfig(), sp.frequencies_hz, sp.hop / FS, FS).push(p)
+    seen = np.isfinite(smooth.fluctuation_db)
+    assert seen.sum() == p.shape[0] - smooth_frames_before(sp) and np.all(~seen[:19])
+    assert np.all(smooth.fluctuation_db[seen] < smooth.fluctuation_limit_db[seen])
+    assert not smooth.start[seen].any() and smooth.hold.all()
+
+
+def smooth_frames_before(sp):
+    """Frames before the first 1-s window is complete (20 frames of 50 ms: the first 19)."""
+    return int(round(1.0 / (sp.hop / FS))) - 1
+
+
+def test_fluctuation_does_not_depend_on_the_batches():
+    from squeal_ros.detection.flanging import FlangingAnalyzer
+    x = syn.rolling_noise(4.0, FS, 80.0, 3) + syn.flanging_noise(4.0, FS, 84.0, 4)
+    sp = StreamingSpectrum(SpectrumConfig(FS))
+    p = sp.push_batch(x).power_pa2
+    whole = FlangingAnalyzer(FlangingConfig(), sp.frequencies_hz, sp.hop / FS, FS).push(p)
+    a = FlangingAnalyzer(FlangingConfig(), sp.frequencies_hz, sp.hop / FS, FS)
+    parts = [a.push(p[i:i + k]) for i, k in ((0, 3), (3, 1), (4, 25), (29, p.shape[0] - 29))]
+    got = np.concatenate([q.fluctuation_db for q in parts])
+    np.testing.assert_array_equal(got, whole.fluctuation_db)
+    np.testing.assert_array_equal(np.concatenate([q.start for q in parts]), whole.start)
