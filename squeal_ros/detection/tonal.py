@@ -106,6 +106,15 @@ def third_octave_excess_db(band_levels_db: ArrayLike) -> NDArray[np.float64]:
     return out
 
 
+def _excess_at(bands_db: NDArray[np.float64], rows: NDArray[np.intp], band: NDArray[np.intp]) -> NDArray[np.float64]:
+    """``third_octave_excess_db(bands_db)[rows, band]`` computed at those entries only, dB."""
+    n = bands_db.shape[-1]
+    inner = (band >= 1) & (band <= n - 2)
+    lo, hi = np.clip(band - 1, 0, n - 1), np.clip(band + 1, 0, n - 1)
+    mid = bands_db[rows, band]
+    return np.where(inner, np.minimum(mid - bands_db[rows, lo], mid - bands_db[rows, hi]), np.nan)
+
+
 def _tnr_core(power: NDArray[np.floating], rows: NDArray[np.intp], bins: NDArray[np.intp], half_width: int,
               cb_lo: NDArray[np.intp], cb_hi: NDArray[np.intp], cb_width_bins: NDArray[np.float64]
               ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
@@ -432,7 +441,9 @@ class TonalAnalyzer:
         tnr_crit = self._tnr_crit[bins]
         if self.band_centres_hz.size >= 3:
             band = self._band_of_bin[bins]
-            excess = third_octave_excess_db(bands)[rows, band]
+            # third_octave_excess_db(bands)[rows, band], at the peaks' bands only (the same
+            # differences; a band without both neighbours is NaN, as there).
+            excess = _excess_at(bands, rows, band)
             # The rule judges a band; it names this peak only if the peak holds at least half
             # the band's power, so that a noise peak sharing a band with a tone is not called tonal.
             band_power = 10.0 ** (bands[rows, band] / 10.0) * P_REF_PA**2
@@ -488,11 +499,15 @@ def _hann_offset_bins(left: NDArray[np.floating], centre: NDArray[np.floating], 
     (r + 1), r the amplitude ratio of the larger neighbour to the peak), in float64.
     """
     pl, pr = left.astype(np.float64), right.astype(np.float64)
-    pc = np.maximum(centre.astype(np.float64), np.finfo(float).tiny)
+    pc = np.maximum(centre.astype(np.float64), _TINY)
     up = pr >= pl
     r = np.sqrt(np.where(up, pr, pl) / pc)
     d = np.clip((2.0 * r - 1.0) / (r + 1.0), 0.0, 1.0)
     return np.where(up, d, -d)
+
+
+#: The smallest normal float64 (np.finfo(float).tiny, which costs a lookup of tens of microseconds per call).
+_TINY = float(np.finfo(np.float64).tiny)
 
 
 def _empty() -> ToneCandidates:
