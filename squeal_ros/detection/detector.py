@@ -549,7 +549,8 @@ class Detector:
                 return cache[1]   # settled: a stationary source, or a glide seen well past its pass time
         m: Match | None
         if cfg.mounting == 'wayside' and tr.times_s[-1] - tr.times_s[0] >= self._glide_s:
-            src = source_frequency(tr.times_s, tr.frequencies_hz, 'wayside', self._speed, cfg.receiver_distance_m, f,
+            times, freqs, _ = tr.arrays()
+            src = source_frequency(times, freqs, 'wayside', self._speed, cfg.receiver_distance_m, f,
                                    audible_range_m=cfg.audible_range_m)
             if src.method == 'stationary':
                 m = None
@@ -572,7 +573,7 @@ class Detector:
 
     def _unstruck(self, tr: Track, m: Match | None) -> Match | None:
         """The match, unless the track (with the earlier strikes at its frequency) is a struck tone."""
-        if m is None or self.strikes.judge(tr.times_s, tr.frequencies_hz, tr.levels_db, _LIVE_STRIKES) is None:
+        if m is None or self.strikes.judge(*tr.arrays(), _LIVE_STRIKES) is None:
             return m
         return None
 

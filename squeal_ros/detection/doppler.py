@@ -72,7 +72,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from squeal_ros.acoustics import SPEED_OF_SOUND_M_S
 from squeal_ros.validation import ParameterError, check_real
@@ -138,7 +138,7 @@ def glide_duration_s(speed_m_s: float, distance_m: float) -> float:
     return 2.0 * d / v if v >= 0.5 else _DEFAULT_GLIDE_S
 
 
-def source_frequency(times_s: Sequence[float], frequencies_hz: Sequence[float], mounting: str = 'wayside',
+def source_frequency(times_s: ArrayLike, frequencies_hz: ArrayLike, mounting: str = 'wayside',
                      speed_m_s: float = 0.0, distance_m: float = 7.5, peak_frequency_hz: float | None = None,
                      speed_of_sound_m_s: float = SPEED_OF_SOUND_M_S,
                      audible_range_m: float = 30.0) -> SourceFrequency:

@@ -257,7 +257,8 @@ class FlangingAnalyzer:
         d_hi = np.maximum(high[:, -h:].sum(axis=1) / h, tiny)
         octaves = math.log2(math.sqrt(centres[-1] * centres[-h]) / math.sqrt(centres[0] * centres[h - 1]))
         slope = 10.0 * np.log10(d_hi / d_lo) / octaves
-        tonal = np.clip(1.0 - p_high / np.maximum(high_total, tiny), 0.0, 1.0)
+        # np.minimum(np.maximum(...)): np.clip's values without its wrapper's cost.
+        tonal = np.minimum(np.maximum(1.0 - p_high / np.maximum(high_total, tiny), 0.0), 1.0)
         base = (level >= config.min_level_db) & (tonal <= config.max_tonal_fraction) & config.enabled
         start = base & (ratio >= config.min_ratio_db) & (slope >= config.min_slope_db_per_octave)
         hold = base & (ratio >= config.hold_ratio_db) & (slope >= config.hold_slope_db_per_octave)

@@ -36,11 +36,13 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 __all__ = ['MAX_RATE_SPREAD', 'MIN_ASYMMETRY', 'MIN_COVERAGE', 'MIN_DECAY_FRAMES', 'MIN_RISE_DB', 'MIN_STRIKES',
            'MEMORY_S', 'ONSET_FRAMES', 'StrikeMemory', 'StruckTone', 'struck_tone']
 
+#: A track's values: its lists, or their arrays (:meth:`~squeal_ros.detection.tracking.Track.arrays`).
+_Values = Sequence[float] | NDArray[np.float64]
 #: Most frames of an onset (a strike rises within the 0.171 s analysis window: 3-4 hops of 50 ms).
 ONSET_FRAMES = 3
 #: Least rise of an onset, dB.
@@ -151,8 +153,10 @@ def _cycles(t, lv, hop_s: float) -> list[tuple[float, float, float]]:
     if d[0] <= 0.0:
         onsets.insert(0, (0, 0))
     out = []
-    # The refusals index single levels: a list's items cost less to read than an array's.
-    lvl = lv.tolist()
+    # The refusals index single levels: a list's items cost less to read than an array's, but
+    # converting a long track's levels costs more than reading the few levels of its few onsets
+    # (a squeal's track of hundreds of frames has one or two); the values compared are the same.
+    lvl = lv.tolist() if len(onsets) > 16 else lv
     for k, (start, peak) in enumerate(onsets):
         end = onsets[k + 1][0] if k + 1 < len(onsets) else n - 1
         m = end - peak + 1
@@ -201,7 +205,7 @@ class StrikeMemory:
         """Forget every track."""
         self._items.clear()
 
-    def judge(self, times_s: Sequence[float], frequencies_hz: Sequence[float], levels_db: Sequence[float],
+    def judge(self, times_s: _Values, frequencies_hz: _Values, levels_db: _Values,
               min_strikes: int = MIN_STRIKES) -> StruckTone | None:
         """:func:`struck_tone` of a track together with the remembered tracks at its frequency that
         ended before it started, at most ``memory_s`` earlier."""

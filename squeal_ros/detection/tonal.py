@@ -110,7 +110,8 @@ def _excess_at(bands_db: NDArray[np.float64], rows: NDArray[np.intp], band: NDAr
     """``third_octave_excess_db(bands_db)[rows, band]`` computed at those entries only, dB."""
     n = bands_db.shape[-1]
     inner = (band >= 1) & (band <= n - 2)
-    lo, hi = np.clip(band - 1, 0, n - 1), np.clip(band + 1, 0, n - 1)
+    # Indices in range for every band (band 0's -1 is the last band): where() keeps NaN there.
+    lo, hi = band - 1, np.minimum(band + 1, n - 1)
     mid = bands_db[rows, band]
     return np.where(inner, np.minimum(mid - bands_db[rows, lo], mid - bands_db[rows, hi]), np.nan)
 
@@ -502,7 +503,8 @@ def _hann_offset_bins(left: NDArray[np.floating], centre: NDArray[np.floating], 
     pc = np.maximum(centre.astype(np.float64), _TINY)
     up = pr >= pl
     r = np.sqrt(np.where(up, pr, pl) / pc)
-    d = np.clip((2.0 * r - 1.0) / (r + 1.0), 0.0, 1.0)
+    # np.minimum(np.maximum(...)): np.clip's values (NaN stays NaN) without its wrapper's cost.
+    d = np.minimum(np.maximum((2.0 * r - 1.0) / (r + 1.0), 0.0), 1.0)
     return np.where(up, d, -d)
 
 

@@ -232,6 +232,10 @@ class Track:
         missed: consecutive frames without a detection.
         match_cache: (frequency, match, epoch, frames, source) of the last matching of the open
             track, kept by the detector to avoid matching every frame anew.
+
+    :meth:`arrays` gives the times, frequencies and levels as float64 arrays, converted from the
+    lists once per new detection (the glide fit and the struck-tone test of a long open track read
+    all of them many times).
     """
 
     id: int
@@ -244,6 +248,32 @@ class Track:
     n_strong: int = 0
     missed: int = 0
     match_cache: tuple | None = field(default=None, repr=False, compare=False)
+    _arrays: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None = field(
+        default=None, init=False, repr=False, compare=False)
+
+    def arrays(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """(times_s, frequencies_hz, levels_db) as read-only float64 arrays (s, Hz, dB).
+
+        The lists only grow (:meth:`add`), so the arrays of an earlier call are extended by the
+        entries added since: the same values as ``np.asarray(list, float)``, without converting
+        a long track's whole lists again at every fit.
+        """
+        n = len(self.times_s)
+        old = self._arrays
+        if old is not None and old[0].size == n:
+            return old
+        if old is not None and old[0].size > n:
+            old = None   # cannot happen while the lists only grow; converted anew all the same
+        m = 0 if old is None else old[0].size
+        out = []
+        for i, values in enumerate((self.times_s, self.frequencies_hz, self.levels_db)):
+            new = np.asarray(values[m:], dtype=np.float64)
+            a = new if old is None else np.concatenate((old[i], new))
+            a.setflags(write=False)   # shared by every reader until the next detection
+            out.append(a)
+        arrays = (out[0], out[1], out[2])
+        self._arrays = arrays
+        return arrays
 
     def add(self, frame: int, time_s: float, f: float, level: float, power: float, prominence: float,
             strong: bool = True) -> None:
