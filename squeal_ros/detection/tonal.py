@@ -106,16 +106,6 @@ def third_octave_excess_db(band_levels_db: ArrayLike) -> NDArray[np.float64]:
     return out
 
 
-def _excess_at(bands_db: NDArray[np.float64], rows: NDArray[np.intp], band: NDArray[np.intp]) -> NDArray[np.float64]:
-    """``third_octave_excess_db(bands_db)[rows, band]`` computed at those entries only, dB."""
-    n = bands_db.shape[-1]
-    inner = (band >= 1) & (band <= n - 2)
-    # Indices in range for every band (band 0's -1 is the last band): where() keeps NaN there.
-    lo, hi = band - 1, np.minimum(band + 1, n - 1)
-    mid = bands_db[rows, band]
-    return np.where(inner, np.minimum(mid - bands_db[rows, lo], mid - bands_db[rows, hi]), np.nan)
-
-
 def _tnr_core(power: NDArray[np.floating], rows: NDArray[np.intp], bins: NDArray[np.intp], half_width: int,
               cb_lo: NDArray[np.intp], cb_hi: NDArray[np.intp], cb_width_bins: NDArray[np.float64]
               ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
@@ -363,7 +353,7 @@ class TonalAnalyzer:
         start = np.cumsum(n) - n
         c = np.repeat(self._band_lo[j] - start, n) + np.arange(int(n.sum()))
         r = np.repeat(rows, n)
-        at = is_max[r, c]
+        at = is_max.reshape(-1).take(r * is_max.shape[1] + c)   # is_max[r, c], a flat take costs less
         r, c = r[at], c[at]
         k = c + self._b0
         h = cfg.tone_half_width_bins
@@ -425,14 +415,20 @@ class TonalAnalyzer:
             return _empty()
         bins += b0
         h = cfg.tone_half_width_bins
-        tone, per_bin, noise = _tnr_core(np.ascontiguousarray(p), rows, bins, h, self._cb_lo[bins],
+        # Single bins of the peaks by flat index (p[rows, bins]: the same values; 2-D fancy indexing
+        # costs several times more on these short index arrays).
+        p = np.ascontiguousarray(p)
+        flat = p.reshape(-1)
+        flat_at = rows * p.shape[1] + bins
+        tone, per_bin, noise = _tnr_core(p, rows, bins, h, self._cb_lo[bins],
                                          self._cb_hi[bins], self._cb_width[bins])
         with np.errstate(divide='ignore', invalid='ignore'):
-            keep = p[rows, bins].astype(np.float64) >= self._excess_gate * per_bin
+            keep = flat.take(flat_at).astype(np.float64) >= self._excess_gate * per_bin
             keep &= tone > 0.0
             level = 10.0 * np.log10(tone / P_REF_PA**2)   # NaN or -inf only where tone <= 0: not kept
         keep &= level >= cfg.min_level_db
         rows, bins, tone, noise, level = rows[keep], bins[keep], tone[keep], noise[keep], level[keep]
+        flat_at = flat_at[keep]
         if rows.size == 0:
             return _empty()
         # The criterion at the bin frequency: the interpolation moves f by half a bin at most,
@@ -442,12 +438,11 @@ class TonalAnalyzer:
         tnr_crit = self._tnr_crit[bins]
         if self.band_centres_hz.size >= 3:
             band = self._band_of_bin[bins]
-            # third_octave_excess_db(bands)[rows, band], at the peaks' bands only (the same
-            # differences; a band without both neighbours is NaN, as there).
-            excess = _excess_at(bands, rows, band)
+            band_at = rows * bands.shape[1] + band   # [rows, band] by flat index, as above
+            excess = third_octave_excess_db(bands).reshape(-1).take(band_at)
             # The rule judges a band; it names this peak only if the peak holds at least half
             # the band's power, so that a noise peak sharing a band with a tone is not called tonal.
-            band_power = 10.0 ** (bands[rows, band] / 10.0) * P_REF_PA**2
+            band_power = 10.0 ** (bands.reshape(-1).take(band_at) / 10.0) * P_REF_PA**2
             excess = np.where(self._band_inside[bins] & (tone >= 0.5 * band_power), excess, np.nan)
             band_crit = self._band_crit[band]
         else:
@@ -467,12 +462,12 @@ class TonalAnalyzer:
         # broadened, rippled lobe) are one tone: keep the stronger peak bin (their W_t share the lobe).
         close = (rows[idx[1:]] == rows[idx[:-1]]) & (bins[idx[1:]] - bins[idx[:-1]] <= h)
         if close.any():
-            peak = p[rows[idx], bins[idx]]
+            peak = flat.take(flat_at[idx])
             drop = np.where(peak[1:] > peak[:-1], np.arange(idx.size - 1), np.arange(1, idx.size))
             keep = np.ones(idx.size, bool)
             keep[drop[close]] = False
             idx = idx[keep]
-        rows, bins = rows[idx], bins[idx]
+        rows, bins, flat_at = rows[idx], bins[idx], flat_at[idx]
         # The peak offset d in bins. Hann: Grandke's estimate of interpolate_peak straight from the
         # peak bins (only d is needed). Other windows: interpolate_peak takes one 1-D spectrum, so
         # it gets the (k-1, k, k+1) triplets of the peaks side by side, peak i at index 3i+1, and d
@@ -480,7 +475,7 @@ class TonalAnalyzer:
         # on i, i.e. on how the stream was cut into blocks) cannot change the result (Hann's d is
         # rounded alike: the frequencies of both ways agree).
         if self.window == 'hann':
-            offset = _hann_offset_bins(p[rows, bins - 1], p[rows, bins], p[rows, bins + 1])
+            offset = _hann_offset_bins(flat.take(flat_at - 1), flat.take(flat_at), flat.take(flat_at + 1))
         else:
             triplets = p[rows[:, None], bins[:, None] + np.array([-1, 0, 1])].ravel().astype(np.float64)
             at = 3 * np.arange(rows.size) + 1
