@@ -322,7 +322,8 @@ class FlangingAnalyzer:
             p_band = p_high + d_hi / df * f_upper * span
         ratio = 10.0 * np.log10(p_band / p_low)
         level = 10.0 * np.log10(p_band / P_REF_PA**2)
-        tonal = np.clip(1.0 - p_high / np.maximum(high_total, tiny), 0.0, 1.0)
+        # np.minimum(np.maximum(...)): np.clip's values without its wrapper's cost.
+        tonal = np.minimum(np.maximum(1.0 - p_high / np.maximum(high_total, tiny), 0.0), 1.0)
         base = (level >= config.min_level_db) & (tonal <= config.max_tonal_fraction) & config.enabled
         fluctuation, limit = self._fluctuation(p_high, high)
         start = base & (ratio >= config.min_ratio_db) & (slope >= config.min_slope_db_per_octave)
