@@ -253,7 +253,12 @@ class Detector:
 
     def set_speed(self, speed_m_s: float) -> None:
         """Train speed, m/s, for the Doppler tolerance of a wayside microphone."""
-        self._speed = check_speed(speed_m_s)
+        speed = check_speed(speed_m_s)
+        if speed == self._speed:
+            # An unchanged speed (the speed topic repeats it) leaves the tracks' matches valid: the
+            # glide fits then follow their own schedule, not the rate of the speed messages.
+            return
+        self._speed = speed
         self._glide_s = glide_duration_s(self._speed, self.config.matching.receiver_distance_m)
         self._match_epoch += 1
 
@@ -532,8 +537,9 @@ class Detector:
         source frequency of the glide so far (a track that does not glide is a
         stationary source and matches nothing; re-estimated after
         :data:`_SOURCE_EVERY_FRAMES` more frames or half as many frames again,
-        whichever is more, until it is settled: stationary, or a glide seen up to
-        2 d / V past its pass time); before that, within the Doppler window
+        whichever is more, until it is settled: a glide seen up to 2 d / V past its
+        pass time; a flat track is fitted again as it grows, since a wheel heard from
+        far away glides only once it comes near); before that, within the Doppler window
         (re-computed when the frequency moved by 0.1 %).
         """
         f = tr.frequencies_hz[-1]
@@ -544,9 +550,9 @@ class Detector:
         if cache is not None and src is not None:
             if n - cache[3] < max(_SOURCE_EVERY_FRAMES, cache[3] // 2):
                 return cache[1]   # the source frequency of the glide so far still holds
-            if src.method == 'stationary' or (src.method == 'glide' and src.pass_time_s is not None and cache[3]
-                                              and tr.times_s[cache[3] - 1] - src.pass_time_s >= self._glide_s):
-                return cache[1]   # settled: a stationary source, or a glide seen well past its pass time
+            if (src.method == 'glide' and src.pass_time_s is not None and cache[3]
+                    and tr.times_s[cache[3] - 1] - src.pass_time_s >= self._glide_s):
+                return cache[1]   # settled: a glide seen well past its pass time
         m: Match | None
         if cfg.mounting == 'wayside' and tr.times_s[-1] - tr.times_s[0] >= self._glide_s:
             times, freqs, _ = tr.arrays()

@@ -407,3 +407,52 @@ def test_squeal_that_wanders_for_half_a_second_stays_one_event(seed):
     e = events[0]
     assert e.start_s == pytest.approx(1.0, abs=HOP) and e.end_s == pytest.approx(3.6, abs=HOP)
     assert e.frequency_hz == pytest.approx(3300.0, abs=0.5 * 48000.0 / 8192)
+
+
+def test_a_repeated_speed_changes_nothing():
+    # The speed topic repeats the speed (1 Hz); the live node passes it on only when it changes, the
+    # offline analysis at every message. The detector must give both the same result: an unchanged
+    # speed leaves the tracks' matches valid (their glide fits keep their own schedule).
+    f0, v, d, t0 = 2009.8, 8.0, 7.5, 15.0
+    x = (syn.doppler_passby(30.0, FS, f0, 86.0, v, d, t0, harmonic_levels_db=(-12.0,))
+         + syn.rolling_noise(30.0, FS, 65.0, 1))
+    tones = [PredictedTone(f0, spl_db=85.0, label='0L4')]
+
+    def result(repeat: bool):
+        det = Detector(DetectorConfig())
+        det.set_predicted(tones)
+        det.set_speed(v)
+        out = []
+        for i in range(0, x.size, 4800):
+            if repeat and i % 48000 == 0:
+                det.set_speed(v)
+            out.append(det.push(x[i:i + 4800]))
+        out.append(det.finish())
+        events = [e.to_dict() for u in out for e in u.events]
+        frames = [(f.time_s, f.squeal, f.matched) for u in out for f in u.frames]
+        requests = [r for u in out for r in u.requests]
+        suppressed = [s for u in out for s in u.suppressed]
+        return events, frames, requests, suppressed
+
+    once, repeated = result(False), result(True)
+    assert any(m for _, _, m in once[1]) and once[2]   # matched and requested
+    assert repeated == once
+
+
+def test_a_distant_approaching_wheel_is_matched_once_it_passes():
+    # A squealing wheel heard from 120 m at 8 m/s barely glides until it comes near (the glide rate
+    # goes with sin^3 of the angle): over more than 2 r / V (7.5 s for the 30 m audible range) its
+    # track is flat and is taken for a stationary source. That verdict must not stand once the wheel
+    # passes the microphone: the track is fitted again as it grows, its glide shows the source
+    # frequency, and the squeal is matched through and after the pass (it was not, until the track
+    # ended at 29 s, when "stationary" was final).
+    f0, v, d, t0 = 2009.8, 8.0, 7.5, 15.0
+    x = (syn.doppler_passby(30.0, FS, f0, 86.0, v, d, t0, harmonic_levels_db=(-12.0,))
+         + syn.rolling_noise(30.0, FS, 65.0, 1))
+    _, _, _, frames = run(x, block=4800, tones=[PredictedTone(f0, spl_db=85.0, label='0L4')], speed=v)
+    t = np.array([f.time_s for f in frames])
+    matched = np.array([f.matched for f in frames])
+    squealing = np.array([f.squeal for f in frames])
+    after = (t >= t0 + 1.0) & (t <= t0 + 10.0)
+    assert squealing[after].all()
+    assert matched[after].mean() >= 0.95
