@@ -362,11 +362,14 @@ class FlangingAnalyzer:
             level = 10.0 * np.log10(np.maximum(p_high, 1e-30))
         stack = np.concatenate((self._level_history, level))
         out = np.full(level.size, np.nan)
+        first = stack.size - n + 1 - level.size   # the window that ends at the first new frame
         if stack.size >= n:
-            windows = np.lib.stride_tricks.sliding_window_view(stack, n)
-            first = stack.size - n + 1 - level.size   # the windows that end at the new frames
-            std = windows.std(axis=1)
-            out[max(0, -first):] = std[max(0, first):]
+            # The windows ending at the new frames (those complete), gathered: every window's
+            # standard deviation is the same arithmetic on the same values whatever the batch.
+            start = max(0, first)
+            windows = stack[np.arange(start, stack.size - n + 1)[:, None] + np.arange(n)]
+            dev = windows - (windows.sum(axis=1) / n)[:, None]
+            out[start - first:] = np.sqrt((dev * dev).sum(axis=1) / n)
         self._level_history = stack[-(n - 1):]
         return out, limit
 
