@@ -33,6 +33,7 @@ could be read is still analysed and written when the input is only truncated).
 from __future__ import annotations
 
 import argparse
+import gc
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -81,6 +82,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     from squeal_ros.cli.errors import check_text_file
 
     args = build_parser().parse_args(argv)
+    # The objects alive at each stage (modules, the pipeline, the result) live to the end: frozen,
+    # the collector's full passes skip them (three full passes over 90,000 to 150,000 objects cost
+    # about 0.2 s of a 10-minute bag's analysis, the last one at exit).
+    gc.freeze()
     try:
         check_text_file('--scenario', args.scenario)
         if (args.speed is None) != (args.radius is None):
@@ -107,6 +112,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ParameterError, BagError, OSError) as exc:
         print(f'squeal-analyze: error: {exc}', file=sys.stderr)
         return 2
+    gc.freeze()
     out: Path = args.output
     out.mkdir(parents=True, exist_ok=True)
     write_events(result, out)
@@ -115,6 +121,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         write_summary_csv(result, args.csv)
     write_result_bag(result, out / 'result_bag')
     plot_report(result, out / 'report.png', title=inp.name)
+    gc.freeze()
     for problem in result.problems[:20]:
         print(f'squeal-analyze: warning: {problem}', file=sys.stderr)
     squeal = [e for e in result.events if e.kind == 'squeal']

@@ -186,6 +186,11 @@ def plot_report(result: AnalysisResult, path: Path, title: str = '') -> Path:
     ax = fig.add_subplot(gs[0, :])
     dur = max(result.duration_s, 1e-3)
     f_top = min(10000.0, result.sample_rate_hz / 2.0)
+    # Limits first: with autoscaling off, adding a line does not recompute the data limits of all
+    # the others (axvline reads the limits: 20 ms a call with a hundred lines drawn before it).
+    ax.set_yscale('log')
+    ax.set_ylim(100, f_top)
+    ax.set_xlim(0, dur)
     spectrogram = None
     if (result.spectrogram_db is not None and result.spectrogram_times_s is not None
             and result.spectrogram_freqs_hz is not None):
@@ -215,9 +220,6 @@ def plot_report(result: AnalysisResult, path: Path, title: str = '') -> Path:
         ax.plot([e.start_s, e.end_s], [e.frequency_hz, e.frequency_hz], color=color, lw=3, alpha=0.8)
     for r in result.requests:
         ax.axvline(r.time_s, color='tab:green', lw=2)
-    ax.set_yscale('log')
-    ax.set_ylim(100, f_top)
-    ax.set_xlim(0, dur)
     if spectrogram is not None:
         _draw_spectrogram(ax, *spectrogram)
     ax.set_ylabel('frequency [Hz]')

@@ -71,6 +71,10 @@ _DB_P_REF = 10.0 * math.log10(P_REF_PA**2)
 SHARED_CASCADE_MIN_FS_HZ = SAMPLE_RATE_RANGE_HZ[0]
 #: Longest sub-block at whose end the F-weighted mean square is evaluated, s (see PassByMeter).
 SUB_BLOCK_MAX_S = 0.0005
+#: Band frames are transformed in multiples of this many: scipy.fft's pocketfft runs single-precision
+#: transforms four at a time in SIMD lanes, and a leftover one costs about 2.6 times as much (26 us
+#: against 9.5 us per 8192-point frame, measured).
+FRAME_BATCH = 4
 
 
 def _db(mean_square: float) -> float | None:
@@ -195,6 +199,9 @@ class PassByMeter:
         # Parseval of the one-sided rfft: energy of bin k is c_k |X_k|^2 / N, c = 2 but 1 at DC and Nyquist.
         c = np.where((f == 0.0) | (np.arange(k_lo, k_hi + 1) == self.nfft // 2), 1.0, 2.0)
         self._bin_scale = c / self.nfft
+        # The frames apply it as 2 / N after the band sums and halve the DC and Nyquist bins before
+        # (both powers of two: the same values as scaling every bin first).
+        self._halved_bins = np.nonzero(c == 1.0)[0]
         # Band sums by the cumulative power (as band_weights, without a dense product): in u = f / df
         # + 1/2 - k_lo, local bin j spans [j, j + 1); C(u) = sum_{j < floor u} P_j + frac(u) P_floor(u).
         n_bins = k_hi + 1 - k_lo
@@ -216,7 +223,7 @@ class PassByMeter:
         self._n = 0
         self._pending: list[NDArray[np.float64]] = []
         self._pending_n = 0
-        self._flush_samples = int(fs)   # about 1 s
+        self._flush_samples = int(4 * fs)
         self._finished = False
 
     @property
@@ -227,9 +234,10 @@ class PassByMeter:
     def push(self, pressure_pa: ArrayLike) -> None:
         """Append a block of pressure samples, Pa (any length, including 0).
 
-        Short blocks are gathered to about a second before they are processed (the filters'
-        per-call cost would dominate at 100 ms); every query processes what is pending first, so
-        results do not depend on the block size.
+        Blocks shorter than about 4 s are gathered to that length before they are processed (the
+        filters' per-call cost would dominate at 100 ms, and the band frames' FFTs cost about 25 %
+        less per frame in batches of 40 than of 10); every query processes what is pending first,
+        so results do not depend on the block size.
         """
         if self._finished:
             raise ParameterError('pass-by meter', 'finished', 'push() before finish()')
@@ -260,26 +268,22 @@ class PassByMeter:
         from scipy.signal import sosfilt
 
         w, self._zi = sosfilt(self._sos, x, zi=self._zi)
-        pc, pa = self._fir(w, self._fir_c), self._fir(w, self._fir_a)
+        # The FIRs over w preceded by its kept last samples: 'valid' gives one output per sample of w.
         h = self._w_hist.size
-        self._w_hist = w[-h:].copy() if w.size >= h else np.concatenate((self._w_hist, w))[-h:]
+        ext = np.concatenate((self._w_hist, w))
+        self._w_hist = ext[-h:].copy()
+        pc = np.convolve(ext[h + 1 - self._fir_c.size:], self._fir_c, 'valid')
+        pa = np.convolve(ext[h + 1 - self._fir_a.size:], self._fir_a, 'valid')
         e, y = self._push_sub_blocks(np.square(pa, out=pa))
         self._push_slots(e, y, pc)
         self._push_frames(x)
         self._n += x.size
 
-    def _fir(self, w: NDArray[np.float64], taps: NDArray[np.float64]) -> NDArray[np.float64]:
-        """FIR ``taps`` over w, continued from the kept last samples of w."""
-        y = np.convolve(w, taps)[:w.size]
-        lead = np.convolve(self._w_hist[self._w_hist.size - taps.size + 1:], taps)[taps.size - 1:]
-        y[:lead.size] += lead[:y.size]
-        return y
-
     def finish(self) -> None:
         """Flush the last band frames (the stream is taken as silent afterwards)."""
         self._process_pending()
         if not self._finished and self._n:
-            self._push_frames(np.zeros(self.nfft, dtype=np.float32))
+            self._push_frames(np.zeros(self.nfft, dtype=np.float32), every_frame=True)
         self._finished = True
 
     def _push_sub_blocks(self, e: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -359,23 +363,30 @@ class PassByMeter:
         self._slots[:, self._n_slots:need] = rows
         self._n_slots = need
 
-    def _push_frames(self, x: NDArray) -> None:
+    def _push_frames(self, x: NDArray, every_frame: bool = False) -> None:
+        """Append samples to the frame buffer and transform its whole frames: all of them with
+        ``every_frame``, else a multiple of :data:`FRAME_BATCH` (the rest wait for the next call)."""
         # Single precision: its rounding noise lies some 140 dB under the frame's level.
         buf = np.concatenate((self._buf, x), dtype=np.float32, casting='same_kind')
         n_new = (buf.size - self.nfft) // self.hop + 1 if buf.size >= self.nfft else 0
+        if not every_frame:
+            n_new -= n_new % FRAME_BATCH
         if n_new > 0:
             frames = np.lib.stride_tricks.sliding_window_view(buf, self.nfft)[::self.hop][:n_new]
             edges = self._edge_floor
-            for k in range(0, n_new, 32):   # bounded temporary memory for long blocks
-                spec = _rfft()(frames[k:k + 32] * self._window32, axis=1)[:, self._bins]
-                power = np.multiply(spec.real**2 + spec.imag**2, self._bin_scale)
+            for k in range(0, n_new, 8 * FRAME_BATCH):   # bounded temporary memory for long blocks
+                spec = _rfft()(frames[k:k + 8 * FRAME_BATCH] * self._window32, axis=1)[:, self._bins]
+                power = (spec * spec.conj()).real   # |X|^2, single precision, summed in double
+                if self._halved_bins.size:
+                    power[:, self._halved_bins] *= 0.5
                 # Band i: the whole bins from floor(u_i) to floor(u_i+1) - 1, plus the fractions of
                 # the edge bins (C(u_i+1) - C(u_i) of the cumulative power, without the cumsum).
-                inner = np.add.reduceat(power[:, :edges[-1] + 1], edges[:-1], axis=1)
+                inner = np.add.reduceat(power[:, :edges[-1] + 1], edges[:-1], axis=1, dtype=np.float64)
                 inner[:, -1] -= power[:, edges[-1]]
                 inner[:, self._one_bin_bands] = 0.0
                 frac = self._edge_frac * power[:, edges]
-                self._store_frames(inner + frac[:, 1:] - frac[:, :-1])
+                rows = inner + frac[:, 1:] - frac[:, :-1]
+                self._store_frames(np.multiply(rows, 2.0 / self.nfft, out=rows))
         self._buf = buf[n_new * self.hop:]
 
     def _store_frames(self, rows: NDArray) -> None:
@@ -396,6 +407,8 @@ class PassByMeter:
 
     def _span(self, start_s: float, end_s: float | None) -> tuple[int, int]:
         self._process_pending()
+        if not self._finished:
+            self._push_frames(np.zeros(0, dtype=np.float32), every_frame=True)
         fs = self.sample_rate_hz
         lo = max(self._first_slot * self.slot_samples, round(check_real('start_s', start_s, 0.0, unit='s') * fs))
         hi = self._n if end_s is None else min(self._n, round(check_real('end_s', end_s, unit='s') * fs))
