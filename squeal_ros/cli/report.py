@@ -172,9 +172,22 @@ def plot_report(result: AnalysisResult, path: Path, title: str = '') -> Path:
     """Report picture: spectrogram with predicted and detected tones and requests (colour bar in the
     level reference); speed and radius where the input has them; one-third-octave Leq spectrum of the
     recording and its trains; the longest events ("and N more" in events.csv)."""
+    from matplotlib import rc_context
+
+    # Unhinted glyphs: the text (some 300 labels and cells) draws in 10 % less time of the whole
+    # picture, as legible at these sizes.
+    with rc_context({'text.hinting': 'no_hinting'}):
+        return _plot_report(result, path, title)
+
+
+def _plot_report(result: AnalysisResult, path: Path, title: str) -> Path:
     # The figure without pyplot (its import and figure manager are not needed to write a file).
     from matplotlib.figure import Figure
     from matplotlib.lines import Line2D
+    from matplotlib.ticker import FuncFormatter
+
+    # Log axes labelled 100, 1000, 10000 (plain numbers: no mathtext layout of 10^n per label).
+    plain = FuncFormatter(lambda v, _pos: f'{v:g}')
 
     ref = result.level_reference
     has_traces = bool(result.speed) or bool(result.radius)
@@ -189,6 +202,7 @@ def plot_report(result: AnalysisResult, path: Path, title: str = '') -> Path:
     # Limits first: with autoscaling off, adding a line does not recompute the data limits of all
     # the others (axvline reads the limits: 20 ms a call with a hundred lines drawn before it).
     ax.set_yscale('log')
+    ax.yaxis.set_major_formatter(plain)
     ax.set_ylim(100, f_top)
     ax.set_xlim(0, dur)
     spectrogram = None
@@ -249,6 +263,7 @@ def plot_report(result: AnalysisResult, path: Path, title: str = '') -> Path:
             if np.isfinite(rr).any():
                 from matplotlib.ticker import NullFormatter
                 ax3.set_yscale('log')
+                ax3.yaxis.set_major_formatter(plain)
                 ax3.yaxis.set_minor_formatter(NullFormatter())   # minor labels of a log axis pile up
         ax2.set_xlabel('time [s]')
         ax2.grid(True, alpha=0.3)
