@@ -310,6 +310,7 @@ def test_tiny_pushes_and_queries_between_them_change_nothing():
     whole.push(x)
     cut = PassByMeter(FS)
     pos, queries = 0, 0
+    early = []
     while pos < x.size:
         size = int(rng.choice([1, 2, 3, 5, 23, 24, 25, 479, 4801, 30000]))
         cut.push(x[pos:pos + size])
@@ -321,8 +322,13 @@ def test_tiny_pushes_and_queries_between_them_change_nothing():
             a, b = so_far.levels(0.5), cut.levels(0.5)
             for key in ('laeq_db', 'lafmax_db', 'lcpeak_db'):
                 assert a[key] == pytest.approx(b[key], abs=1e-9)
+            # Bands up to 0.2 s before the stream end: its frames are whole (0.17 s long), and every
+            # whole frame counts before finish() too (none waits for a batch of four).
+            early.append((pos / FS - 0.2, cut.levels(0.5, pos / FS - 0.2)['bands_leq_db']))
     assert queries > 5
     whole.finish()
+    for t1, bands in early:
+        assert np.allclose(whole.levels(0.5, t1)['bands_leq_db'], bands, atol=1e-9)
     cut.finish()
     for t0, t1 in ((0.0, None), (0.995, 2.0131), (1.5, 1.5004)):
         a, b = whole.levels(t0, t1), cut.levels(t0, t1)
