@@ -36,6 +36,8 @@ from squeal_ros.wire import AUDIO_TOPIC, FM_STATE_TOPIC, IMU_TOPIC, PREDICTED_CO
 #: Spectrogram of the report: frames pooled (max) over this time, s, on log-spaced frequency bins.
 SPECTROGRAM_POOL_S = 0.25
 SPECTROGRAM_BINS = 240
+#: Stream time the report spectrogram gathers before it transforms, s.
+SPECTROGRAM_GATHER_S = 4.0
 #: Longest block the offline analysis joins from consecutive audio messages of a bag, s.
 BATCH_S = 0.5
 
@@ -167,10 +169,28 @@ class ReportSpectrogram:
         self._n = 0
         self._times: list = []
         self._rows: list = []
+        self._pending: list[NDArray] = []
+        self._pending_n = 0
+        self._gather = max(1, int(round(SPECTROGRAM_GATHER_S * sample_rate_hz)))
 
     def push(self, pressure_pa: NDArray) -> None:
-        """Append samples (Pa); one FFT every hop of stream time, over the latest nfft samples."""
-        x = np.asarray(pressure_pa, float)
+        """Append samples (Pa); one FFT every hop of stream time, over the latest nfft samples.
+
+        Blocks are gathered to :data:`SPECTROGRAM_GATHER_S` before they are transformed (the
+        per-call cost of a 0.5 s block is about as much as its two FFTs); :meth:`result` takes
+        the rest.
+        """
+        x = np.array(pressure_pa, float)   # a copy: the caller may reuse its buffer
+        self._pending.append(x)
+        self._pending_n += x.size
+        if self._pending_n >= self._gather:
+            self._transform_pending()
+
+    def _transform_pending(self) -> None:
+        if not self._pending:
+            return
+        x = self._pending[0] if len(self._pending) == 1 else np.concatenate(self._pending)
+        self._pending, self._pending_n = [], 0
         offset = self._n - self._buf.size          # stream sample of _buf[0]
         buf = np.concatenate([self._buf, x])
         before = self._n
@@ -190,6 +210,7 @@ class ReportSpectrogram:
         self._buf = buf[-self.nfft:]
 
     def result(self) -> tuple[NDArray | None, NDArray, NDArray | None]:
+        self._transform_pending()
         if not self._rows:
             return None, self.centres, None
         return np.asarray(self._times), self.centres, np.stack(self._rows)
