@@ -199,9 +199,9 @@ class ReportSpectrogram:
         ends = k * self.hop - offset
         keep = ends >= self.nfft
         k, ends = k[keep], ends[keep]
+        windows = np.lib.stride_tricks.sliding_window_view(buf, self.nfft)
         for i in range(0, k.size, 64):   # bounded temporary memory
-            e = ends[i:i + 64]
-            seg = buf[e[:, None] - self.nfft + np.arange(self.nfft)[None, :]] * self.window
+            seg = windows[ends[i:i + 64] - self.nfft] * self.window
             p = np.abs(np.fft.rfft(seg, axis=1)[:, self._k0:self._k1]) ** 2 * self._scale
             row = np.maximum.reduceat(p, self._starts, axis=1)
             with np.errstate(divide='ignore'):
