@@ -235,9 +235,9 @@ class PassByMeter:
         """Append a block of pressure samples, Pa (any length, including 0).
 
         Blocks shorter than about 4 s are gathered to that length before they are processed (the
-        filters' per-call cost would dominate at 100 ms, and the band frames' FFTs cost about 25 %
-        less per frame in batches of 40 than of 10); every query processes what is pending first,
-        so results do not depend on the block size.
+        per-call costs of the filters and the band frames would dominate at 100 ms; 4 s runs 3 %
+        faster than 1 s); every query processes what is pending first, so results do not depend
+        on the block size.
         """
         if self._finished:
             raise ParameterError('pass-by meter', 'finished', 'push() before finish()')
