@@ -1,5 +1,6 @@
 """Pass-by summary through both command-line tools: one file, one set of numbers; float files; bag audio to WAV."""
 import csv
+import gc
 import json
 import math
 from pathlib import Path
@@ -85,6 +86,7 @@ def test_csv_outputs_carry_the_reference(capsys, recording, tmp_path):
     out = tmp_path / 'ana'
     assert analyze.main([str(wav), '--sensitivity', str(sens), '-o', str(out), '--csv', str(tmp_path / 'a.csv')]) == 0
     capsys.readouterr()
+    assert gc.get_freeze_count() == 0   # an in-process call hands its frozen objects back to the collector
     a_rows = list(csv.DictReader((tmp_path / 'a.csv').open()))
     assert a_rows == list(csv.DictReader((out / 'summary.csv').open()))
     assert a_rows[0]['laeq_db'] == rows[0]['laeq_db'] and a_rows[0]['Leq_2000Hz'] == rows[0]['Leq_2000Hz']

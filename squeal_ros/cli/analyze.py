@@ -78,13 +78,25 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """The command; ``argv`` None reads sys.argv (the console script), a list is an in-process call.
+
+    The objects alive at each stage (modules, the pipeline, the result) live to the end of the
+    command: frozen (``gc.freeze``), the collector's full passes skip them. Three full passes over
+    90,000 to 150,000 objects cost about 0.2 s of a 10-minute bag's analysis, the last one at
+    interpreter exit. An in-process caller gets them back to the collector on return.
+    """
+    try:
+        return _main(argv)
+    finally:
+        if argv is not None:
+            gc.unfreeze()
+
+
+def _main(argv: Sequence[str] | None) -> int:
     from squeal_ros.bags.reader import BagError
     from squeal_ros.cli.errors import check_text_file
 
     args = build_parser().parse_args(argv)
-    # The objects alive at each stage (modules, the pipeline, the result) live to the end: frozen,
-    # the collector's full passes skip them (three full passes over 90,000 to 150,000 objects cost
-    # about 0.2 s of a 10-minute bag's analysis, the last one at exit).
     gc.freeze()
     try:
         check_text_file('--scenario', args.scenario)

@@ -223,7 +223,7 @@ class PassByMeter:
         self._n = 0
         self._pending: list[NDArray[np.float64]] = []
         self._pending_n = 0
-        self._flush_samples = int(4 * fs)
+        self._flush_samples = int(fs)   # about 1 s
         self._finished = False
 
     @property
@@ -234,9 +234,10 @@ class PassByMeter:
     def push(self, pressure_pa: ArrayLike) -> None:
         """Append a block of pressure samples, Pa (any length, including 0).
 
-        Blocks shorter than about 4 s are gathered to that length before they are processed (the
-        per-call costs of the filters and the band frames would dominate at 100 ms; 4 s runs 3 %
-        faster than 1 s); every query processes what is pending first, so results do not depend
+        Short blocks are gathered to about a second before they are processed (the filters'
+        per-call cost would dominate at 100 ms; 4 s runs 3 % faster alone, but in squeal-analyze
+        its 1.5 MB temporaries come fresh from the kernel each time: 0.1 s more system time over
+        a 10-minute bag); every query processes what is pending first, so results do not depend
         on the block size.
         """
         if self._finished:

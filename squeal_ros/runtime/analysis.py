@@ -36,8 +36,9 @@ from squeal_ros.wire import AUDIO_TOPIC, FM_STATE_TOPIC, IMU_TOPIC, PREDICTED_CO
 #: Spectrogram of the report: frames pooled (max) over this time, s, on log-spaced frequency bins.
 SPECTROGRAM_POOL_S = 0.25
 SPECTROGRAM_BINS = 240
-#: Stream time the report spectrogram gathers before it transforms, s.
-SPECTROGRAM_GATHER_S = 4.0
+#: Stream time the report spectrogram gathers before it transforms, s (longer blocks cost page faults:
+#: their temporaries come fresh from the kernel).
+SPECTROGRAM_GATHER_S = 1.0
 #: Longest block the offline analysis joins from consecutive audio messages of a bag, s.
 BATCH_S = 0.5
 
