@@ -5,12 +5,17 @@ rail) is synthesised, replayed through the nodes at 1x (real time, so that a loa
 fall behind a faster replay and make the detector refuse stale blocks) over real DDS on its own
 ROS_DOMAIN_ID, recorded, and compared with its ground truth and with squeal-analyze.
 """
+import os
+
 import pytest
 
 from squeal_ros.cli import demo
 from squeal_ros.cli.synth import write_recording
 from squeal_ros.cli.synthesis import synthesise
 from squeal_ros.runtime.analysis import analyze_bag
+
+# Its own domain, apart from the other demo tests (+8, +9) and from a suite run beside this one.
+DOMAIN = int(os.environ.get('SQUEAL_TEST_DOMAIN_BASE', 170)) + 7
 
 SITE = {
     'name': 'short_site', 'mounting': 'wayside', 'scenario': 'metro_wheel', 'sample_rate_hz': 24000.0,
@@ -30,7 +35,7 @@ def short_bag(tmp_path_factory):
 
 def test_live_chain_matches_truth_and_offline(short_bag, tmp_path, capsys):
     code = demo.main(['--bag', str(short_bag), '-o', str(tmp_path / 'demo'), '--rate', '1',
-                      '--domain-id', '93'])
+                      '--domain-id', str(DOMAIN)])
     out = capsys.readouterr().out
     assert code == 0, out
     live_rows, n_requests = demo.live_summary(tmp_path / 'demo' / 'live_bag',
