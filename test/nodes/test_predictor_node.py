@@ -107,8 +107,11 @@ def test_predictor_chain_faults_and_staleness(nodes, ros, probe, spin, metro):
     fm.publish(Bool(data=True))
     fm_expected = SquealPredictor(metro, receiver='wayside').compute(8.333, 150.0, True).rows(PREDICTED_COLUMNS)
     assert fm_expected.shape != expected.shape or not np.allclose(fm_expected, expected, equal_nan=True)
+    # The state is published again while waiting (as a controller does on a timer): a sample written
+    # while the predictor's side of the match was still being set up can be lost (CI, loaded host).
     assert pump(spin, node, lambda: probe.values('/predictor').get('friction modifier on') == 'true'
-                and rows_of(tones[-1]).shape == fm_expected.shape, good, 10.0)
+                and rows_of(tones[-1]).shape == fm_expected.shape,
+                lambda: (good(), fm.publish(Bool(data=True))), 10.0, period_s=0.2)
     np.testing.assert_allclose(rows_of(tones[-1]), fm_expected, equal_nan=True)
 
 
