@@ -54,6 +54,7 @@ from squeal_ros.acoustics import (
     third_octave_centres_hz,
     third_octave_edges_hz,
 )
+from squeal_ros.detection.gather import BlockGatherer
 from squeal_ros.detection.levels import TIME_CONSTANTS_S, weighting_design
 from squeal_ros.validation import SAMPLE_RATE_RANGE_HZ, ParameterError, check_real, check_sample_rate
 
@@ -221,15 +222,13 @@ class PassByMeter:
         # the first sample so the first hop gets its second window copy too.
         self._buf = np.zeros(self.hop, dtype=np.float32)
         self._n = 0
-        self._pending: list[NDArray[np.float64]] = []
-        self._pending_n = 0
-        self._flush_samples = int(fs)   # about 1 s
+        self._pending = BlockGatherer(int(fs))   # about 1 s
         self._finished = False
 
     @property
     def duration_s(self) -> float:
         """Stream time pushed so far, s."""
-        return (self._n + self._pending_n) / self.sample_rate_hz
+        return (self._n + self._pending.n) / self.sample_rate_hz
 
     def push(self, pressure_pa: ArrayLike) -> None:
         """Append a block of pressure samples, Pa (any length, including 0).
@@ -250,20 +249,17 @@ class PassByMeter:
             raise ParameterError('pressure_pa', 'non-finite samples', 'finite values (condition the input first)')
         if x.size == 0:
             return
-        if not self._pending and x.size >= self._flush_samples:
+        if not self._pending and x.size >= self._pending.limit:
             self._process(x)   # done before returning: no copy needed
             return
-        self._pending.append(np.array(x))   # a copy: the caller may reuse its buffer
-        self._pending_n += x.size
-        if self._pending_n >= self._flush_samples:
+        self._pending.add(x)
+        if self._pending.full:
             self._process_pending()
 
     def _process_pending(self) -> None:
-        if not self._pending:
-            return
-        x = self._pending[0] if len(self._pending) == 1 else np.concatenate(self._pending)
-        self._pending, self._pending_n = [], 0
-        self._process(x)
+        x = self._pending.take()
+        if x is not None:
+            self._process(x)
 
     def _process(self, x: NDArray[np.float64]) -> None:
         from scipy.signal import sosfilt

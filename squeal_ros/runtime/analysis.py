@@ -24,6 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from squeal_ros.detection.detector import DetectorConfig
+from squeal_ros.detection.gather import BlockGatherer
 from squeal_ros.detection.matching import tones_from_rows
 from squeal_ros.detection.passby import PassByMeter, event_levels, summarise
 from squeal_ros.detection.wavio import CALIBRATED, AudioStream, LevelCalibration, WavWriter, level_calibration
@@ -170,9 +171,7 @@ class ReportSpectrogram:
         self._n = 0
         self._times: list = []
         self._rows: list = []
-        self._pending: list[NDArray] = []
-        self._pending_n = 0
-        self._gather = max(1, int(round(SPECTROGRAM_GATHER_S * sample_rate_hz)))
+        self._pending = BlockGatherer(max(1, int(round(SPECTROGRAM_GATHER_S * sample_rate_hz))))
 
     def push(self, pressure_pa: NDArray) -> None:
         """Append samples (Pa); one FFT every hop of stream time, over the latest nfft samples.
@@ -181,17 +180,14 @@ class ReportSpectrogram:
         per-call cost of a 0.5 s block is about as much as its two FFTs); :meth:`result` takes
         the rest.
         """
-        x = np.array(pressure_pa, float)   # a copy: the caller may reuse its buffer
-        self._pending.append(x)
-        self._pending_n += x.size
-        if self._pending_n >= self._gather:
+        self._pending.add(pressure_pa)
+        if self._pending.full:
             self._transform_pending()
 
     def _transform_pending(self) -> None:
-        if not self._pending:
+        x = self._pending.take()
+        if x is None:
             return
-        x = self._pending[0] if len(self._pending) == 1 else np.concatenate(self._pending)
-        self._pending, self._pending_n = [], 0
         offset = self._n - self._buf.size          # stream sample of _buf[0]
         buf = np.concatenate([self._buf, x])
         before = self._n
