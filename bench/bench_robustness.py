@@ -28,7 +28,7 @@ the transformation):
 Columns as in bench_real_recordings, plus ``f ok``: the share of the squeal found whose event's
 dominant frequency lies within 1 % of a tonal peak that the detector found, during the event, in the
 frames of the unchanged squeal recording (its tones, with their glides), and ``foreign s``. A line
-is marked ``MISS`` where a target of issue 9 fails (squeal found >= 90 %, f ok >= 90 %, false
+is marked ``MISS`` where a detection target fails (squeal found >= 90 %, f ok >= 90 %, false
 squeal <= 2 %, flanging found >= 70 %, squeal->flanging <= 5 % (on kreischen.wav's own cases: a mix's
 host may hold flanging-like noise during the squeal), flanging->squeal <= 2 %, median
 squeal event >= 1 s where squeal is labelled, foreign squeal 0 s). Figures only; nothing here

@@ -37,3 +37,13 @@ def test_spectrogram_image_equals_the_quad_mesh():
     # every pixel within 2 of 255 (the two paths round the colour map differently), cell edges included
     assert np.abs(mesh - image).max() <= 2
     assert mesh.std() > 20   # the picture has the cells' contrast at all
+
+
+def test_a_trace_given_once_is_held_to_the_end():
+    # A curve radius set once at the start holds for the whole recording: drawn as a line to the
+    # end, not as one point that a step plot never shows.
+    from squeal_ros.cli.report import _held
+    assert _held([(0.0, 150.0)], 60.0) == ([0.0, 60.0], [150.0, 150.0])
+    assert _held([(0.0, 8.0), (30.0, 9.0)], 60.0) == ([0.0, 30.0, 60.0], [8.0, 9.0, 9.0])
+    assert _held([(0.0, 8.0), (60.0, 9.0)], 60.0) == ([0.0, 60.0], [8.0, 9.0])
+    assert _held([], 60.0) == ([], [])

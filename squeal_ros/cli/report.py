@@ -168,6 +168,18 @@ REPORT_TABLE_ROWS = 12
 REPORT_COLUMNS = 1200
 
 
+def _held(series: Sequence[tuple[float, float]], end_s: float) -> tuple[list[float], list[float]]:
+    """Times, s, and values of a step trace, its last value held to ``end_s``: a value the input
+    gives once (a curve radius set at the start) is the value until the next one, and a trace of
+    one sample draws as a line, not as an invisible point."""
+    t = [float(a) for a, _ in series]
+    v = [float(b) for _, b in series]
+    if t and end_s > t[-1]:
+        t.append(end_s)
+        v.append(v[-1])
+    return t, v
+
+
 def plot_report(result: AnalysisResult, path: Path, title: str = '') -> Path:
     """Report picture: spectrogram with predicted and detected tones and requests (colour bar in the
     level reference); speed and radius where the input has them; one-third-octave Leq spectrum of the
@@ -249,14 +261,14 @@ def _plot_report(result: AnalysisResult, path: Path, title: str) -> Path:
     if has_traces:
         ax2 = fig.add_subplot(gs[1, :], sharex=ax)
         if result.speed:
-            t, v = zip(*result.speed)
+            t, v = _held(result.speed, dur)
             ax2.step(t, v, where='post', color='tab:blue')
             ax2.set_ylabel('speed [m/s]', color='tab:blue')
         else:
             ax2.set_yticks([])
         if result.radius:
             ax3 = ax2.twinx()
-            tr, radii = zip(*result.radius)
+            tr, radii = _held(result.radius, dur)
             rr = np.array(radii, float)
             ax3.step(tr, np.where(np.isfinite(rr), rr, np.nan), where='post', color='tab:brown')
             ax3.set_ylabel('curve radius [m]', color='tab:brown')
