@@ -230,10 +230,14 @@ class FlangingAnalyzer:
     frame scatters; the trailing mean carries across batches).
 
     Where the sample rate cuts the high band (``USABLE_BAND_FRACTION`` fs below ``high_hz``: fs
-    below 22.2 kHz), the band ends there, and its floor power is that of the nominal band [split,
-    high] at the mean floor of the part seen: the ratio compares the same bands of the sound at every
-    rate (a flat noise gives the same ratio at 16 kHz as at 48 kHz, instead of 1.5 dB less for a
-    band 5 instead of 7 kHz wide, and its slope is not bent by the anti-aliasing roll-off).
+    below 22.2 kHz), the band ends there (its slope is not bent by the anti-aliasing roll-off), and
+    where at least half of the nominal band [split, high] is seen, its floor power is that of the
+    nominal band, the floor continued by its own slope: the ratio compares the same bands of the
+    sound at every such rate (a flat noise gives the same ratio at 16 kHz as at 48 kHz, instead of
+    1.5 dB less for a band 4 instead of 7 kHz wide). Where less is seen (11.025 kHz: 2 of 7 kHz) the
+    ratio is that of the part seen: a power law continued over more than the width it was measured
+    on is a guess (kreischen.wav's squeal skirts at 3-5 kHz, so continued to 10 kHz, were called
+    flanging 17 % of the time at 11.025 kHz; 4.6 % with the part seen).
 
     Args:
         config: the rule.
@@ -389,7 +393,11 @@ class FlangingAnalyzer:
                 seen_hz = f0 + df * (i_hi + _STEP * n_hi * width)
                 i_end = math.ceil((c.high_hz * (1 + 1e-12) - f0) / df)
                 nominal_hz = f0 + df * (i_hi + _STEP * ((i_end - i_hi) // (_STEP * width)) * width)
-                if nominal_hz > seen_hz:
+                # The floor is continued over at most as much again as was seen: further out the
+                # power law of a slope measured over a narrow band is a guess (at 11.025 kHz, 2 kHz
+                # seen of 7: a squeal's skirts in 3-5 kHz continued to 10 kHz read as flanging).
+                # Continued only where at least half the band is seen (see the class notes).
+                if nominal_hz > seen_hz and 2.0 * (seen_hz - (f0 + df * i_hi)) >= nominal_hz - (f0 + df * i_hi):
                     self._hidden = (seen_hz, nominal_hz)
             sampled = np.concatenate((i_lo + _STEP * np.arange(n_lo * width), i_hi + _STEP * np.arange(n_hi * width)))
             self._bins = (sampled.astype(np.intp), n_lo, n_hi, i_hi, _STEP * n_hi * width, centres)

@@ -218,7 +218,7 @@ def _ratio_and_slope(x, fs, sample_rate_hz):
     return float(np.median(feat.ratio_db)), float(np.median(feat.slope_db_per_octave))
 
 
-@pytest.mark.parametrize('fs, up, down', [(16000.0, 1, 3), (11025.0, 147, 640)])
+@pytest.mark.parametrize('fs, up, down', [(16000.0, 1, 3), (22050.0, 147, 320)])
 def test_band_features_do_not_depend_on_a_sample_rate_that_cuts_the_high_band(fs, up, down):
     # Flanging noise (flat, 2-12 kHz) over rolling noise, and rolling noise alone, recorded at 48 kHz
     # and at a rate whose Nyquist frequency lies below the high band's 10 kHz (resample_poly: the
@@ -245,7 +245,26 @@ def test_detector_passes_its_sample_rate_to_the_flanging_rule():
         det = Detector(DetectorConfig(sample_rate_hz=fs))
         return float(np.median([fr.flanging_ratio_db for fr in det.push(sig).frames]))
 
-    assert median_ratio(resample_poly(x, 147, 640), 11025.0) == pytest.approx(median_ratio(x, FS), abs=1.0)
+    assert median_ratio(resample_poly(x, 1, 3), 16000.0) == pytest.approx(median_ratio(x, FS), abs=1.0)
+
+
+def test_a_band_seen_less_than_half_is_not_continued():
+    # At 11.025 kHz the high band is seen from 3 to 4.96 kHz (0.45 fs), 2 of its 7 kHz: a power law
+    # continued over more than the width seen is a guess (a squeal's skirts at 3-5 kHz continued to
+    # 10 kHz read as flanging), so the ratio is that of the part seen, as the signal's own band powers
+    # give it.
+    from scipy.signal import resample_poly
+
+    from squeal_ros.detection.flanging import FlangingAnalyzer
+    x = syn.rolling_noise(4.0, FS, 80.0, 5) + syn.flanging_noise(4.0, FS, 80.0, 6, band_hz=(2000.0, 12000.0))
+    y = resample_poly(x, 147, 640)
+    fs = 11025.0
+    sp = StreamingSpectrum(SpectrumConfig(fs))
+    fa = FlangingAnalyzer(FlangingConfig(), sp.frequencies_hz, 0.05, fs)
+    feat = fa.push(np.vstack([fr.power_pa2 for fr in sp.push(y)]))
+    assert fa._hidden is None
+    expected = 10 * np.log10(syn.band_power_pa2(x, FS, 3000.0, 0.45 * fs) / syn.band_power_pa2(x, FS, 400.0, 3000.0))
+    assert float(np.median(feat.ratio_db)) == pytest.approx(expected, abs=1.0)
 
 
 def _detector_events(x, fs=FS):

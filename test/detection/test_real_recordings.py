@@ -123,7 +123,7 @@ def test_no_false_squeal_at_other_sample_rates(name, rate, tmp_path):
     assert s.false_squeal <= 0.02, s
 
 
-@pytest.mark.parametrize('rate', [16000, 22050, 32768, 44100, 96000])
+@pytest.mark.parametrize('rate', [11025, 16000, 22050, 32768, 44100, 96000])
 def test_kreischen_at_other_sample_rates_as_at_48_khz(rate, tmp_path):
     # The analysis frames last 0.171 s at every rate (FFT lengths with the factors 2, 3, 5, 7 only), so a
     # squeal with its frequency modulation is resolved alike whatever the recorder's rate. At 16 kHz the
@@ -166,7 +166,7 @@ def test_kreischen_does_not_depend_on_where_the_frames_fall(offset_ms, tmp_path)
     assert s.squeal_found >= 0.90 and s.median_squeal_s >= 1.0 and s.squeal_called_flanging <= 0.05, s
 
 
-@pytest.mark.parametrize('rate', [16000, 44100, 96000])
+@pytest.mark.parametrize('rate', [11025, 16000, 22050, 44100, 96000])
 def test_zischen_flanging_found_at_other_sample_rates(rate, tmp_path):
     s = resampled_score('zischen.wav', rate, tmp_path)
     assert s.flanging_found >= 0.70 and s.flanging_called_squeal <= 0.02, s
