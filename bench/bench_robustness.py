@@ -11,7 +11,8 @@ the transformation):
   change);
 - ``hp200``, ``lp8k``: a first-order high-pass at 200 Hz, a first-order low-pass at 8 kHz
   (microphone and recorder responses); ``tilt+3``, ``tilt-3``: a +-3 dB per octave response tilt
-  (about 1 kHz, over the whole band);
+  (about 1 kHz, over the whole band); ``air +25 m``, ``air +50 m``: the absorption of that much more
+  air (ISO 9613-1, 20 degC, 70 % relative humidity: a microphone farther from the track);
 - ``pink``, ``brown``: pink (f^-1) or brown (f^-2) Gaussian noise from 20 Hz up (rolling and wind
   noise), its RMS 20 or 10 dB below the recording's RMS over the whole file;
 - ``+kreischen``: kreischen.wav (resampled to the host's rate) added into SR157 or zug, its RMS
@@ -103,6 +104,24 @@ def tilt(db_per_octave: float, f_ref: float = 1000.0, f_lo: float = 20.0) -> Cal
     """Magnitude (f / f_ref)^(tilt / 6.02): db_per_octave dB per octave, 0 dB at f_ref, held below f_lo."""
     e = db_per_octave / (20.0 * math.log10(2.0))
     return lambda f: (np.maximum(f, f_lo) / f_ref) ** e
+
+
+def air_absorption_db_per_m(f: np.ndarray, temperature_c: float = 20.0, humidity_pct: float = 70.0) -> np.ndarray:
+    """Pure-tone atmospheric absorption, dB/m, at sea-level pressure (ISO 9613-1:1993, equations 3-5
+    and Annex B for the molar concentration of water vapour): 0.023 dB/m at 4 kHz and 0.078 dB/m at
+    8 kHz at 20 degC and 70 % relative humidity (ISO 9613-2 Table 2: 22.9 and 76.6 dB/km)."""
+    t = temperature_c + 273.15
+    t0, t01 = 293.15, 273.16
+    h = humidity_pct * 10.0 ** (-6.8346 * (t01 / t) ** 1.261 + 4.6151)   # molar concentration, %
+    fr_o = 24.0 + 4.04e4 * h * (0.02 + h) / (0.391 + h)
+    fr_n = (t / t0) ** -0.5 * (9.0 + 280.0 * h * np.exp(-4.170 * ((t / t0) ** (-1.0 / 3.0) - 1.0)))
+    return 8.686 * f**2 * (1.84e-11 * (t / t0) ** 0.5 + (t / t0) ** -2.5 * (
+        0.01275 * np.exp(-2239.1 / t) / (fr_o + f**2 / fr_o) + 0.1068 * np.exp(-3352.0 / t) / (fr_n + f**2 / fr_n)))
+
+
+def air(extra_m: float) -> Callable[[np.ndarray], np.ndarray]:
+    """Magnitude of ``extra_m`` more metres of air between source and microphone (absorption only)."""
+    return lambda f: 10.0 ** (-air_absorption_db_per_m(f) * extra_m / 20.0)
 
 
 def coloured_noise(n: int, fs: int, exponent: float, seed: int) -> np.ndarray:
@@ -253,6 +272,9 @@ def cases(clips: dict[str, Clip], quick: bool) -> list[tuple[str, Callable[[], C
         per_file('lp8k', lambda c: spectral(c.x, c.fs, lowpass(8000.0)))
     per_file('tilt+3', lambda c: spectral(c.x, c.fs, tilt(3.0)))
     per_file('tilt-3', lambda c: spectral(c.x, c.fs, tilt(-3.0)))
+    if not quick:
+        for metres in (25.0, 50.0):
+            per_file(f'air +{metres:.0f} m', lambda c, m=metres: spectral(c.x, c.fs, air(m)))
     for colour, exponent in (('pink', 1.0), ('brown', 2.0)):
         for snr in ((10.0,) if quick else (20.0, 10.0)):
             per_file(f'{colour} SNR {snr:.0f} dB',
