@@ -344,7 +344,7 @@ class StreamingSpectrum:
             wide (see the module notes on narrow low-frequency bands).
         band_partial: per band, True for a band that Nyquist cuts: its level
             is that of the part below Nyquist at the part's mean power density
-            (8 kHz: the 4 kHz band, 52 % measured; 16 kHz: 8 kHz, 50 %;
+            (8 kHz: the 4 kHz band, 49 % measured; 11.025 kHz: 5 kHz, 90 %; 16 kHz: 8 kHz, 50 %;
             22.05 kHz: 10 kHz, 91 %; none at 32768 Hz and above).
         bin_spacing_hz: sample_rate / nfft, Hz.
         window_enbw_bins: equivalent noise bandwidth of the window, bins.
