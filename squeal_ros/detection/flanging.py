@@ -27,14 +27,24 @@ hides flanging. Per frame:
   recorder's own noise) does not. A run starts only where the fluctuation exceeds three times the
   scatter of one frame's floor estimate of a steady noise (:meth:`FlangingAnalyzer._fluctuation`).
 
+- rise: the ratio over the site's own baseline ratio, dB: the lowest of the median ratios of the
+  seconds of the last ``baseline_s`` (30 s) whose low-band floor level lies within
+  ``baseline_level_range_db`` (10 dB) of the frame's (:meth:`FlangingAnalyzer._rise`): the rolling
+  noise of this train, at this site, through this microphone. A microphone's response and its
+  distance from the track move the absolute ratio and slope (a -3 dB per octave tilt lowers the
+  ratio by about 8 dB and the slope by 3 dB per octave; 50 m more air, ISO 9613-1, lowers them by
+  about 2 dB and 3 dB per octave) and so the bounds of a flat microphone near the track miss
+  flanging heard through them; they move ratio and baseline alike, so the rise stays.
+
 The floors are averaged over the last ``smooth_s`` (0.15 s, three frames): the rule judges
 the spectral shape of a noise, whose estimate from one frame scatters; the events are placed at
 the centre of the frames averaged.
 
-A run starts on a frame with ratio >= ``min_ratio_db``, slope >=
-``min_slope_db_per_octave`` and the fluctuation above, and continues (the noise fluctuates: it is
+A run starts on a frame with ratio >= ``min_ratio_db`` and slope >=
+``min_slope_db_per_octave`` (the absolute bounds) or with a rise >= ``min_rise_db`` (the relative
+bound), and the fluctuation above, and continues (the noise fluctuates: it is
 amplitude-modulated and intermittent) while frames keep the weaker
-``hold_*`` bounds, bridging gaps up to ``max_gap_s``; a run is an event when
+``hold_*`` bounds (ratio and slope, or rise >= ``hold_rise_db``), bridging gaps up to ``max_gap_s``; a run is an event when
 it lasts ``min_duration_s``. For ``resume_s`` after an event, frames within
 the hold bounds start a new run: flanging once heard resumes at the next
 wheelset without having to pass the start bounds again. The hysteresis works
@@ -45,7 +55,17 @@ sources: rolling noise with its corner at 1.5 kHz (the synthetic model)
 gives a ratio of -15.3 dB and a slope of -12 dB per octave; a run starts
 at a ratio of -6 dB and a slope of -6 dB per octave (f^-2) or flatter, and
 holds while the ratio stays above that of rolling noise (-15 dB) and the
-slope above -9 dB per octave (f^-3).
+slope above -9 dB per octave (f^-3). The relative bounds say the same against the site's rolling
+noise: a rise of 9 dB (the start bound's distance above the model's rolling noise, -6 against
+-15.3 dB) is a flange noise with about 7 times the rolling noise's high-band power, and a rise of
+3 dB one with as much as the rolling noise has there. They need a baseline: a recording that is
+flanging from its first second to its last has none, and there only the absolute bounds judge.
+Measured (``bench/bench_robustness.py``): zischen.wav's flanging found 94.4 -> 100 % as recorded,
+0 -> 80 % behind a -3 dB per octave tilt, 55.0 -> 90.5 % and 28.7 -> 88.0 % behind 25 and 50 m
+more air, 50.0 -> 88.6 % behind an 8 kHz low-pass; kreischen.wav's squeal still never flanging.
+A loud low-frequency background within 10 dB of the train's low band (a diesel engine idling by
+the microphone, its ratio some 25 dB under rolling noise's) makes the train's own rolling noise a
+rise as it arrives: a synthetic case of that is called flanging through the pass-by.
 """
 from __future__ import annotations
 
@@ -92,6 +112,13 @@ class FlangingConfig:
         min_fluctuation_factor: that fluctuation (the standard deviation of the level, dB, over
             ``fluctuation_s``) as a multiple of the scatter of one frame's floor estimate of a
             steady noise (see :class:`FlangingAnalyzer`); 0 switches the test off.
+        baseline_s: the site's own rolling-noise ratio (the baseline of the relative bounds) is
+            taken from the last this long of the stream, s; 0 switches the relative bounds off.
+        min_rise_db, hold_rise_db: the rise of the ratio over that baseline that starts a run and
+            that keeps an open run going, dB (the relative bounds; see the module notes).
+        baseline_level_range_db: a second of the stream enters a frame's baseline only where its
+            low-band floor level lies within this of the frame's, dB (the same rolling noise, not
+            the quiet before the train).
     """
 
     enabled: bool = True
@@ -111,6 +138,10 @@ class FlangingConfig:
     smooth_s: float = 0.15
     fluctuation_s: float = 1.0
     min_fluctuation_factor: float = 3.0
+    baseline_s: float = 30.0
+    min_rise_db: float = 9.0
+    hold_rise_db: float = 3.0
+    baseline_level_range_db: float = 10.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.enabled, bool):
@@ -133,6 +164,10 @@ class FlangingConfig:
         check_real('flanging.smooth_s', self.smooth_s, 0.0, 2.0, unit='s')
         check_real('flanging.fluctuation_s', self.fluctuation_s, 0.1, 10.0, unit='s')
         check_real('flanging.min_fluctuation_factor', self.min_fluctuation_factor, 0.0, 20.0)
+        check_real('flanging.baseline_s', self.baseline_s, 0.0, 600.0, unit='s')
+        rise = check_real('flanging.min_rise_db', self.min_rise_db, 0.0, 40.0, unit='dB')
+        check_real('flanging.hold_rise_db', self.hold_rise_db, 0.0, rise, unit='dB')
+        check_real('flanging.baseline_level_range_db', self.baseline_level_range_db, 0.0, 60.0, unit='dB')
 
 
 @dataclass(frozen=True)
@@ -149,6 +184,8 @@ class FlangingFeatures:
             ``fluctuation_s``, dB (NaN until that much of the stream has been seen).
         fluctuation_limit_db: the fluctuation a steady noise stays under (the factor times the
             scatter of one frame's estimate), dB.
+        rise_db: the ratio over the site's baseline ratio (:meth:`FlangingAnalyzer._rise`), dB
+            (NaN where there is no baseline yet, or the relative bounds are off).
         start: the frame may start a flanging run.
         hold: the frame may continue an open run.
     """
@@ -160,6 +197,7 @@ class FlangingFeatures:
     centroid_hz: NDArray[np.float64]
     fluctuation_db: NDArray[np.float64]
     fluctuation_limit_db: NDArray[np.float64]
+    rise_db: NDArray[np.float64]
     start: NDArray[np.bool_]
     hold: NDArray[np.bool_]
 
@@ -217,6 +255,12 @@ def _trailing_mean(history: NDArray[np.float64], new: NDArray[np.float64], n: in
     return acc / count[:, None]
 
 
+#: Length of the pieces of stream whose median ratio and low-band level make the site baseline, s
+#: (:meth:`FlangingAnalyzer._rise`): a median over a second of frames is steady for rolling noise
+#: and long against a single wheel's burst of flanging.
+BASELINE_WINDOW_S = 1.0
+
+
 #: Share of the sample rate up to which a recording's spectrum is the sound's: the anti-aliasing
 #: filter of a converter passes up to about 0.45 fs (the passband of delta-sigma decimation
 #: filters, 0.45-0.4535 fs) and rolls off between there and fs/2 (scipy's resample_poly is -6 dB
@@ -263,6 +307,14 @@ class FlangingAnalyzer:
         #: without a time axis: the test is not applied)
         self.n_fluctuation = 0 if hop_s is None else max(2, int(round(config.fluctuation_s / hop_s)))
         self._level_history = np.zeros(0)
+        #: frames per second of the baseline (:meth:`_rise`) and seconds kept; 0 without a hop or
+        #: with ``baseline_s`` 0 (the relative bounds are off)
+        self.n_baseline_window = 0 if hop_s is None else max(1, int(round(BASELINE_WINDOW_S / hop_s)))
+        self.n_baseline = 0 if hop_s is None else int(round(config.baseline_s / BASELINE_WINDOW_S))
+        self._frames_seen = 0
+        self._first_window = 0
+        self._part_ratio = self._part_low = self._win_ratio = self._win_low = np.zeros(0)
+        self._part_base = np.zeros(0, dtype=bool)
         f = self.frequencies_hz
         # Sub-band width of the floor, bins sampled (odd, at least 9).
         self._width = max(9, int(round(config.floor_width_hz / (_STEP * (f[1] - f[0])))) | 1) if f.size > 1 else 9
@@ -284,7 +336,7 @@ class FlangingAnalyzer:
             # The sample rate leaves no high band (fs/2 below the split): no flanging can be seen.
             nan = np.full(n, np.nan)
             no = np.zeros(n, bool)
-            return FlangingFeatures(nan, np.full(n, -np.inf), nan, nan, nan, nan, nan, no, no)
+            return FlangingFeatures(nan, np.full(n, -np.inf), nan, nan, nan, nan, nan, nan, no, no)
         if self.n_smooth > 1:
             # One array for the three floors: one trailing mean.
             nl, nh = low.shape[1], high.shape[1]
@@ -330,11 +382,72 @@ class FlangingAnalyzer:
         tonal = np.minimum(np.maximum(1.0 - p_high / np.maximum(high_total, tiny), 0.0), 1.0)
         base = (level >= config.min_level_db) & (tonal <= config.max_tonal_fraction) & config.enabled
         fluctuation, limit = self._fluctuation(p_high, high)
-        start = base & (ratio >= config.min_ratio_db) & (slope >= config.min_slope_db_per_octave)
+        start = (ratio >= config.min_ratio_db) & (slope >= config.min_slope_db_per_octave)
+        hold = (ratio >= config.hold_ratio_db) & (slope >= config.hold_slope_db_per_octave)
+        rise = self._rise(ratio, 10.0 * np.log10(p_low / P_REF_PA**2), base)
+        if self.n_baseline:
+            start |= rise >= config.min_rise_db   # NaN (no baseline) is False
+            hold |= rise >= config.hold_rise_db
+        start &= base
+        hold &= base
         if config.min_fluctuation_factor > 0.0 and self.n_fluctuation:
             start &= fluctuation >= limit   # NaN (too little stream seen) is False
-        hold = base & (ratio >= config.hold_ratio_db) & (slope >= config.hold_slope_db_per_octave)
-        return FlangingFeatures(ratio, level, slope, tonal, centroid, fluctuation, limit, start, hold)
+        return FlangingFeatures(ratio, level, slope, tonal, centroid, fluctuation, limit, rise, start, hold)
+
+    def _rise(self, ratio: NDArray[np.float64], low_db: NDArray[np.float64], base: NDArray[np.bool_]
+              ) -> NDArray[np.float64]:
+        """Per frame: the ratio over the site's baseline ratio, dB; NaN where there is none.
+
+        The stream is cut into seconds (:data:`BASELINE_WINDOW_S`) counted from its first frame;
+        each second whose frames are at least half within the level and tonal bounds gives the
+        median ratio and median low-band floor level (dB) of those frames. A frame's baseline is
+        the lowest median ratio among the seconds completed before it within the last
+        ``baseline_s`` whose low-band level lies within ``baseline_level_range_db`` of the frame's:
+        the rolling noise of this train at this site through this microphone, so the rise does not
+        depend on the microphone's response or distance (a response tilt or air absorption moves
+        ratio and baseline alike). The seconds are fixed by frame number and the frame sees only
+        seconds completed before it, so the result does not depend on how the stream was cut.
+        """
+        n_win, n_keep = self.n_baseline_window, self.n_baseline
+        n = ratio.size
+        out = np.full(n, np.nan)
+        if not n_keep:
+            return out
+        first = self._frames_seen   # stream index of ratio[0]
+        self._frames_seen += n
+        buf_r = np.concatenate((self._part_ratio, ratio))
+        buf_l = np.concatenate((self._part_low, low_db))
+        buf_b = np.concatenate((self._part_base, base))
+        done = buf_r.size // n_win
+        new_r, new_l = np.full(done, np.nan), np.full(done, np.nan)
+        for k in range(done):   # one or two seconds per batch of a second
+            sl = slice(k * n_win, (k + 1) * n_win)
+            ok = buf_b[sl]
+            if 2 * int(ok.sum()) >= n_win:
+                new_r[k] = float(np.median(buf_r[sl][ok]))
+                new_l[k] = float(np.median(buf_l[sl][ok]))
+        cut = done * n_win
+        self._part_ratio, self._part_low, self._part_base = buf_r[cut:], buf_l[cut:], buf_b[cut:]
+        # The seconds kept: those a frame of this batch or a later one may use, numbered from
+        # self._first_window (the one that starts at stream frame _first_window * n_win).
+        win_r = np.concatenate((self._win_ratio, new_r))
+        win_l = np.concatenate((self._win_low, new_l))
+        # Frame g may use the seconds j with g // n_win - n_keep <= j < g // n_win.
+        g = first + np.arange(n)
+        j = (g // n_win - 1)[:, None] - np.arange(n_keep)[None, :] - self._first_window
+        valid = (j >= 0) & (j < win_r.size)
+        jj = np.where(valid, j, 0)
+        if win_r.size:
+            r_w, l_w = win_r[jj], win_l[jj]
+            with np.errstate(invalid='ignore'):
+                use = valid & (np.abs(low_db[:, None] - l_w) <= self.config.baseline_level_range_db)
+            baseline = np.min(np.where(use, r_w, np.inf), axis=1)
+            has = np.isfinite(baseline)
+            out[has] = ratio[has] - baseline[has]
+        drop = max(0, win_r.size - n_keep)
+        self._win_ratio, self._win_low = win_r[drop:], win_l[drop:]
+        self._first_window += drop
+        return out
 
     def _fluctuation(self, p_high: NDArray[np.float64], high: NDArray[np.float64]
                      ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

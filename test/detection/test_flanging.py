@@ -342,3 +342,80 @@ def test_fluctuation_does_not_depend_on_the_batches():
     got = np.concatenate([q.fluctuation_db for q in parts])
     np.testing.assert_array_equal(got, whole.fluctuation_db)
     np.testing.assert_array_equal(np.concatenate([q.start for q in parts]), whole.start)
+
+
+def _response(x, gain_db, fs=FS):
+    """x heard through a zero-phase response of magnitude gain_db(f), dB."""
+    f = np.fft.rfftfreq(x.size, 1.0 / fs)
+    return np.fft.irfft(np.fft.rfft(x) * 10.0 ** (gain_db(f) / 20.0), x.size)
+
+
+def _flanging_share(x, start_s, end_s, **config):
+    from squeal_ros.detection.detector import Detector, DetectorConfig
+    det = Detector(DetectorConfig(flanging=FlangingConfig(**config)))
+    events = []
+    for i in range(0, x.size, 24000):
+        events += det.push(x[i:i + 24000]).events
+    events += det.finish().events
+    fl = [e for e in events if e.kind == 'flanging']
+    t = np.arange(0.0, x.size / FS, 0.01)
+    covered = np.zeros(t.size, bool)
+    for e in fl:
+        covered |= (t >= e.start_s) & (t < e.end_s)
+    inside = (t >= start_s) & (t < end_s)
+    return float(covered[inside].mean()), float(covered[~inside].sum() * 0.01), fl
+
+
+@pytest.mark.parametrize('seed', [0, 1])
+def test_flanging_through_a_dull_microphone_is_found_against_the_sites_rolling_noise(seed):
+    # 10 s of rolling noise, then 6 s of flanging 10 dB under it, all through a microphone whose
+    # response falls by 3 dB per octave: the high/low ratio of the flanging (about -14 dB) is below
+    # the absolute start bound (-6 dB), its rise over the rolling noise heard through the same
+    # microphone (about -25 dB) is not.
+    x = syn.rolling_noise(20.0, FS, 80.0, seed) + syn.flanging_noise(20.0, FS, 70.0, seed + 10,
+                                                                      start_s=10.0, end_s=16.0)
+    y = _response(x, lambda f: -3.0 * np.log2(np.maximum(f, 20.0) / 1000.0))
+    found, outside_s, _ = _flanging_share(y, 10.0, 16.0)
+    assert found >= 0.95 and outside_s <= 0.6
+    assert _flanging_share(y, 10.0, 16.0, baseline_s=0.0)[0] == 0.0   # the absolute bounds alone
+    # flat: found by either
+    assert _flanging_share(x, 10.0, 16.0, baseline_s=0.0)[0] >= 0.95
+
+
+def test_rise_over_the_baseline_of_steady_rolling_noise_is_near_zero_and_starts_nothing():
+    from squeal_ros.detection.flanging import FlangingAnalyzer
+    x = _response(syn.rolling_noise(12.0, FS, 80.0, 3), lambda f: -3.0 * np.log2(np.maximum(f, 20.0) / 1000.0))
+    sp, p, _ = analyse(x)
+    feat = FlangingAnalyzer(FlangingConfig(), sp.frequencies_hz, 0.05, FS).push(p)
+    t = np.arange(p.shape[0]) * 0.05
+    # no baseline before the first second is complete
+    assert np.isnan(feat.rise_db[t < 0.95]).all() and np.isfinite(feat.rise_db[t > 1.05]).all()
+    # the baseline is the lowest of the seconds' medians: steady noise reads a little above it
+    # (0.4-1.1 dB median over 30 s, 99 % under 2.8 dB, measured on four seeds), far from the 9 dB start
+    rise = feat.rise_db[t > 1.05]
+    assert 0.0 < np.median(rise) < 1.5 and np.percentile(rise, 99) < 3.0 and np.max(rise) < 6.0
+    assert not feat.start.any()
+
+
+def test_rise_and_bounds_do_not_depend_on_the_batches():
+    from squeal_ros.detection.flanging import FlangingAnalyzer
+    x = syn.rolling_noise(8.0, FS, 80.0, 7) + syn.flanging_noise(8.0, FS, 74.0, 8, start_s=4.0, end_s=6.0)
+    sp, p, _ = analyse(x)
+    whole = FlangingAnalyzer(FlangingConfig(baseline_s=3.0), sp.frequencies_hz, 0.05).push(p)
+    for step in (1, 7, 33):
+        a = FlangingAnalyzer(FlangingConfig(baseline_s=3.0), sp.frequencies_hz, 0.05)
+        parts = [a.push(p[i:i + step]) for i in range(0, p.shape[0], step)]
+        for name in ('rise_db', 'start', 'hold'):
+            np.testing.assert_array_equal(np.concatenate([getattr(q, name) for q in parts]), getattr(whole, name))
+    t = np.arange(p.shape[0]) * 0.05
+    # the flanging rises some 8 dB over the seconds of rolling noise before it
+    assert np.median(whole.rise_db[(t > 4.3) & (t < 5.8)]) > 6.0
+
+
+def test_relative_bounds_are_validated():
+    with pytest.raises(ParameterError, match='hold_rise_db'):
+        FlangingConfig(min_rise_db=6.0, hold_rise_db=8.0)
+    with pytest.raises(ParameterError, match='baseline_s'):
+        FlangingConfig(baseline_s=-1.0)
+    with pytest.raises(ParameterError, match='baseline_level_range_db'):
+        FlangingConfig(baseline_level_range_db=100.0)

@@ -190,3 +190,30 @@ def test_kreischen_is_no_struck_tone_and_matches_tones_at_its_own_frequencies(tm
     assert r['requests']
     s = score_events(r['events'], load_labels(FOLDER / 'labels.json')['kreischen.wav'], r['duration_s'])
     assert s.squeal_found >= 0.90, s
+
+
+def _through(name: str, gain_db, tmp_path: Path):
+    """Score of the recording heard through a response of magnitude ``gain_db(f)``, dB (zero phase)."""
+    from squeal_ros.detection.wavio import write_wav
+    path = FOLDER / name
+    if not path.is_file():
+        pytest.skip(f'{path} absent')
+    wav = read_wav(path)
+    x = wav.samples.astype(float) / wav.full_scale
+    f = np.fft.rfftfreq(x.size, 1.0 / wav.sample_rate_hz)
+    y = np.fft.irfft(np.fft.rfft(x) * 10.0 ** (gain_db(f) / 20.0), x.size)
+    out = tmp_path / f'through_{name}'
+    write_wav(out, y, wav.sample_rate_hz, bits=32, format='float')
+    r = detect_cli.analyse(detect_cli.build_parser().parse_args([str(out)]))
+    return score_events(r['events'], load_labels(FOLDER / 'labels.json')[name], r['duration_s'])
+
+
+@pytest.mark.parametrize('tilt_db_per_octave', [-3.0, 3.0])
+def test_zischen_flanging_found_through_a_tilted_microphone_response(tilt_db_per_octave, tmp_path):
+    # A microphone (or its windscreen, or the recorder) whose response tilts by 3 dB per octave moves
+    # the high/low ratio by about 8 dB: the absolute bounds of a flat microphone found none of
+    # zischen's flanging behind -3 dB per octave; the rise over the site's rolling noise is the same.
+    s = _through('zischen.wav', lambda f: tilt_db_per_octave * np.log2(np.maximum(f, 20.0) / 1000.0), tmp_path)
+    assert s.flanging_found >= 0.70 and s.flanging_called_squeal <= 0.02, s
+    k = _through('kreischen.wav', lambda f: tilt_db_per_octave * np.log2(np.maximum(f, 20.0) / 1000.0), tmp_path)
+    assert k.squeal_found >= 0.90 and k.squeal_called_flanging <= 0.05, k
