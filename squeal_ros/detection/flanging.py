@@ -313,8 +313,9 @@ class FlangingAnalyzer:
         self.n_baseline = 0 if hop_s is None else int(round(config.baseline_s / BASELINE_WINDOW_S))
         self._frames_seen = 0
         self._first_window = 0
-        self._part_ratio = self._part_low = self._win_ratio = self._win_low = np.zeros(0)
-        self._part_base = np.zeros(0, dtype=bool)
+        self._part = np.zeros((3, 0))   # ratio, low-band level, within the bounds: the unfinished second
+        self._win = np.zeros((2, 0))    # median ratio and low-band level of the seconds kept
+        self._keep_offsets = np.arange(self.n_baseline)[None, :]
         f = self.frequencies_hz
         # Sub-band width of the floor, bins sampled (odd, at least 9).
         self._width = max(9, int(round(config.floor_width_hz / (_STEP * (f[1] - f[0])))) | 1) if f.size > 1 else 9
@@ -415,37 +416,40 @@ class FlangingAnalyzer:
             return out
         first = self._frames_seen   # stream index of ratio[0]
         self._frames_seen += n
-        buf_r = np.concatenate((self._part_ratio, ratio))
-        buf_l = np.concatenate((self._part_low, low_db))
-        buf_b = np.concatenate((self._part_base, base))
-        done = buf_r.size // n_win
-        new_r, new_l = np.full(done, np.nan), np.full(done, np.nan)
-        for k in range(done):   # one or two seconds per batch of a second
-            sl = slice(k * n_win, (k + 1) * n_win)
-            ok = buf_b[sl]
-            if 2 * int(ok.sum()) >= n_win:
-                new_r[k] = float(np.median(buf_r[sl][ok]))
-                new_l[k] = float(np.median(buf_l[sl][ok]))
+        # Rows: ratio, low-band level, within the bounds (1.0) or not; the frames of the unfinished
+        # second first.
+        buf = np.concatenate((self._part, np.stack((ratio, low_db, base.astype(np.float64)))), axis=1)
+        done = buf.shape[1] // n_win
         cut = done * n_win
-        self._part_ratio, self._part_low, self._part_base = buf_r[cut:], buf_l[cut:], buf_b[cut:]
+        new = np.full((2, done), np.nan)
+        if done:
+            # The medians of each second's frames within the bounds, all seconds at once: the others
+            # sorted to the end, the middle one (or two) of those within taken.
+            blocks = buf[:, :cut].reshape(3, done, n_win)
+            ok = blocks[2] > 0.5
+            count = ok.sum(axis=1)
+            vals = np.sort(np.where(ok, blocks[:2], np.inf), axis=2)
+            enough = 2 * count >= n_win
+            seconds = np.nonzero(enough)[0]
+            mid_lo, mid_hi = (count[seconds] - 1) // 2, count[seconds] // 2
+            new[:, seconds] = 0.5 * (vals[:, seconds, mid_lo] + vals[:, seconds, mid_hi])
+        self._part = buf[:, cut:]
         # The seconds kept: those a frame of this batch or a later one may use, numbered from
         # self._first_window (the one that starts at stream frame _first_window * n_win).
-        win_r = np.concatenate((self._win_ratio, new_r))
-        win_l = np.concatenate((self._win_low, new_l))
-        # Frame g may use the seconds j with g // n_win - n_keep <= j < g // n_win.
-        g = first + np.arange(n)
-        j = (g // n_win - 1)[:, None] - np.arange(n_keep)[None, :] - self._first_window
-        valid = (j >= 0) & (j < win_r.size)
-        jj = np.where(valid, j, 0)
-        if win_r.size:
-            r_w, l_w = win_r[jj], win_l[jj]
-            with np.errstate(invalid='ignore'):
-                use = valid & (np.abs(low_db[:, None] - l_w) <= self.config.baseline_level_range_db)
-            baseline = np.min(np.where(use, r_w, np.inf), axis=1)
-            has = np.isfinite(baseline)
+        win = np.concatenate((self._win, new), axis=1) if done else self._win
+        if win.shape[1]:
+            # Frame g may use the seconds j with g // n_win - n_keep <= j < g // n_win (NaN rows,
+            # seconds not within the bounds, compare False).
+            g = first + np.arange(n)
+            j = (g // n_win - 1 - self._first_window)[:, None] - self._keep_offsets
+            valid = (j >= 0) & (j < win.shape[1])
+            jj = np.where(valid, j, 0)
+            use = valid & (np.abs(low_db[:, None] - win[1, jj]) <= self.config.baseline_level_range_db)
+            baseline = np.min(np.where(use, win[0, jj], np.inf), axis=1)
+            has = baseline < np.inf
             out[has] = ratio[has] - baseline[has]
-        drop = max(0, win_r.size - n_keep)
-        self._win_ratio, self._win_low = win_r[drop:], win_l[drop:]
+        drop = max(0, win.shape[1] - n_keep)
+        self._win = win[:, drop:]
         self._first_window += drop
         return out
 
