@@ -30,6 +30,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from squeal_ros.acoustics import P_REF_PA
+from squeal_ros.detection.recursion import butter_highpass_first_order, first_order, first_order_zi
 from squeal_ros.validation import ParameterError, check_real, check_sample_rate
 
 
@@ -150,12 +151,11 @@ class AudioConditioner:
         if not isinstance(config, AudioConfig):
             raise ParameterError('config', type(config).__name__, 'an AudioConfig')
         self.config = config
-        self._hp: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+        self._hp: tuple[float, float, float] | None = None   # b0, b1, a1 of the high-pass
         if config.highpass_hz > 0.0:
-            from scipy.signal import butter, lfilter_zi  # where used: scipy.signal is slow to import
-            b, a = butter(1, config.highpass_hz, btype='highpass', fs=config.sample_rate_hz)
-            self._hp = (b, a)
-            self._zi_unit = lfilter_zi(b, a)
+            b, a = butter_highpass_first_order(config.highpass_hz, config.sample_rate_hz)
+            self._hp = (float(b[0]), float(b[1]), float(a[1]))
+            self._zi_unit = float(first_order_zi(b, a)[0])
         self.reset()
 
     def reset(self) -> None:
@@ -163,7 +163,7 @@ class AudioConditioner:
         its ``first_sample``) with a fresh filter."""
         self._next = 0
         self._started = False
-        self._zi: NDArray[np.float64] | None = None
+        self._zi: float | None = None
 
     @property
     def next_sample(self) -> int:
@@ -272,8 +272,7 @@ class AudioConditioner:
         if self._hp is not None:
             if self._zi is None:
                 self._zi = self._zi_unit * pressure[0]
-            from scipy.signal import lfilter
-            pressure, self._zi = lfilter(self._hp[0], self._hp[1], pressure, zi=self._zi)
+            pressure, self._zi = first_order(*self._hp, pressure, self._zi)
         return pressure, BlockReport(start, n, tuple(issues))
 
 

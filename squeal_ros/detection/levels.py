@@ -46,6 +46,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from squeal_ros.acoustics import P_REF_PA, a_weighting_db, c_weighting_db
+from squeal_ros.detection.recursion import first_order, sosfilt
 from squeal_ros.validation import ParameterError, check_choice, check_real, check_sample_rate
 
 #: IEC 61672-1 Annex E pole frequencies, Hz (eqs E.2-E.5; same values as squeal_ros.acoustics).
@@ -101,6 +102,80 @@ def _magnitude_fit(target: NDArray[np.float64], omega: NDArray[np.float64], degr
     return b / a[0], a / a[0]
 
 
+def _nearest(values: NDArray[np.complex128], to: complex, real_only: bool = False) -> int:
+    """Index of the element of ``values`` nearest ``to`` (of the real ones only with ``real_only``)."""
+    order = np.argsort(np.abs(values - to))
+    if not real_only:
+        return int(order[0])
+    return int(order[np.nonzero(np.isreal(values[order]))[0][0]])
+
+
+def _conjugate_halves(r: NDArray[np.complex128]) -> NDArray[np.complex128]:
+    """One root of each conjugate pair (upper half plane, pairs averaged), then the real roots,
+    each group by real part: the order scipy.signal's _cplxreal gives, for roots from np.roots."""
+    tol = 100.0 * np.finfo(np.float64).eps
+    r = r[np.lexsort((np.abs(r.imag), r.real))]
+    real = np.abs(r.imag) <= tol * np.abs(r)
+    # Sorted by real part, then |imag|: the i-th upper root is the conjugate of the i-th lower one
+    # (np.roots gives a pair exactly equal real parts; scipy also reorders runs of real parts equal
+    # within the tolerance, which changes nothing for roots equal or distinct in their real parts).
+    upper, lower = r[~real & (r.imag > 0)], r[~real & (r.imag < 0)]
+    if upper.size != lower.size or np.any(np.abs(upper - lower.conj()) > tol * np.abs(lower)):
+        raise RuntimeError('weighting design: a complex root without its conjugate')
+    return np.concatenate(((upper + lower.conj()) / 2, r[real].real))
+
+
+def _section(zeros: list[complex], poles: list[complex]) -> NDArray[np.float64]:
+    """One second-order section [b0, b1, b2, 1, a1, a2] from two zeros and two poles."""
+    return np.concatenate((np.real(np.poly(zeros)), np.real(np.poly(poles))))
+
+
+def _zpk_to_sos(z: NDArray[np.complex128], p: NDArray[np.complex128], k: float) -> NDArray[np.float64]:
+    """Second-order sections of a digital filter with as many zeros as poles (an even number,
+    real or in conjugate pairs), gain k: scipy.signal.zpk2sos with its default pairing 'nearest'.
+
+    As scipy does it: the pole nearest the unit circle goes into the last section with the zero
+    nearest to it (a complex one with its conjugate; a real zero with the next real zero nearest
+    the pole), a real pole with the next real pole nearest the unit circle; repeated until all
+    are used; the gain goes into the first section. (Design time only: this keeps scipy.signal,
+    0.4 to 0.7 s of imports, off the start-up; the sections equal scipy's, tested.)
+    """
+    if z.size != p.size or p.size % 2:
+        raise RuntimeError('weighting design: sections need as many zeros as poles, an even number')
+    sos = np.zeros((p.size // 2, 6))
+    # Real roots come in even numbers here, so a real pole always finds a second real pole and a
+    # real zero a second real zero (scipy's special cases for odd counts do not arise).
+    z, p = _conjugate_halves(z), _conjugate_halves(p)
+
+    def worst(values: NDArray[np.complex128]) -> int:
+        return int(np.argmin(np.abs(1.0 - np.abs(values))))
+
+    for si in range(sos.shape[0] - 1, -1, -1):
+        i = worst(p)
+        p1 = p[i]
+        p = np.delete(p, i)
+        if np.isreal(p1) and np.isreal(p).sum() == 0:
+            raise RuntimeError('weighting design: an odd number of real poles')
+        if np.isreal(p1):
+            real_idx = np.flatnonzero(np.isreal(p))
+            j = int(real_idx[worst(p[real_idx])])
+            p2 = p[j]
+            p = np.delete(p, j)
+        else:
+            p2 = p1.conjugate()
+        i = _nearest(z, p1)
+        z1 = z[i]
+        z = np.delete(z, i)
+        if not np.isreal(z1):
+            sos[si] = _section([z1, z1.conjugate()], [p1, p2])
+        else:
+            j = _nearest(z, p1, real_only=True)
+            sos[si] = _section([z1, z[j]], [p1, p2])
+            z = np.delete(z, j)
+    sos[0, :3] *= k
+    return sos
+
+
 def _response(sections: NDArray[np.float64], f_hz: NDArray[np.float64], fs: float) -> NDArray[np.complex128]:
     z1 = np.exp(-2j * np.pi * np.asarray(f_hz, dtype=np.float64) / fs)[:, None]
     s = np.atleast_2d(sections)
@@ -151,8 +226,6 @@ class WeightingDesign:
 @lru_cache(maxsize=32)
 def weighting_design(sample_rate_hz: float) -> WeightingDesign:
     """The :class:`WeightingDesign` of a sample rate (8000..96000 Hz), cached."""
-    from scipy import signal  # imported where used: scipy.signal costs about 1 s at import
-
     fs = _check_fs(sample_rate_hz)
     w1 = 2.0 * math.pi * _F1
     k = 2.0 * fs
@@ -166,7 +239,7 @@ def weighting_design(sample_rate_hz: float) -> WeightingDesign:
     # near-cancelling pole-zero pair by Nyquist at some rates (fs near 2 to 3 f4).
     b_lp, a_lp = _magnitude_fit(np.asarray(1.0 / (1.0 + (f / _F4) ** 2), dtype=np.float64), omega, _LP_DEGREE)
     z_lp, p_lp = np.tile(np.roots(b_lp), 2), np.tile(np.roots(a_lp), 2)
-    lp = signal.zpk2sos(z_lp, p_lp, b_lp[0] ** 2)
+    lp = _zpk_to_sos(z_lp, p_lp, b_lp[0] ** 2)
     # The f2, f3 part without its two zeros at 0 Hz, which (1 - z^-1)^2 supplies exactly.
     s2 = f**4 / ((f**2 + _F2**2) * (f**2 + _F3**2))
     r_num, r_den = _magnitude_fit(np.asarray(s2 / (2.0 * np.sin(omega / 2.0)) ** 4, dtype=np.float64), omega, 2)
@@ -193,7 +266,7 @@ def _weighting_sos(weighting: str, fs: float) -> NDArray[np.float64]:
 
 
 def a_weighting_filter(sample_rate_hz: float, weighting: str = 'A') -> NDArray[np.float64]:
-    """Digital A- (or C-) weighting as second-order sections for ``scipy.signal.sosfilt``.
+    """Digital A- (or C-) weighting as second-order sections (for :func:`~squeal_ros.detection.recursion.sosfilt`).
 
     Args:
         sample_rate_hz: sample rate, Hz, 8000..96000.
@@ -206,7 +279,7 @@ def a_weighting_filter(sample_rate_hz: float, weighting: str = 'A') -> NDArray[n
     """
     fs = _check_fs(sample_rate_hz)
     check_choice('weighting', weighting, ('A', 'C'))
-    return _weighting_sos(weighting, fs).copy()  # sosfilt refuses read-only arrays
+    return _weighting_sos(weighting, fs).copy()  # scipy's sosfilt refuses read-only arrays
 
 
 class WeightingFilter:
@@ -220,15 +293,14 @@ class WeightingFilter:
 
     def reset(self) -> None:
         """Zero the filter state (silence before the next sample)."""
-        self._zi = None if self._sos is None else np.zeros((self._sos.shape[0], 2))
+        self._zi = np.zeros((0 if self._sos is None else self._sos.shape[0], 2))
 
     def push(self, pressure_pa: ArrayLike) -> NDArray[np.float64]:
         """Weighted pressure, Pa, one value per input sample."""
         x = _as_pressure(pressure_pa)
         if self._sos is None or x.size == 0:
             return x.copy()
-        from scipy.signal import sosfilt
-        y, self._zi = sosfilt(self._sos, x, zi=self._zi)
+        y, self._zi = sosfilt(self._sos, x, self._zi)
         return y
 
 
@@ -254,7 +326,7 @@ class TimeWeightedLevel:
     def reset(self) -> None:
         """Start from silence; clears :attr:`max_db`."""
         self.filter.reset()
-        self._y = np.zeros(1)
+        self._y = 0.0   # the recursion's state: a times the last mean square, Pa^2
         self.max_db = -math.inf
 
     def push_mean_square(self, pressure_pa: ArrayLike) -> NDArray[np.float64]:
@@ -267,8 +339,7 @@ class TimeWeightedLevel:
         if pw.size == 0:
             return pw, pw
         e = pw * pw
-        from scipy.signal import lfilter
-        y, self._y = lfilter([1.0 - self._a], [1.0, -self._a], e, zi=self._y)
+        y, self._y = first_order(1.0 - self._a, 0.0, -self._a, e, self._y)
         self.max_db = max(self.max_db, _level(float(np.max(y))))
         return e, y
 

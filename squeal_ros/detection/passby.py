@@ -56,6 +56,7 @@ from squeal_ros.acoustics import (
 )
 from squeal_ros.detection.gather import BlockGatherer
 from squeal_ros.detection.levels import TIME_CONSTANTS_S, weighting_design
+from squeal_ros.detection.recursion import first_order, sosfilt
 from squeal_ros.validation import SAMPLE_RATE_RANGE_HZ, ParameterError, check_real, check_sample_rate
 
 #: Frequency range of the band spectrum, Hz (nominal one-third-octave mid-band frequencies).
@@ -262,9 +263,7 @@ class PassByMeter:
             self._process(x)
 
     def _process(self, x: NDArray[np.float64]) -> None:
-        from scipy.signal import sosfilt
-
-        w, self._zi = sosfilt(self._sos, x, zi=self._zi)
+        w, self._zi = sosfilt(self._sos, x, self._zi)
         # The FIRs over w preceded by its kept last samples: 'valid' gives one output per sample of w.
         h = self._w_hist.size
         ext = np.concatenate((self._w_hist, w))
@@ -302,9 +301,7 @@ class PassByMeter:
             blocks = np.vstack((first[None, :], blocks))
         if blocks.shape[0] == 0:
             return np.zeros(0), np.zeros(0)
-        from scipy.signal import lfilter
-        y, _ = lfilter([1.0], [1.0, -self._decay_sub], blocks @ self._sub_weights[1],
-                       zi=[self._decay_sub * self._y])
+        y, _ = first_order(1.0, 0.0, -self._decay_sub, blocks @ self._sub_weights[1], self._decay_sub * self._y)
         self._y = float(y[-1])
         return blocks @ self._sub_weights[0], y
 
@@ -337,9 +334,8 @@ class PassByMeter:
         included (F there sample by sample, from the last sub-block end)."""
         part = np.array(self._part)
         if self._tail_e.size:
-            from scipy.signal import lfilter
             a = self._decay
-            y, _ = lfilter([1.0 - a], [1.0, -a], self._tail_e, zi=[a * self._y])
+            y, _ = first_order(1.0 - a, 0.0, -a, self._tail_e, a * self._y)
             part[0] += float(np.sum(self._tail_e))
             part[1] = max(part[1], float(np.max(y)))
         return part

@@ -247,3 +247,35 @@ def test_plain_bilinear_c_is_inside_class_1_but_uses_most_of_it():
         assert e <= up and (down is None or e >= -down)
     fitted = _response_db(a_weighting_filter(FS, 'C'), exact, FS) - c_weighting_db(exact)
     assert np.max(np.abs(fitted)) < 0.002
+
+
+def _random_tiled_roots(rng, degree):
+    """Roots of a random real polynomial of the degree, inside the unit circle, each twice."""
+    roots = []
+    while len(roots) < degree:
+        if degree - len(roots) >= 2 and rng.random() < 0.6:
+            r, t = rng.uniform(0.05, 0.999), rng.uniform(0.01, np.pi - 0.01)
+            roots += [r * np.exp(1j * t), r * np.exp(-1j * t)]
+        else:
+            roots.append(rng.uniform(-0.999, 0.999))
+    return np.tile(np.roots(np.poly(roots)), 2)
+
+
+def test_sections_pair_as_scipy_zpk2sos():
+    """The design's own pairing against scipy.signal.zpk2sos ('nearest'): on the low-pass of every
+    design rate and on random squared polynomials (real roots, conjugate pairs, both)."""
+    from squeal_ros.detection import levels
+
+    rng = np.random.default_rng(11)
+    for fs in [8000.0, 11025.0, 16000.0, 22050.0, 32000.0, 44100.0, 48000.0, 88200.0, 96000.0]:
+        lp = levels.weighting_design(fs).lp
+        f = (np.arange(1000) + 0.5) * (levels.fit_top_hz(fs) / 1000.0)
+        b, a = levels._magnitude_fit(1.0 / (1.0 + (f / levels._F4) ** 2), 2.0 * np.pi * f / fs, levels._LP_DEGREE)
+        z, p = np.tile(np.roots(b), 2), np.tile(np.roots(a), 2)
+        ref = signal.zpk2sos(z, p, b[0] ** 2)
+        np.testing.assert_allclose(lp, ref, rtol=1e-14, atol=1e-15)
+    for degree in (1, 2, 3, 4, 5):
+        for _ in range(20):
+            z, p = _random_tiled_roots(rng, degree), _random_tiled_roots(rng, degree)
+            k = rng.uniform(0.1, 2.0)
+            np.testing.assert_allclose(levels._zpk_to_sos(z, p, k), signal.zpk2sos(z, p, k), rtol=1e-14, atol=1e-15)
