@@ -30,6 +30,7 @@ No ROS imports.
 from __future__ import annotations
 
 import math
+import operator
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
@@ -53,14 +54,37 @@ def _rfft() -> Any:
     return fft.rfft
 
 
-def _get_window(window: str, n: int, fftbins: bool = True) -> NDArray[np.float64]:
-    """scipy.signal.get_window, imported where used (scipy.signal costs about 1 s at import)."""
-    from scipy.signal import get_window
-    return np.asarray(get_window(window, n, fftbins=fftbins), dtype=np.float64)
-
-
+#: Coefficients a_k of the cosine-sum windows w = sum_k a_k cos(k x), x from -pi to pi, exactly
+#: those of scipy.signal.windows (hann, hamming: general_hamming with alpha 0.5 and 0.54).
+_COSINE_SUMS = {
+    'hann': (0.5, 1.0 - 0.5),
+    'hamming': (0.54, 1.0 - 0.54),
+    'blackman': (0.42, 0.50, 0.08),
+    'blackmanharris': (0.35875, 0.48829, 0.14128, 0.01168),
+    'flattop': (0.21557895, 0.41663158, 0.277263158, 0.083578947, 0.006947368),
+}
 #: Windows accepted by :class:`SpectrumConfig` (scipy.signal.get_window names).
-WINDOWS = ('hann', 'hamming', 'blackman', 'blackmanharris', 'flattop')
+WINDOWS = tuple(_COSINE_SUMS)
+
+
+def get_window(window: str, n: int, fftbins: bool = True) -> NDArray[np.float64]:
+    """``scipy.signal.get_window(window, n, fftbins=fftbins)`` for the :data:`WINDOWS`.
+
+    The cosine sums computed as scipy computes them (same coefficients, same grid, same order of
+    the sums: the same values bit for bit, tested), without importing scipy.signal (0.4 to 0.7 s
+    at start-up). ``fftbins`` gives the periodic window (the symmetric one of n + 1 points
+    without its last point), else the symmetric one.
+    """
+    coefficients = _COSINE_SUMS[check_choice('window', window, WINDOWS)]
+    n = check_int('window length', operator.index(n), 1, None)
+    if n == 1:
+        return np.ones(1)
+    m = n + 1 if fftbins else n
+    x = np.linspace(-np.pi, np.pi, m, dtype=np.float64)
+    w = np.zeros(m, dtype=np.float64)
+    for k, a_k in enumerate(coefficients):
+        w += np.float64(a_k) * np.cos(k * x)
+    return w[:-1] if fftbins else w
 
 
 # Frames transformed per rfft call: bounds the temporary memory for huge
@@ -207,7 +231,7 @@ def _window_kernel(window: str) -> NDArray[np.float64]:
     the kernel in bins hardly depends on N for N >= 1024.
     """
     n = 4096
-    w = _get_window(window, n, fftbins=True)
+    w = get_window(window, n, fftbins=True)
     spec = np.abs(np.fft.rfft(w, n * _KERNEL_OVERSAMPLING)[: 2 * _KERNEL_OVERSAMPLING + 1])
     out = spec / spec[0]
     out.flags.writeable = False
@@ -217,7 +241,7 @@ def _window_kernel(window: str) -> NDArray[np.float64]:
 @lru_cache(maxsize=16)
 def window_enbw_bins(window: str, n: int = 4096) -> float:
     """Equivalent noise bandwidth of a periodic window, bins: N sum w^2 / (sum w)^2."""
-    w = _get_window(check_choice('window', window, WINDOWS), n, fftbins=True)
+    w = get_window(check_choice('window', window, WINDOWS), n, fftbins=True)
     return float(n * np.sum(w * w) / np.sum(w) ** 2)
 
 
@@ -362,7 +386,7 @@ class StreamingSpectrum:
         self.bin_spacing_hz = df = fs / n
         self.frame_duration_s = n / fs
         self._dtype: type[np.floating[Any]] = np.float32 if config.precision == 'single' else np.float64
-        window = _get_window(config.window, n, fftbins=True)
+        window = get_window(config.window, n, fftbins=True)
         sum_w2 = float(np.sum(window**2))
         self.window_enbw_bins = float(n * sum_w2 / np.sum(window) ** 2)
 

@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from squeal_ros.detection.spectrum import get_window
 from squeal_ros.validation import check_int, check_real
 
 __all__ = ['Event', 'EventBuilder', 'Track', 'ToneTracker', 'TrackingConfig', 'edge_power_fraction']
@@ -51,8 +52,6 @@ def edge_power_fraction(window: str = 'hann', half_width_bins: int = 2) -> float
     the peak bin; the spread of the truncated tone into the neighbouring
     bins brings the lobe sum towards the energy fraction 1/2).
     """
-    from scipy.signal import get_window  # where used: scipy.signal costs about 1 s at start-up
-
     n = 4096
     w = get_window(window, n, fftbins=True)
     k = np.arange(n)

@@ -8,8 +8,10 @@ import pytest
 
 from squeal_ros.acoustics import P_REF_PA, a_weighting_db, third_octave_edges_hz
 from squeal_ros.detection.spectrum import (
+    WINDOWS,
     SpectrumConfig,
     StreamingSpectrum,
+    get_window,
     interpolate_peak,
     window_enbw_bins,
 )
@@ -351,3 +353,25 @@ def test_push_batch_rows_are_the_frames_of_push():
     # frame centres: (k hop + nfft / 2) / fs
     assert batch.times_s[7] == (7 * cfg.hop_samples + cfg.nfft / 2.0) / fs
     assert not batch.power_pa2.flags.writeable and not batch.band_levels_db.flags.writeable
+
+
+@pytest.mark.parametrize('window', WINDOWS)
+@pytest.mark.parametrize('n', [1, 2, 3, 8, 255, 1024, 4096, 8193, 16384])
+@pytest.mark.parametrize('fftbins', [True, False])
+def test_windows_equal_scipy_get_window(window, n, fftbins):
+    """Periodic and symmetric cosine sums, scipy's coefficients (same values bit for bit here;
+    1e-14 allows for another platform's cosine)."""
+    from scipy.signal import get_window as scipy_get_window
+
+    w = get_window(window, n, fftbins=fftbins)
+    ref = scipy_get_window(window, n, fftbins=fftbins)
+    assert w.shape == ref.shape and w.dtype == np.float64
+    np.testing.assert_allclose(w, ref, rtol=0.0, atol=1e-14)
+
+
+def test_window_names_and_lengths_are_checked():
+    with pytest.raises(ParameterError, match='window'):
+        get_window('kaiser', 64)
+    with pytest.raises(ParameterError, match='window length'):
+        get_window('hann', 0)
+    assert get_window('hann', np.int64(4)).tolist() == [0.0, 0.5, 1.0, 0.5]
