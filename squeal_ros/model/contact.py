@@ -54,15 +54,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import cache
-from typing import TYPE_CHECKING, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from squeal_ros.model.numerics import Pchip, brentq
 from squeal_ros.validation import ParameterError, check_choice, check_real
-
-if TYPE_CHECKING:
-    from scipy.interpolate import PchipInterpolator
 
 DIRECTIONS = ('lateral', 'longitudinal')
 
@@ -265,8 +263,6 @@ def hertz_contact(
     if ratio - 1.0 < 1e-13:
         k = 1.0
     else:
-        from scipy.optimize import brentq  # where used: scipy.optimize is slow to import
-
         # B/A grows monotonically from 1 (k = 1) as k -> 0; bracket in ln k.
         lo = -1.0
         while _curvature_ratio(math.exp(lo)) < ratio:
@@ -430,11 +426,9 @@ def kalker_asymptotes(a_over_b: ArrayLike, poisson_ratio: float) -> KalkerCoeffi
 
 
 @cache
-def _kalker_interpolants() -> tuple[tuple[PchipInterpolator, ...], ...]:
+def _kalker_interpolants() -> tuple[tuple[Pchip, ...], ...]:
     """PCHIP in ln(a/b) of each Kalker table row, [C11, C22, C23][nu row], built on first use."""
-    from scipy.interpolate import PchipInterpolator  # built on first use: scipy.interpolate costs ~0.5 s at start-up
-
-    return tuple(tuple(PchipInterpolator(np.log(_KALKER_A_OVER_B), row) for row in table)
+    return tuple(tuple(Pchip(np.log(_KALKER_A_OVER_B), row) for row in table)
                  for table in (_KALKER_C11, _KALKER_C22, _KALKER_C23))
 
 
