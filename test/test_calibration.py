@@ -305,3 +305,17 @@ def test_mode_ids_on_the_wire_round_trip_the_labels():
     tones = tones_from_rows(PREDICTED_COLUMNS, pred.rows())
     assert [t.label for t in tones] == [t.mode for t in pred.tones]
     assert all(t.calibration_ratio == 1.0 for t in tones)
+
+
+@pytest.mark.parametrize('matches', [0, 2, 3, 5, 12, 40, 400])
+def test_uncertainty_quantile_is_scipy_stats_students_t(matches):
+    """The t quantile comes from scipy.special.stdtrit (scipy.stats is not imported at run time)."""
+    from scipy.stats import t as student
+
+    from squeal_ros.runtime.calibration import ACCEPTANCE, COVERAGE, ModeCalibration, resolution_floor
+
+    m = ModeCalibration('(4,0)', 2000.0, 1950.0, 0.975, 0.004, matches, 6, True)
+    n = max(matches, 2)
+    interval = float(student.ppf(0.5 * (1.0 + COVERAGE), n - 1)) * 0.004 * math.sqrt(1.0 + 1.0 / n)
+    assert interval / ACCEPTANCE > 5.0 * resolution_floor(1950.0)   # the quantile, not the floor, is compared
+    assert m.uncertainty == pytest.approx(interval / ACCEPTANCE, rel=1e-14)

@@ -147,10 +147,12 @@ class ModeCalibration:
         of the :data:`COVERAGE` prediction interval ``t s sqrt(1 + 1/n)`` of the next wheel's ratio
         over :data:`ACCEPTANCE`, at least the resolution of one source frequency at this mode's
         measured frequency."""
-        from scipy.stats import t as student  # where used: scipy.stats costs ~0.4 s at start-up
+        # Student's t quantile by scipy.special.stdtrit, what scipy.stats.t.ppf computes it with
+        # (scipy.stats itself costs 0.4 s at start-up; scipy.special is loaded by the model anyway).
+        from scipy.special import stdtrit
 
         n = max(self.matches, 2)
-        interval = float(student.ppf(0.5 * (1.0 + COVERAGE), n - 1)) * self.spread * math.sqrt(1.0 + 1.0 / n)
+        interval = float(stdtrit(n - 1, 0.5 * (1.0 + COVERAGE))) * self.spread * math.sqrt(1.0 + 1.0 / n)
         return max(interval / ACCEPTANCE, resolution_floor(self.measured_frequency_hz))
 
 
