@@ -45,7 +45,7 @@ CALLS: defaultdict[str, int] = defaultdict(int)
 
 #: (owner, method, label); a label starting with two spaces is a part of the detector.
 STAGES: list[tuple[Any, str, str]] = [
-    (analysis._Pipeline, '__init__', 'pipeline set-up (scenario, predictor, detector; scipy.signal import)'),
+    (analysis._Pipeline, '__init__', 'pipeline set-up (scenario, predictor, detector; model and scipy.special imports)'),
     (analysis._Pipeline, 'operating_point', 'operating points and predictions'),
     (detector_core.DetectorCore, 'push', 'detector'),
     (AudioConditioner, 'push', '  audio checks and conditioning'),
@@ -86,7 +86,8 @@ def main() -> int:
         setattr(owner, name, timed(getattr(owner, name), label))
     with tempfile.TemporaryDirectory() as tmp:
         bag = Path(tmp) / 'long_bag'
-        # Written by another interpreter: the synthesis imports scipy.signal, which the analysis must pay for.
+        # Written by another interpreter: the synthesis imports scipy.signal, which the analysis does not use
+        # (it would be loaded already here and hide what the analysis imports).
         subprocess.run([sys.executable, '-c', f'from bench_startup import write_bag; from pathlib import Path; '
                         f'write_bag(Path({str(bag)!r}), {minutes!r})'], check=True, cwd=Path(__file__).resolve().parent)
         t0 = CLOCK()

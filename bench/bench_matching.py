@@ -160,7 +160,7 @@ def main() -> int:
           f'{len(funds)} fundamentals in 400 Hz-10 kHz')
 
     # 1. pass-bys at every in-band fundamental (a first detector outside the timing: the
-    # scipy.signal import of its window is no cost of the matching)
+    # scipy.fft import and the window set-up are no cost of the matching)
     Detector(DetectorConfig()).push(np.zeros(4800))
     seeds = (0,) if quick else (0, 1, 2)
     hits, errs, n, cpu = 0, [], 0, 0.0

@@ -218,7 +218,7 @@ class _Pipeline:
 
     def __init__(self, cfg: AnalysisConfig, sample_rate_hz: float, source: str, cal: LevelCalibration,
                  duration_s: float | None = None) -> None:
-        # The model is imported where used (scipy.interpolate and scipy.optimize: 0.3 s at start-up).
+        # The model is imported where used (about 0.1 s, and scipy.special at first use, 0.1-0.2 s more).
         from squeal_ros.model.prediction import SquealPredictor
         from squeal_ros.model.scenario import load_scenario
 
