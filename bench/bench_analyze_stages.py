@@ -45,7 +45,7 @@ CALLS: defaultdict[str, int] = defaultdict(int)
 
 #: (owner, method, label); a label starting with two spaces is a part of the detector.
 STAGES: list[tuple[Any, str, str]] = [
-    (analysis._Pipeline, '__init__', 'pipeline set-up (scenario, predictor, detector; model and scipy.special imports)'),
+    (analysis._Pipeline, '__init__', 'pipeline set-up (scenario, predictor, detector; model import)'),
     (analysis._Pipeline, 'operating_point', 'operating points and predictions'),
     (detector_core.DetectorCore, 'push', 'detector'),
     (AudioConditioner, 'push', '  audio checks and conditioning'),

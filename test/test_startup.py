@@ -1,6 +1,6 @@
 """Start-up of every console script: importing its module loads no heavy library.
 
-scipy's sub-packages (scipy.fft about 0.16-0.25 s, scipy.special 0.1-0.2 s more) and matplotlib
+scipy's sub-packages (scipy.fft and scipy.special, which scipy.fft imports, 0.2-0.27 s) and matplotlib
 are imported inside the functions that use them, so a command answers ``--help`` or a bad argument
 in well under 0.5 s (the wall-time target is measured by bench/bench_startup.py, not asserted
 here). Each module is imported in a fresh interpreter and its ``sys.modules`` inspected.

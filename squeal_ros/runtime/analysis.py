@@ -218,7 +218,8 @@ class _Pipeline:
 
     def __init__(self, cfg: AnalysisConfig, sample_rate_hz: float, source: str, cal: LevelCalibration,
                  duration_s: float | None = None) -> None:
-        # The model is imported where used (about 0.1 s, and scipy.special at first use, 0.1-0.2 s more).
+        # The model is imported where used (about 0.1 s; the scipy.special it uses at first use comes
+        # with scipy.fft, which the detector needs anyway: 0.2-0.27 s for both, measured with scipy 1.17).
         from squeal_ros.model.prediction import SquealPredictor
         from squeal_ros.model.scenario import load_scenario
 
