@@ -4,6 +4,7 @@
 - :mod:`.spectrum`: streaming calibrated narrowband and one-third-octave spectra.
 - :mod:`.levels`: A/C-weighting filters, LAeq, LAF(t), LAFmax, interval levels.
 - :mod:`.passby`: pass-by summary (LAeq, LAFmax, LCpeak, one-third-octave Leq, squeal shares).
+- :mod:`.recursion`: the linear recursions (scipy's second-order-section kernel, without scipy.signal).
 - :mod:`.wavio`: WAV reading in blocks and writing (integer PCM and float; RF64 and FLAC read).
 """
 from squeal_ros.detection.audio import (
