@@ -25,6 +25,7 @@ Example::
 from __future__ import annotations
 
 import json
+import struct
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -37,6 +38,7 @@ from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
+from squeal_ros.bags.cdr import Decoder, fast_decoder
 from squeal_ros.bags.salvage import MCAP_MAGIC, Salvage, check_mcap_crcs, salvage_mcap, salvage_sqlite3
 from squeal_ros.validation import ParameterError
 
@@ -207,6 +209,7 @@ class BagReader:
         self._salvaged: list[Salvage] = []
         self._connections: list[Connection] = []
         self._known: dict[str, bool] = {}
+        self._fast: dict[str, Decoder | None] = {}
         self._meta: dict[str, str] | None = None
 
     # -- opening -------------------------------------------------------------
@@ -406,9 +409,22 @@ class BagReader:
         return wanted
 
     def deserialize(self, rawdata: bytes, msgtype: str) -> object | None:
-        """The message of ``rawdata``, or None when the type is unknown or the bytes do not decode."""
+        """The message of ``rawdata``, or None when the type is unknown or the bytes do not decode.
+
+        The multi-array types are decoded directly (:mod:`squeal_ros.bags.cdr`: the array a view of
+        ``rawdata``, the same message as rosbags gives); bytes that decoder does not take, and every
+        other type, go to the typestore's deserialiser.
+        """
         if not self._known.get(msgtype, msgtype in self.typestore.fielddefs):
             return None
+        if msgtype not in self._fast:
+            self._fast[msgtype] = fast_decoder(self.typestore, msgtype)
+        fast = self._fast[msgtype]
+        if fast is not None:
+            try:
+                return fast(rawdata)
+            except (ValueError, struct.error):
+                pass   # rosbags decides, as for every other message
         try:
             return self.typestore.deserialize_cdr(rawdata, msgtype)
         except Exception:  # noqa: BLE001 - undecodable bytes stay raw
