@@ -272,7 +272,8 @@ class _Pipeline:
             self.result.fm_state.append((t_s, self.fm))
         self._predict(t_s)
 
-    def audio(self, t_s: float, samples: NDArray) -> None:
+    def audio(self, t_s: float, samples: NDArray, finite: bool = False) -> None:
+        """Analyse a block (float64, input units); ``finite``: the caller checked every sample is finite."""
         step = self.detector.push(samples, t_s)
         u = step.update
         res = self.result
@@ -281,8 +282,10 @@ class _Pipeline:
         self._collect(step)
         if step.rows is not None and (step.rows.size or (res.detections and res.detections[-1][1].size)):
             res.detections.append((u.frames[-1].time_s, step.rows))
-        p = samples * self.cal.sensitivity_pa_per_unit
-        if np.isfinite(p).all():   # a bad block is reported by the detector; levels skip it
+        sens = self.cal.sensitivity_pa_per_unit
+        p = samples if sens == 1.0 else samples * sens   # bags are Pa: no copy
+        # A bad block is reported by the detector; levels skip it. (A sensitivity can overflow finite samples.)
+        if (finite and p is samples) or np.isfinite(p).all():
             self.report_spectrogram.push(p)
             self.meter.push(p)
 
@@ -343,9 +346,10 @@ class _AudioBatch:
         self.t_s = 0.0
 
     def add(self, t_s: float, samples: NDArray) -> None:
-        if not np.isfinite(samples).all() or samples.size == 0 or self.limit == 0:
+        """One message's samples (any float type, e.g. the float32 view of the message bytes)."""
+        if self.limit == 0 or samples.size == 0 or not np.isfinite(samples).all():
             self.flush()
-            self.pipe.audio(t_s, samples)
+            self.pipe.audio(t_s, np.asarray(samples, dtype=np.float64))
             return
         self.parts.append(samples)
         self.n += samples.size
@@ -355,9 +359,10 @@ class _AudioBatch:
 
     def flush(self) -> None:
         if self.parts:
-            block = self.parts[0] if len(self.parts) == 1 else np.concatenate(self.parts)
+            # Joined and widened to float64 in one pass; every part was checked finite.
+            block = np.concatenate(self.parts, dtype=np.float64)
             self.parts, self.n = [], 0
-            self.pipe.audio(self.t_s, block)
+            self.pipe.audio(self.t_s, block, finite=True)
 
 
 def _bag_topics(reader) -> dict[str, str]:
@@ -455,16 +460,16 @@ def analyze_bag(path: str | Path, cfg: AnalysisConfig | None = None,
         t0 = reader.start_ns
         last_t = 0.0
         batch = _AudioBatch(pipe, fs, cfg.full_scale is None)
+        absolute_of = {name: topic for topic, name in names.items()}
         for m in reader.messages(wanted):
             t_s = (m.timestamp_ns - t0) * 1e-9
             last_t = t_s
             msg: Any = m.message   # the rosbags message class of the topic's type
-            topic = absolute(m.topic)
+            topic = absolute_of[m.topic]
             if topic == audio:
-                samples = np.asarray(msg.data, dtype=np.float64)
-                batch.add(t_s, samples)
+                batch.add(t_s, msg.data)   # float32, a view of the message bytes
                 if wav_out is not None:
-                    wav_out.write(np.nan_to_num(samples))
+                    wav_out.write(np.nan_to_num(np.asarray(msg.data, dtype=np.float64)))
                 continue
             batch.flush()   # the audio before an input change is analysed before the change, as live
             if topic == speed:
