@@ -66,3 +66,27 @@ def test_truncated_bag_is_analysed_as_far_as_it_can_be_read(tmp_path, capsys):
     analysed = float(out.split(' s analysed')[0].split()[-1])
     assert 10.0 < analysed < 30.0   # about half of the 40 s recording
     assert (tmp_path / 'o' / 'events.json').is_file() and (tmp_path / 'o' / 'report.png').is_file()
+
+
+def test_audio_message_that_does_not_decode_is_skipped_and_reported(tmp_path, capsys):
+    """A truncated audio message is left out (as a lost message) and named in a warning, not a crash."""
+    from rosbags.typesys import Stores, get_typestore
+
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    fs = 48000.0
+    x = (synthetic.tone(3.0, fs, 1171.6, 80.0) + synthetic.rolling_noise(3.0, fs, 60.0, 1)).astype(np.float32)
+    bag = tmp_path / 'bad_message'
+    with BagWriter(bag, custom_data={'squeal_ros.sample_rate_hz': '48000'}) as w:
+        w.add_topic('/mic/audio', 'std_msgs/msg/Float32MultiArray')
+        for k in range(30):
+            raw = bytes(ts.serialize_cdr(messages.float32_multi_array(x[k * 4800:(k + 1) * 4800]),
+                                         'std_msgs/msg/Float32MultiArray'))
+            w.write('/mic/audio', (k + 1) * 100_000_000, raw[:-9] if k == 10 else raw)
+    code, out, err = run(capsys, bag, '-o', tmp_path / 'o', '--wav', tmp_path / 'a.wav')
+    assert code == 0
+    assert 'warning' in err and '1 messages on /mic/audio do not deserialise' in err
+    assert '2.9 s analysed' in out   # 29 of the 30 blocks, stamped up to 3.0 s
+    assert (tmp_path / 'o' / 'report.png').is_file()
+    from squeal_ros.detection.wavio import AudioStream
+    with AudioStream(tmp_path / 'a.wav') as stream:
+        assert stream.info.n_frames == 29 * 4800

@@ -379,6 +379,8 @@ def _bag_sample_rate(reader, cfg: AnalysisConfig) -> float:
     # Estimate from the audio message sizes and their timing (samples per second of bag time).
     times, sizes = [], []
     for m in reader.messages([_bag_topics(reader)[absolute(AUDIO_TOPIC)]]):
+        if m.message is None:
+            continue
         times.append(m.timestamp_ns)
         sizes.append(len(m.message.data))
         if len(times) >= 50:
@@ -418,6 +420,8 @@ def export_bag_wav(path: str | Path, wav_path: str | Path, cfg: AnalysisConfig |
         with WavWriter(wav_path, fs) as out:
             for m in reader.messages([names[absolute(AUDIO_TOPIC)]]):
                 audio: Any = m.message
+                if audio is None:
+                    continue
                 out.write(np.nan_to_num(np.asarray(audio.data, dtype=np.float64)))
             return out.n_frames, fs
 
@@ -465,6 +469,8 @@ def analyze_bag(path: str | Path, cfg: AnalysisConfig | None = None,
             t_s = (m.timestamp_ns - t0) * 1e-9
             last_t = t_s
             msg: Any = m.message   # the rosbags message class of the topic's type
+            if msg is None:
+                continue   # bytes that do not decode: the reader's problems say how many, on which topic
             topic = absolute_of[m.topic]
             if topic == audio:
                 batch.add(t_s, msg.data)   # float32, a view of the message bytes
