@@ -7,6 +7,7 @@ type of the message field. No ROS imports here.
 """
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -55,7 +56,7 @@ def _multi_array(msgtype: str, dtype: type, values: Sequence[float] | np.ndarray
         raise ParameterError('labels', list(labels), f'one label per array dimension ({len(shape)})')
     dims = []
     for i, size in enumerate(shape):
-        stride = int(np.prod(shape[i:]))
+        stride = math.prod(shape[i:])   # np.prod costs 20 us a call on a tuple: 1000 tables in a result bag
         dims.append(ts.types['std_msgs/msg/MultiArrayDimension'](
             label=labels[i] if labels else '', size=int(size), stride=stride))
     layout = ts.types['std_msgs/msg/MultiArrayLayout'](dim=dims if labels or data.ndim > 1 else [], data_offset=0)
