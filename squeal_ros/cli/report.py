@@ -7,6 +7,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -180,10 +181,38 @@ def _held(series: Sequence[tuple[float, float]], end_s: float) -> tuple[list[flo
     return t, v
 
 
+def import_matplotlib() -> None:
+    """Import the matplotlib modules the report draws with (the figure and the Agg canvas; no pyplot),
+    without the property lists matplotlib writes into the docstrings of its artists while it loads.
+
+    For every Artist class it defines, matplotlib lists all settable properties into the docstring
+    of the class's ``set()`` and of the plotting methods (:func:`matplotlib.artist.kwdoc`): 0.1 s of
+    the 0.3 s import, for help texts a picture written to a file never shows. While the modules load,
+    ``kwdoc`` gives an empty list; it is restored after (later calls give the full list). Nothing
+    changes when matplotlib is already loaded or has no ``kwdoc``.
+    """
+    if 'matplotlib.figure' in sys.modules:
+        return
+    import matplotlib.artist as artist
+    kwdoc = getattr(artist, 'kwdoc', None)
+    def no_properties(_cls: Any) -> str:
+        return ''
+
+    if kwdoc is not None:
+        setattr(artist, 'kwdoc', no_properties)   # noqa: B010 - a module attribute matplotlib calls by name
+    try:
+        import matplotlib.backends.backend_agg  # noqa: F401 - the canvas savefig uses
+        import matplotlib.figure  # noqa: F401
+    finally:
+        if kwdoc is not None:
+            setattr(artist, 'kwdoc', kwdoc)   # noqa: B010
+
+
 def plot_report(result: AnalysisResult, path: Path, title: str = '') -> Path:
     """Report picture: spectrogram with predicted and detected tones and requests (colour bar in the
     level reference); speed and radius where the input has them; one-third-octave Leq spectrum of the
     recording and its trains; the longest events ("and N more" in events.csv)."""
+    import_matplotlib()
     from matplotlib import rc_context
 
     # Unhinted glyphs: the text (some 300 labels and cells) draws in 10 % less time of the whole
