@@ -47,3 +47,62 @@ def test_a_trace_given_once_is_held_to_the_end():
     assert _held([(0.0, 8.0), (30.0, 9.0)], 60.0) == ([0.0, 30.0, 60.0], [8.0, 9.0, 9.0])
     assert _held([(0.0, 8.0), (60.0, 9.0)], 60.0) == ([0.0, 60.0], [8.0, 9.0])
     assert _held([], 60.0) == ([], [])
+
+
+def test_tone_lines_draw_the_pixels_of_one_line_each():
+    """The line collections of the report against one Line2D per predicted tone and event (ax.plot,
+    as the report drew them before): fundamentals, harmonics, and events of the three colours, two of
+    them overlapping."""
+    import math
+    from types import SimpleNamespace
+
+    from squeal_ros.cli.report import _draw_tone_lines
+    from squeal_ros.wire import PREDICTED_COLUMNS
+
+    def table(freqs, harmonic_of):
+        rows = np.full((len(freqs), len(PREDICTED_COLUMNS)), np.nan)
+        rows[:, 0] = freqs
+        rows[:, PREDICTED_COLUMNS.index('harmonic_of_hz')] = harmonic_of
+        return rows
+
+    nan = math.nan
+    predictions = [(0.0, table([500.0, 1000.0, 2000.0], [nan, nan, 1000.0])), (12.0, table([520.0, 1040.0], [nan, 520.0])),
+                   (20.0, table([], []))]
+    events = [SimpleNamespace(kind='squeal', start_s=2.0, end_s=9.0, frequency_hz=1000.0, matched_frequency_hz=1000.0),
+              SimpleNamespace(kind='squeal', start_s=6.0, end_s=14.0, frequency_hz=1000.0, matched_frequency_hz=None),
+              SimpleNamespace(kind='flanging', start_s=15.0, end_s=28.0, frequency_hz=5000.0, matched_frequency_hz=None)]
+
+    def one_line_each(ax):
+        for k, (t, rows) in enumerate(predictions):
+            t_end = predictions[k + 1][0] if k + 1 < len(predictions) else 30.0
+            for r in rows:
+                harmonic = not math.isnan(r[PREDICTED_COLUMNS.index('harmonic_of_hz')])
+                ax.plot([t, t_end], [r[0], r[0]], color='tab:blue', lw=0.6 if harmonic else 1.2,
+                        ls=':' if harmonic else '--', alpha=0.8)
+        for e in events:
+            color = 'tab:orange' if e.kind == 'flanging' else ('tab:red' if e.matched_frequency_hz else 'tab:purple')
+            ax.plot([e.start_s, e.end_s], [e.frequency_hz, e.frequency_hz], color=color, lw=3, alpha=0.8)
+
+    lines = _render(one_line_each)
+    assert (lines != 255).any(axis=2).sum() > 2000   # the lines are drawn at all
+    np.testing.assert_array_equal(_render(lambda ax: _draw_tone_lines(ax, predictions, events, 30.0)), lines)
+
+
+def test_report_loads_matplotlib_without_pyplot_and_keeps_its_property_lists():
+    """import_matplotlib: the figure and the Agg canvas, no pyplot; kwdoc works again afterwards and
+    the artists' set() still takes every property."""
+    import subprocess
+    import sys
+    from pathlib import Path
+    code = (
+        'import sys\n'
+        'from squeal_ros.cli.report import import_matplotlib\n'
+        'import_matplotlib()\n'
+        'assert "matplotlib.figure" in sys.modules and "matplotlib.backends.backend_agg" in sys.modules\n'
+        'assert "matplotlib.pyplot" not in sys.modules\n'
+        'import matplotlib.artist, matplotlib.lines\n'
+        'assert "linewidth" in matplotlib.artist.kwdoc(matplotlib.lines.Line2D)\n'
+        'line = matplotlib.lines.Line2D([0, 1], [0, 1])\n'
+        'line.set(lw=2.5, color="r")\n'
+        'assert line.get_linewidth() == 2.5 and line.get_color() == "r"\n')
+    subprocess.run([sys.executable, '-c', code], check=True, cwd=Path(__file__).resolve().parents[1])

@@ -263,16 +263,7 @@ def _plot_report(result: AnalysisResult, path: Path, title: str) -> Path:
         shade = ScalarMappable(Normalize(vmax - 60.0, vmax), colormaps['Greys'])
         fig.colorbar(shade, ax=ax, pad=0.01, fraction=0.03, label=f'narrowband level (FFT bin) [{ref}]')
         spectrogram = (times, result.spectrogram_freqs_hz, db, shade)
-    col = {c: i for i, c in enumerate(PREDICTED_COLUMNS)}
-    for k, (t, rows) in enumerate(result.predictions):
-        t_end = result.predictions[k + 1][0] if k + 1 < len(result.predictions) else dur
-        for r in np.asarray(rows).reshape(-1, len(PREDICTED_COLUMNS)):
-            harmonic = not math.isnan(r[col['harmonic_of_hz']])
-            ax.plot([t, t_end], [r[0], r[0]], color='tab:blue', lw=0.6 if harmonic else 1.2,
-                    ls=':' if harmonic else '--', alpha=0.8)
-    for e in result.events:
-        color = 'tab:orange' if e.kind == 'flanging' else ('tab:red' if e.matched_frequency_hz else 'tab:purple')
-        ax.plot([e.start_s, e.end_s], [e.frequency_hz, e.frequency_hz], color=color, lw=3, alpha=0.8)
+    _draw_tone_lines(ax, result.predictions, result.events, dur)
     for r in result.requests:
         ax.axvline(r.time_s, color='tab:green', lw=2)
     if spectrogram is not None:
@@ -315,6 +306,36 @@ def _plot_report(result: AnalysisResult, path: Path, title: str) -> Path:
     png: dict[str, Any] = {'pil_kwargs': {'compress_level': 3}} if Path(path).suffix.lower() == '.png' else {}
     fig.savefig(path, dpi=100, **png)
     return path
+
+
+def _draw_tone_lines(ax: Any, predictions: Sequence[tuple[float, NDArray]], events: Sequence[Any],
+                     end_s: float) -> None:
+    """Predicted tones (dashed; harmonics dotted) from each prediction to the next (the last to
+    ``end_s``), then the events at their frequency (red matched, purple unmatched, orange flanging).
+
+    Drawn as line collections: a Line2D costs 0.3 ms to make, thousands of them for an onboard run
+    whose predictions change with the speed; the collections draw the same pixels (the caps and
+    dashes of the lines' styles, in the same order).
+    """
+    from matplotlib.collections import LineCollection
+
+    col = PREDICTED_COLUMNS.index('harmonic_of_hz')
+    fundamentals: list[list[tuple[float, float]]] = []
+    harmonics: list[list[tuple[float, float]]] = []
+    for k, (t, rows) in enumerate(predictions):
+        t_end = predictions[k + 1][0] if k + 1 < len(predictions) else end_s
+        for r in np.asarray(rows).reshape(-1, len(PREDICTED_COLUMNS)):
+            (fundamentals if math.isnan(r[col]) else harmonics).append([(t, r[0]), (t_end, r[0])])
+    for segments, lw, ls in ((fundamentals, 1.2, '--'), (harmonics, 0.6, ':')):
+        if segments:   # one colour and alpha: the order of overlapping lines does not show
+            ax.add_collection(LineCollection(segments, colors='tab:blue', linewidths=lw, linestyles=ls, alpha=0.8,
+                                             capstyle='butt', zorder=2), autolim=False)
+    if events:
+        colors = ['tab:orange' if e.kind == 'flanging' else ('tab:red' if e.matched_frequency_hz else 'tab:purple')
+                  for e in events]
+        ax.add_collection(LineCollection([[(e.start_s, e.frequency_hz), (e.end_s, e.frequency_hz)] for e in events],
+                                         colors=colors, linewidths=3, alpha=0.8, capstyle='projecting', zorder=2),
+                          autolim=False)
 
 
 def _draw_spectrogram(ax: Any, times: NDArray, freqs: NDArray, db: NDArray, shade: Any) -> None:
