@@ -359,7 +359,10 @@ def _draw_spectrogram(ax: Any, times: NDArray, freqs: NDArray, db: NDArray, shad
     f = f0 * (f1 / f0) ** ((np.arange(height)[::-1] + 0.5) / height)   # log axis, top row first
     col = np.searchsorted(edges(times), t) - 1
     row = np.searchsorted(edges(freqs), f) - 1
-    rgba = shade.to_rgba(db[np.clip(col, 0, times.size - 1)][:, np.clip(row, 0, freqs.size - 1)].T, bytes=True)
+    # Colours of the cells (at most REPORT_COLUMNS x SPECTROGRAM_BINS), then picked for the pixels:
+    # fewer colour-map look-ups than pixels.
+    cells = shade.to_rgba(db, bytes=True)
+    rgba = cells[np.clip(col, 0, times.size - 1)][:, np.clip(row, 0, freqs.size - 1)].transpose(1, 0, 2)
     rgba[..., 3] *= ((row >= 0) & (row < freqs.size))[:, None] & ((col >= 0) & (col < times.size))[None, :]
     image = AxesImage(ax, interpolation='nearest', extent=(0.0, 1.0, 0.0, 1.0), transform=ax.transAxes)
     image.set_data(rgba)
