@@ -449,10 +449,11 @@ class BagReader:
         conns = [c for c in self._connections if selected is None or c.topic in selected]
         undecodable: dict[str, int] = {}
         for conn, stamp, raw in self._raw(conns, start_ns, stop_ns):
+            raw = bytes(raw)   # no copy of bytes; decoded arrays may be views of it
             msg = self.deserialize(raw, conn.msgtype) if decode else None
             if decode and msg is None and self._known.get(conn.msgtype):
                 undecodable[conn.topic] = undecodable.get(conn.topic, 0) + 1
-            yield BagMessage(conn.topic, conn.msgtype, stamp, bytes(raw), msg)
+            yield BagMessage(conn.topic, conn.msgtype, stamp, raw, msg)
         for topic, n in undecodable.items():
             self._problem(f'{self.path}: {n} messages on {topic} do not deserialise; kept as raw CDR')
 
