@@ -8,12 +8,14 @@ time).
 Start-up: wall time of a fresh interpreter that imports the command's module (best of 3), and the
 slowest top-level imports of the slowest command. Bag: a 60 s synthetic scene (two squealing
 pass-bys, rolling noise, a bell) repeated, written as an MCAP bag with speed and radius topics; then
-``squeal-analyze BAG -o OUT`` in a subprocess (wall time), and the host-speed workload beside it.
+``squeal-analyze BAG -o OUT`` in a subprocess (wall time, and its CPU time, which the other guests of a
+shared core do not inflate), and the host-speed workload beside it.
 
 Run: .venv/bin/python bench/bench_startup.py [--minutes N] [--skip-bag]
 """
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 import tempfile
@@ -106,13 +108,21 @@ def main() -> int:
             write_bag(bag, minutes)
             size = sum(f.stat().st_size for f in bag.iterdir()) / 1e6
             t0 = time.perf_counter()
-            subprocess.run([sys.executable, '-m', 'squeal_ros.cli.analyze', str(bag), '-o', str(Path(tmp) / 'out')],
-                           check=True, cwd=ROOT, capture_output=True)
-            wall = time.perf_counter() - t0
+            cmd = [sys.executable, '-m', 'squeal_ros.cli.analyze', str(bag), '-o', str(Path(tmp) / 'out')]
+            with open(Path(tmp) / 'stderr.txt', 'w+b') as err:
+                proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=err)
+                _, status, usage = os.wait4(proc.pid, 0)   # the child's resource usage with its exit
+                wall = time.perf_counter() - t0
+                if os.waitstatus_to_exitcode(status) != 0:
+                    err.seek(0)
+                    raise subprocess.CalledProcessError(os.waitstatus_to_exitcode(status), cmd, stderr=err.read())
             target = BAG_TARGET_S_PER_10MIN * minutes / 10.0
             ok &= wall <= target
-            print(f'squeal-analyze of a {minutes:g} min 48 kHz MCAP bag ({size:.0f} MB): {wall:.2f} s wall, '
-                  f'{minutes * 60 / wall:.0f}x real time (target <= {target:.1f} s: ratio {wall / target:.2f})')
+            # The CPU time beside the wall time: on a shared core the wall time includes the other guests' turns.
+            print(f'squeal-analyze of a {minutes:g} min 48 kHz MCAP bag ({size:.0f} MB): {wall:.2f} s wall '
+                  f'({usage.ru_utime + usage.ru_stime:.2f} s CPU: user {usage.ru_utime:.2f}, system '
+                  f'{usage.ru_stime:.2f}), {minutes * 60 / wall:.0f}x real time '
+                  f'(target <= {target:.1f} s: ratio {wall / target:.2f})')
     print('targets ' + ('met' if ok else 'NOT met'))
     return 0 if ok else 1
 
