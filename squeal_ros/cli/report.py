@@ -181,6 +181,10 @@ def _held(series: Sequence[tuple[float, float]], end_s: float) -> tuple[list[flo
     return t, v
 
 
+def _no_properties(_artist: Any) -> str:
+    return ''
+
+
 def import_matplotlib() -> None:
     """Import the matplotlib modules the report draws with (the figure and the Agg canvas; no pyplot),
     without the property lists matplotlib writes into the docstrings of its artists while it loads.
@@ -195,11 +199,8 @@ def import_matplotlib() -> None:
         return
     import matplotlib.artist as artist
     kwdoc = getattr(artist, 'kwdoc', None)
-    def no_properties(_cls: Any) -> str:
-        return ''
-
     if kwdoc is not None:
-        setattr(artist, 'kwdoc', no_properties)   # noqa: B010 - a module attribute matplotlib calls by name
+        setattr(artist, 'kwdoc', _no_properties)   # noqa: B010 - a module attribute matplotlib calls by name
     try:
         import matplotlib.backends.backend_agg  # noqa: F401 - the canvas savefig uses
         import matplotlib.figure  # noqa: F401
