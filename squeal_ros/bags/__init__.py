@@ -6,6 +6,9 @@
   the rosbag2 Jazzy layout).
 - :mod:`~squeal_ros.bags.messages`: messages of the squeal_ros topics from
   plain values.
+- :mod:`~squeal_ros.bags.types`: a typestore of the squeal_ros topics' types
+  only (squeal-analyze's, without rosbags' whole Jazzy store);
+  :mod:`~squeal_ros.bags.cdr`: direct decoding of the multi-array messages.
 - :mod:`~squeal_ros.bags.qos`: offered QoS profiles and the profile to replay
   or record with.
 - :mod:`~squeal_ros.bags.timing`: playback window and bag-to-wall time map.

@@ -70,12 +70,15 @@ def write_result_bag(result: AnalysisResult, path: Path, storage: str = 'mcap') 
     """The analysis as a bag on the nodes' topics (opens in Foxglove or any rosbag2 tool)."""
     from squeal_ros.bags import messages
     from squeal_ros.bags.qos import make_qos
+    from squeal_ros.bags.types import squeal_typestore
     from squeal_ros.bags.writer import BagWriter
+
+    ts = squeal_typestore()   # the types of these topics only, not rosbags' whole Jazzy store
 
     # bags store resolved names, as ros2 bag record does
     tones_topic, detections_topic, request_topic = map(absolute, (TONES_TOPIC, DETECTIONS_TOPIC, REQUEST_TOPIC))
     start = result.start_ns
-    with BagWriter(path, storage=storage, overwrite=True,
+    with BagWriter(path, storage=storage, overwrite=True, typestore=ts,
                    custom_data={'squeal_ros.source': result.source, 'squeal_ros.analysis': 'squeal-analyze'}) as bag:
         bag.add_topic(tones_topic, 'std_msgs/msg/Float64MultiArray', qos=[make_qos(transient_local=True, depth=1)])
         bag.add_topic(detections_topic, 'std_msgs/msg/Float64MultiArray')
@@ -83,13 +86,13 @@ def write_result_bag(result: AnalysisResult, path: Path, storage: str = 'mcap') 
         items = []
         for t, rows in result.predictions:
             items.append((t, 0, tones_topic, messages.float64_multi_array(
-                np.asarray(rows).reshape(-1, len(PREDICTED_COLUMNS)), (ROW_LABEL, column_label(PREDICTED_COLUMNS)))))
+                np.asarray(rows).reshape(-1, len(PREDICTED_COLUMNS)), (ROW_LABEL, column_label(PREDICTED_COLUMNS)), ts)))
         for t, rows in result.detections:
             items.append((t, 1, detections_topic, messages.float64_multi_array(
-                np.asarray(rows).reshape(-1, len(DETECTION_COLUMNS)), (ROW_LABEL, column_label(DETECTION_COLUMNS)))))
-        items.append((0.0, 2, request_topic, messages.boolean(False)))
+                np.asarray(rows).reshape(-1, len(DETECTION_COLUMNS)), (ROW_LABEL, column_label(DETECTION_COLUMNS)), ts)))
+        items.append((0.0, 2, request_topic, messages.boolean(False, ts)))
         for c in result.request_changes:   # the latch as the detector node publishes it: requests and releases
-            items.append((c.time_s, 2, request_topic, messages.boolean(c.requested)))
+            items.append((c.time_s, 2, request_topic, messages.boolean(c.requested, ts)))
         items.sort(key=lambda x: (x[0], x[1]))
         for t, _, topic, msg in items:
             bag.write_message(topic, start + int(round(max(t, 0.0) * 1e9)), msg)

@@ -412,9 +412,10 @@ def export_bag_wav(path: str | Path, wav_path: str | Path, cfg: AnalysisConfig |
     dropped message leaves no gap). Returns (frames written, sample rate Hz).
     """
     from squeal_ros.bags.reader import BagReader
+    from squeal_ros.bags.types import squeal_typestore
 
     cfg = cfg or AnalysisConfig()
-    with BagReader(path) as reader:
+    with BagReader(path, typestore=squeal_typestore()) as reader:
         names = _check_audio_topic(path, reader)
         fs = _bag_sample_rate(reader, cfg)
         with WavWriter(wav_path, fs) as out:
@@ -434,9 +435,11 @@ def analyze_bag(path: str | Path, cfg: AnalysisConfig | None = None,
     Levels are dB re 20 uPa: bag audio is Pa (times ``sensitivity_pa_per_unit`` when given).
     """
     from squeal_ros.bags.reader import BagReader
+    from squeal_ros.bags.types import squeal_typestore
 
     cfg = cfg or AnalysisConfig()
-    with BagReader(path) as reader:
+    # The types of the squeal_ros topics only (squeal_ros.bags.types): not rosbags' whole Jazzy store.
+    with BagReader(path, typestore=squeal_typestore()) as reader:
         names = _check_audio_topic(path, reader)
         audio = absolute(AUDIO_TOPIC)
         custom = reader.custom_data
