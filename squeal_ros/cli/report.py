@@ -7,6 +7,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -69,12 +70,15 @@ def write_result_bag(result: AnalysisResult, path: Path, storage: str = 'mcap') 
     """The analysis as a bag on the nodes' topics (opens in Foxglove or any rosbag2 tool)."""
     from squeal_ros.bags import messages
     from squeal_ros.bags.qos import make_qos
+    from squeal_ros.bags.types import squeal_typestore
     from squeal_ros.bags.writer import BagWriter
+
+    ts = squeal_typestore()   # the types of these topics only, not rosbags' whole Jazzy store
 
     # bags store resolved names, as ros2 bag record does
     tones_topic, detections_topic, request_topic = map(absolute, (TONES_TOPIC, DETECTIONS_TOPIC, REQUEST_TOPIC))
     start = result.start_ns
-    with BagWriter(path, storage=storage, overwrite=True,
+    with BagWriter(path, storage=storage, overwrite=True, typestore=ts,
                    custom_data={'squeal_ros.source': result.source, 'squeal_ros.analysis': 'squeal-analyze'}) as bag:
         bag.add_topic(tones_topic, 'std_msgs/msg/Float64MultiArray', qos=[make_qos(transient_local=True, depth=1)])
         bag.add_topic(detections_topic, 'std_msgs/msg/Float64MultiArray')
@@ -82,13 +86,13 @@ def write_result_bag(result: AnalysisResult, path: Path, storage: str = 'mcap') 
         items = []
         for t, rows in result.predictions:
             items.append((t, 0, tones_topic, messages.float64_multi_array(
-                np.asarray(rows).reshape(-1, len(PREDICTED_COLUMNS)), (ROW_LABEL, column_label(PREDICTED_COLUMNS)))))
+                np.asarray(rows).reshape(-1, len(PREDICTED_COLUMNS)), (ROW_LABEL, column_label(PREDICTED_COLUMNS)), ts)))
         for t, rows in result.detections:
             items.append((t, 1, detections_topic, messages.float64_multi_array(
-                np.asarray(rows).reshape(-1, len(DETECTION_COLUMNS)), (ROW_LABEL, column_label(DETECTION_COLUMNS)))))
-        items.append((0.0, 2, request_topic, messages.boolean(False)))
+                np.asarray(rows).reshape(-1, len(DETECTION_COLUMNS)), (ROW_LABEL, column_label(DETECTION_COLUMNS)), ts)))
+        items.append((0.0, 2, request_topic, messages.boolean(False, ts)))
         for c in result.request_changes:   # the latch as the detector node publishes it: requests and releases
-            items.append((c.time_s, 2, request_topic, messages.boolean(c.requested)))
+            items.append((c.time_s, 2, request_topic, messages.boolean(c.requested, ts)))
         items.sort(key=lambda x: (x[0], x[1]))
         for t, _, topic, msg in items:
             bag.write_message(topic, start + int(round(max(t, 0.0) * 1e9)), msg)
@@ -180,10 +184,39 @@ def _held(series: Sequence[tuple[float, float]], end_s: float) -> tuple[list[flo
     return t, v
 
 
+def _no_properties(_artist: Any) -> str:
+    return ''
+
+
+def import_matplotlib() -> None:
+    """Import the matplotlib modules the report draws with (the figure and the Agg canvas; no pyplot),
+    without the property lists matplotlib writes into the docstrings of its artists while it loads.
+
+    For every Artist class it defines, matplotlib lists all settable properties into the docstring
+    of the class's ``set()`` and of the plotting methods (:func:`matplotlib.artist.kwdoc`): 0.1 s of
+    the 0.3 s import, for help texts a picture written to a file never shows. While the modules load,
+    ``kwdoc`` gives an empty list; it is restored after (later calls give the full list). Nothing
+    changes when matplotlib is already loaded or has no ``kwdoc``.
+    """
+    if 'matplotlib.figure' in sys.modules:
+        return
+    import matplotlib.artist as artist
+    kwdoc = getattr(artist, 'kwdoc', None)
+    if kwdoc is not None:
+        setattr(artist, 'kwdoc', _no_properties)   # noqa: B010 - a module attribute matplotlib calls by name
+    try:
+        import matplotlib.backends.backend_agg  # noqa: F401 - the canvas savefig uses
+        import matplotlib.figure  # noqa: F401
+    finally:
+        if kwdoc is not None:
+            setattr(artist, 'kwdoc', kwdoc)   # noqa: B010
+
+
 def plot_report(result: AnalysisResult, path: Path, title: str = '') -> Path:
     """Report picture: spectrogram with predicted and detected tones and requests (colour bar in the
     level reference); speed and radius where the input has them; one-third-octave Leq spectrum of the
     recording and its trains; the longest events ("and N more" in events.csv)."""
+    import_matplotlib()
     from matplotlib import rc_context
 
     # Unhinted glyphs: the text (some 300 labels and cells) draws in 10 % less time of the whole
@@ -234,16 +267,7 @@ def _plot_report(result: AnalysisResult, path: Path, title: str) -> Path:
         shade = ScalarMappable(Normalize(vmax - 60.0, vmax), colormaps['Greys'])
         fig.colorbar(shade, ax=ax, pad=0.01, fraction=0.03, label=f'narrowband level (FFT bin) [{ref}]')
         spectrogram = (times, result.spectrogram_freqs_hz, db, shade)
-    col = {c: i for i, c in enumerate(PREDICTED_COLUMNS)}
-    for k, (t, rows) in enumerate(result.predictions):
-        t_end = result.predictions[k + 1][0] if k + 1 < len(result.predictions) else dur
-        for r in np.asarray(rows).reshape(-1, len(PREDICTED_COLUMNS)):
-            harmonic = not math.isnan(r[col['harmonic_of_hz']])
-            ax.plot([t, t_end], [r[0], r[0]], color='tab:blue', lw=0.6 if harmonic else 1.2,
-                    ls=':' if harmonic else '--', alpha=0.8)
-    for e in result.events:
-        color = 'tab:orange' if e.kind == 'flanging' else ('tab:red' if e.matched_frequency_hz else 'tab:purple')
-        ax.plot([e.start_s, e.end_s], [e.frequency_hz, e.frequency_hz], color=color, lw=3, alpha=0.8)
+    _draw_tone_lines(ax, result.predictions, result.events, dur)
     for r in result.requests:
         ax.axvline(r.time_s, color='tab:green', lw=2)
     if spectrogram is not None:
@@ -288,6 +312,36 @@ def _plot_report(result: AnalysisResult, path: Path, title: str) -> Path:
     return path
 
 
+def _draw_tone_lines(ax: Any, predictions: Sequence[tuple[float, NDArray]], events: Sequence[Any],
+                     end_s: float) -> None:
+    """Predicted tones (dashed; harmonics dotted) from each prediction to the next (the last to
+    ``end_s``), then the events at their frequency (red matched, purple unmatched, orange flanging).
+
+    Drawn as line collections: a Line2D costs 0.3 ms to make, thousands of them for an onboard run
+    whose predictions change with the speed; the collections draw the same pixels (the caps and
+    dashes of the lines' styles, in the same order).
+    """
+    from matplotlib.collections import LineCollection
+
+    col = PREDICTED_COLUMNS.index('harmonic_of_hz')
+    fundamentals: list[list[tuple[float, float]]] = []
+    harmonics: list[list[tuple[float, float]]] = []
+    for k, (t, rows) in enumerate(predictions):
+        t_end = predictions[k + 1][0] if k + 1 < len(predictions) else end_s
+        for r in np.asarray(rows).reshape(-1, len(PREDICTED_COLUMNS)):
+            (fundamentals if math.isnan(r[col]) else harmonics).append([(t, r[0]), (t_end, r[0])])
+    for segments, lw, ls in ((fundamentals, 1.2, '--'), (harmonics, 0.6, ':')):
+        if segments:   # one colour and alpha: the order of overlapping lines does not show
+            ax.add_collection(LineCollection(segments, colors='tab:blue', linewidths=lw, linestyles=ls, alpha=0.8,
+                                             capstyle='butt', zorder=2), autolim=False)
+    if events:
+        colors = ['tab:orange' if e.kind == 'flanging' else ('tab:red' if e.matched_frequency_hz else 'tab:purple')
+                  for e in events]
+        ax.add_collection(LineCollection([[(e.start_s, e.frequency_hz), (e.end_s, e.frequency_hz)] for e in events],
+                                         colors=colors, linewidths=3, alpha=0.8, capstyle='projecting', zorder=2),
+                          autolim=False)
+
+
 def _draw_spectrogram(ax: Any, times: NDArray, freqs: NDArray, db: NDArray, shade: Any) -> None:
     """The spectrogram's cells (edges half-way between the centres, as pcolormesh draws them) sampled
     at the centre of every pixel of the axes and drawn as one image: the quad mesh's picture at a
@@ -309,7 +363,10 @@ def _draw_spectrogram(ax: Any, times: NDArray, freqs: NDArray, db: NDArray, shad
     f = f0 * (f1 / f0) ** ((np.arange(height)[::-1] + 0.5) / height)   # log axis, top row first
     col = np.searchsorted(edges(times), t) - 1
     row = np.searchsorted(edges(freqs), f) - 1
-    rgba = shade.to_rgba(db[np.clip(col, 0, times.size - 1)][:, np.clip(row, 0, freqs.size - 1)].T, bytes=True)
+    # Colours of the cells (at most REPORT_COLUMNS x SPECTROGRAM_BINS), then picked for the pixels:
+    # fewer colour-map look-ups than pixels.
+    cells = shade.to_rgba(db, bytes=True)
+    rgba = cells[np.clip(col, 0, times.size - 1)][:, np.clip(row, 0, freqs.size - 1)].transpose(1, 0, 2)
     rgba[..., 3] *= ((row >= 0) & (row < freqs.size))[:, None] & ((col >= 0) & (col < times.size))[None, :]
     image = AxesImage(ax, interpolation='nearest', extent=(0.0, 1.0, 0.0, 1.0), transform=ax.transAxes)
     image.set_data(rgba)
