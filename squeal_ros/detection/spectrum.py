@@ -67,6 +67,10 @@ WINDOWS = ('hann', 'hamming', 'blackman', 'blackmanharris', 'flattop')
 # blocks (64 x 16384 float64 = 8 MB) while keeping the batch large.
 _MAX_CHUNK_SAMPLES = 1 << 20
 
+# Rows of float32 that pocketfft transforms together in one SIMD vector: 128-bit vectors (SSE2,
+# the x86-64 baseline scipy's wheels are built for, and NEON) hold four.
+_SIMD_ROWS = 4
+
 # 10 lg(p_ref^2): levels in dB re 20 uPa are 10 lg(p^2) minus this.
 _DB_P_REF = 10.0 * math.log10(P_REF_PA**2)
 
@@ -416,6 +420,7 @@ class StreamingSpectrum:
         self._chunk = max(1, _MAX_CHUNK_SAMPLES // n)
         self._base_size = 2 * n + self.hop
         self._buf = np.zeros(self._base_size, dtype=self._dtype)
+        self._padded = np.zeros((0, n), dtype=self._dtype)   # see _analyse
         self.reset()
 
     # --- stream state -----------------------------------------------------
@@ -503,7 +508,20 @@ class StreamingSpectrum:
         la = np.empty(n_frames)
         for c0 in range(0, n_frames, self._chunk):
             c1 = min(n_frames, c0 + self._chunk)
-            spec = _rfft()(view[c0:c1] * self._window, axis=1, overwrite_x=True)
+            m = c1 - c0
+            if self._dtype is np.float32 and m % _SIMD_ROWS >= 2:
+                # Zero rows up to a multiple of the SIMD width: pocketfft transforms that many rows
+                # at once, so the two or three rows of a short block cost less as four (the same
+                # bits per row: each lane does a row's scalar arithmetic).
+                rows = m + _SIMD_ROWS - m % _SIMD_ROWS
+                if self._padded.shape[0] < rows:
+                    self._padded = np.zeros((rows, self.nfft), self._dtype)   # kept: no page faults per call
+                windowed = self._padded[:rows]
+                np.multiply(view[c0:c1], self._window, out=windowed[:m])
+                windowed[m:] = 0.0
+                spec = _rfft()(windowed, axis=1)[:m]
+            else:
+                spec = _rfft()(view[c0:c1] * self._window, axis=1, overwrite_x=True)
             power = np.abs(spec)
             power *= power
             power[:, 0] *= 0.5
