@@ -106,41 +106,40 @@ def third_octave_excess_db(band_levels_db: ArrayLike) -> NDArray[np.float64]:
     return out
 
 
-def _tnr_core(power: NDArray[np.floating], rows: NDArray[np.intp], bins: NDArray[np.intp], half_width: int,
-              cb_lo: NDArray[np.intp], cb_hi: NDArray[np.intp], cb_width_bins: NDArray[np.float64]
+def _sum_offsets(cb_lo: NDArray[np.intp], cb_hi: NDArray[np.intp], bins: NDArray[np.intp], half_width: int
+                 ) -> NDArray[np.intp]:
+    """The four bin offsets of :func:`_tnr_core`'s sums per peak, (n, 4): [cb_lo, cb_hi), then [k - h, k + h + 1)."""
+    return np.stack((cb_lo, cb_hi, bins - half_width, bins + half_width + 1), axis=1).astype(np.intp)
+
+
+def _tnr_core(power: NDArray[np.floating], rows: NDArray[np.intp], offsets: NDArray[np.intp], n_tone: int,
+              n_rest: NDArray[np.intp], cb_width_bins: NDArray[np.float64], tail: bool = True
               ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Tone power, noise power per bin and critical-band noise of peaks of a batch of spectra.
 
-    ``power`` is (n_frames, n_bins), C-contiguous; peak i is bin ``bins[i]`` of
-    row ``rows[i]``, its critical band the bins [cb_lo, cb_hi). Returns (W_t,
-    noise per bin, W_n) in Pa^2; W_t has the noise of its own bins removed.
+    ``power`` is (n_frames, n_bins), C-contiguous; peak i lies in row ``rows[i]``, its critical
+    band the bins [offsets[i, 0], offsets[i, 1]) and its tone bins [offsets[i, 2], offsets[i, 3])
+    (``n_tone`` of them; see :func:`_sum_offsets`); ``n_rest`` is the number of the band's other
+    bins (at least 1). Returns (W_t, noise per bin, W_n) in Pa^2; W_t has the noise of its own bins
+    removed. ``tail`` False: no band ends on the last bin of a row (the check is skipped).
 
     The band and tone sums are one ``add.reduceat`` in float64 over the
-    flattened batch, four indices per peak ([cb_lo, cb_hi), then [k - h,
-    k + h + 1)); the segments between them are one element each or the
+    flattened batch, four indices per peak; the segments between them are one element each or the
     bins between two peaks' bands, never more than the rows hold. Each sum
     depends only on its own bins, not on the batch the frame came in.
     """
-    n_t = 2 * half_width + 1
     n_bins = power.shape[1]
     flat = power.reshape(-1)
     if rows.size == 0:
         e = np.zeros(0)
         return e, e, e
-    base = rows * n_bins
-    idx = np.empty((rows.size, 4), np.intp)
-    np.add(base, cb_lo, out=idx[:, 0])
-    np.add(base, cb_hi, out=idx[:, 1])
-    base += bins
-    np.subtract(base, half_width, out=idx[:, 2])
-    np.add(base, half_width + 1, out=idx[:, 3])
-    if idx.max() >= flat.size:
+    idx = offsets + (rows * n_bins)[:, None]
+    if tail and idx.max() >= flat.size:
         flat = np.append(flat, 0.0)      # a band ending on the last bin of the last row
     sums = np.add.reduceat(flat, idx.reshape(-1), dtype=np.float64).reshape(-1, 4)
     w_cb, w_t = sums[:, 0], sums[:, 2]
-    n_rest = np.maximum(cb_hi - cb_lo - n_t, 1)
     per_bin = np.maximum(w_cb - w_t, 0.0) / n_rest
-    tone = w_t - n_t * per_bin
+    tone = w_t - n_tone * per_bin
     return tone, per_bin, per_bin * cb_width_bins
 
 
@@ -181,7 +180,8 @@ def tone_to_noise_ratio(
     fk = f[k]
     lo_f, hi_f = critical_band_edges_hz(fk)
     lo, hi = _band_bins(f, lo_f, hi_f)
-    tone, _, noise = _tnr_core(p[None, :], np.zeros_like(k), k, h, lo, hi, critical_bandwidth_hz(fk) / df)
+    tone, _, noise = _tnr_core(p[None, :], np.zeros_like(k), _sum_offsets(lo, hi, k, h), 2 * h + 1,
+                               np.maximum(hi - lo - (2 * h + 1), 1), critical_bandwidth_hz(fk) / df)
     with np.errstate(divide='ignore', invalid='ignore'):
         tnr = 10.0 * np.log10(np.maximum(tone, 0.0) / noise)
     return tnr, tone, noise
@@ -315,15 +315,21 @@ class TonalAnalyzer:
         self._excess_gate = 10.0 ** (config.min_peak_excess_db / 10.0)
         # The TNR criterion at each bin frequency (see analyse), dB.
         self._tnr_crit = tnr_criterion_db(f) + config.tnr_margin_db
-        # For _band_rule_maxima: the first searched bin and the number of searched bins of each band
-        # with both neighbours (none outside the search), and the Annex K excess as a power ratio,
-        # a hair low so that rounding cannot drop a band that the rule in dB passes (NaN: no rule).
-        column = np.where(self._band_inside, self._band_of_bin, -1)[self._b0:max(self._b0, self._b1)]
-        inner = np.arange(1, max(centres.size - 1, 1))
-        self._band_lo = np.searchsorted(column, inner, 'left')
-        self._band_n = np.searchsorted(column, inner, 'right') - self._band_lo
+        # For _band_rule_maxima: per searched bin, the column of its band among the bands with both
+        # neighbours (band j is column j - 1) and whether it has one (not outside the bands, not
+        # the first or last band), and the Annex K excess as a power ratio, a hair low so that
+        # rounding cannot drop a band that the rule in dB passes (NaN: no rule).
+        column = np.where(self._band_inside, self._band_of_bin, -1)[self._b0:max(self._b0, self._b1)] - 1
+        self._rule_valid = (column >= 0) & (column < centres.size - 2)
+        self._rule_col = np.where(self._rule_valid, column, 0).astype(np.intp)
         with np.errstate(invalid='ignore'):
             self._band_gain = (10.0 ** (0.1 * self._band_crit[1:-1]) * (1.0 - 1e-9)) if centres.size >= 3 else None
+        # Per bin, the four offsets of the tone-to-noise sums and the noise bins of its critical band.
+        n_t = 2 * h + 1
+        self._sum_at = _sum_offsets(self._cb_lo, self._cb_hi, np.arange(f.size), h)
+        self._n_rest = np.maximum(self._cb_hi - self._cb_lo - n_t, 1)
+        # Whether a searched bin's band can end on the last bin (the sums then need a padded row).
+        self._sum_tail = bool(self._b1 > self._b0 and self._sum_at[self._b0:self._b1].max() >= f.size)
 
     def _band_rule_maxima(self, p: NDArray[np.floating], is_max: NDArray[np.bool_], bands_db: NDArray[np.float64]
                           ) -> tuple[NDArray[np.intp], NDArray[np.intp]] | None:
@@ -343,18 +349,14 @@ class TonalAnalyzer:
         pw = 10.0 ** (0.1 * bands_db)
         mid = pw[:, 1:-1]
         standing = (mid >= self._band_gain * pw[:, :-2]) & (mid >= self._band_gain * pw[:, 2:])
-        pairs = np.flatnonzero(standing)
-        if pairs.size == 0:
+        if not standing.any():
             return None
-        # The bins of every band that stands out, one gather for all: band j spans the searched
-        # bins [lo_j, lo_j + n_j).
-        rows, j = np.divmod(pairs, standing.shape[1])
-        n = self._band_n[j]
-        start = np.cumsum(n) - n
-        c = np.repeat(self._band_lo[j] - start, n) + np.arange(int(n.sum()))
-        r = np.repeat(rows, n)
-        at = is_max.reshape(-1).take(r * is_max.shape[1] + c)   # is_max[r, c], a flat take costs less
-        r, c = r[at], c[at]
+        # The maxima in every band that stands out: the bands' flags spread over their bins by one
+        # take (the same maxima, in the same row-then-bin order, as gathering each band's bins).
+        inside = standing.take(self._rule_col, axis=1)
+        inside &= self._rule_valid
+        inside &= is_max
+        r, c = np.divmod(inside.reshape(-1).nonzero()[0], is_max.shape[1])
         k = c + self._b0
         h = cfg.tone_half_width_bins
         # (2 h + 1, n) and summed over the first axis: row additions, far faster than short rows' sums.
@@ -409,8 +411,8 @@ class TonalAnalyzer:
         is_max &= guard < 0.1 * core
         if band_maxima is not None:
             is_max[band_maxima] = True
-        # flatnonzero and divmod: np.nonzero on a 2-D mask costs several times more.
-        rows, bins = np.divmod(np.flatnonzero(is_max), b1 - b0)
+        # nonzero of the flat mask and divmod: np.nonzero on a 2-D mask costs several times more.
+        rows, bins = np.divmod(is_max.reshape(-1).nonzero()[0], b1 - b0)
         if rows.size == 0:
             return _empty()
         bins += b0
@@ -420,12 +422,13 @@ class TonalAnalyzer:
         p = np.ascontiguousarray(p)
         flat = p.reshape(-1)
         flat_at = rows * p.shape[1] + bins
-        tone, per_bin, noise = _tnr_core(p, rows, bins, h, self._cb_lo[bins],
-                                         self._cb_hi[bins], self._cb_width[bins])
+        tone, per_bin, noise = _tnr_core(p, rows, self._sum_at[bins], 2 * h + 1, self._n_rest[bins],
+                                         self._cb_width[bins], self._sum_tail)
         with np.errstate(divide='ignore', invalid='ignore'):
-            keep = flat.take(flat_at).astype(np.float64) >= self._excess_gate * per_bin
-            keep &= tone > 0.0
-            level = 10.0 * np.log10(tone / P_REF_PA**2)   # NaN or -inf only where tone <= 0: not kept
+            # The float32 peak is compared in float64 (numpy's promotion); the level is NaN or -inf
+            # exactly where tone <= 0, which the level bound (finite) then drops.
+            keep = flat.take(flat_at) >= self._excess_gate * per_bin
+            level = 10.0 * np.log10(tone / P_REF_PA**2)
         keep &= level >= cfg.min_level_db
         rows, bins, tone, noise, level = rows[keep], bins[keep], tone[keep], noise[keep], level[keep]
         flat_at = flat_at[keep]
@@ -460,14 +463,15 @@ class TonalAnalyzer:
             return _empty()
         # Two maxima within one tone's lobe (a tone switched on or off inside the window has a
         # broadened, rippled lobe) are one tone: keep the stronger peak bin (their W_t share the lobe).
-        close = (rows[idx[1:]] == rows[idx[:-1]]) & (bins[idx[1:]] - bins[idx[:-1]] <= h)
-        if close.any():
-            peak = flat.take(flat_at[idx])
-            drop = np.where(peak[1:] > peak[:-1], np.arange(idx.size - 1), np.arange(1, idx.size))
-            keep = np.ones(idx.size, bool)
-            keep[drop[close]] = False
-            idx = idx[keep]
         rows, bins, flat_at = rows[idx], bins[idx], flat_at[idx]
+        if idx.size > 1:
+            close = (rows[1:] == rows[:-1]) & (bins[1:] - bins[:-1] <= h)
+            if close.any():
+                peak = flat.take(flat_at)
+                drop = np.where(peak[1:] > peak[:-1], np.arange(idx.size - 1), np.arange(1, idx.size))
+                keep = np.ones(idx.size, bool)
+                keep[drop[close]] = False
+                idx, rows, bins, flat_at = idx[keep], rows[keep], bins[keep], flat_at[keep]
         # The peak offset d in bins. Hann: Grandke's estimate of interpolate_peak straight from the
         # peak bins (only d is needed). Other windows: interpolate_peak takes one 1-D spectrum, so
         # it gets the (k-1, k, k+1) triplets of the peaks side by side, peak i at index 3i+1, and d
@@ -514,7 +518,7 @@ def _empty() -> ToneCandidates:
 
 def _limit_per_frame(c: ToneCandidates, max_per_frame: int) -> ToneCandidates:
     """Keep the ``max_per_frame`` loudest peaks of each frame, then order by (frame, frequency)."""
-    if len(c) == 0 or np.bincount(c.row).max() <= max_per_frame:
+    if len(c) <= max_per_frame or np.bincount(c.row).max() <= max_per_frame:
         return c
     order = np.lexsort((-c.level_db, c.row))
     rows = c.row[order]
