@@ -203,18 +203,27 @@ def _floor(p: NDArray[np.floating], f: NDArray[np.float64], lo: float, hi: float
 
 
 def _trailing_mean(history: NDArray[np.float64], new: NDArray[np.float64], n: int,
-                   seen: int) -> NDArray[np.float64]:
+                   seen: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Mean of each new row and the up to ``n - 1`` rows before it; ``history`` holds the last
     ``n - 1`` rows of earlier batches (zeros before the stream's first row) and ``seen`` counts the
     rows before ``new``. Every row's mean adds the same rows in the same order whatever the batch
-    it came in, so the result does not depend on how the stream was cut into blocks."""
+    it came in, so the result does not depend on how the stream was cut into blocks.
+
+    Returns (the means, the last ``n - 1`` rows of history and ``new``: the next call's history).
+    """
     stack = np.concatenate([history, new])
     k = new.shape[0]
-    acc = stack[n - 1:n - 1 + k].copy()
-    for o in range(1, n):
-        acc += stack[n - 1 - o:n - 1 - o + k]
+    if n == 1:
+        acc = stack[:k].copy()
+    else:
+        acc = stack[n - 1:n - 1 + k] + stack[n - 2:n - 2 + k]
+        for o in range(2, n):
+            acc += stack[n - 1 - o:n - 1 - o + k]
+    rest = stack[stack.shape[0] - (n - 1):]
+    if seen + 1 >= n:
+        return acc / n, rest   # every row has its n - 1 predecessors: the same division by n
     count = np.minimum(seen + 1 + np.arange(k), n)
-    return acc / count[:, None]
+    return acc / count[:, None], rest
 
 
 #: Share of the sample rate up to which a recording's spectrum is the sound's: the anti-aliasing
@@ -263,6 +272,8 @@ class FlangingAnalyzer:
         #: without a time axis: the test is not applied)
         self.n_fluctuation = 0 if hop_s is None else max(2, int(round(config.fluctuation_s / hop_s)))
         self._level_history = np.zeros(0)
+        self._window_at: dict[tuple[int, int], NDArray[np.intp]] = {}   # _fluctuation's gathers by (start, size)
+        self._slope_axis: tuple[float, float] | None = None
         f = self.frequencies_hz
         # Sub-band width of the floor, bins sampled (odd, at least 9).
         self._width = max(9, int(round(config.floor_width_hz / (_STEP * (f[1] - f[0])))) | 1) if f.size > 1 else 9
@@ -279,35 +290,37 @@ class FlangingAnalyzer:
             p = p.astype(np.float64)
         n = p.shape[0]
         width = self._width
-        low, high, centres, high_total = self._floors(p)
-        if low.shape[1] < 1 or high.shape[1] < 2:
+        _, nl, nh, _, _, _ = self._grid_bins()
+        if nl < 1 or nh < 2:
             # The sample rate leaves no high band (fs/2 below the split): no flanging can be seen.
             nan = np.full(n, np.nan)
             no = np.zeros(n, bool)
             return FlangingFeatures(nan, np.full(n, -np.inf), nan, nan, nan, nan, nan, no, no)
         if self.n_smooth > 1:
-            # One array for the three floors: one trailing mean.
-            nl, nh = low.shape[1], high.shape[1]
-            both = np.concatenate([low, high, high_total[:, None]], axis=1)
+            # One array for the three floors [low | high | high total]: one trailing mean.
+            both, centres = self._floor_rows(p)
             if self._history is None or self._history.shape[1] != both.shape[1]:
                 self._history = np.zeros((self.n_smooth - 1, both.shape[1]))
-            mean = _trailing_mean(self._history, both, self.n_smooth, self._seen)
-            self._history = np.concatenate([self._history, both])[-(self.n_smooth - 1):]
+            both, self._history = _trailing_mean(self._history, both, self.n_smooth, self._seen)
             self._seen += n
-            low, high, high_total = mean[:, :nl], mean[:, nl:nl + nh], mean[:, -1]
+            low, high, high_total = both[:, :nl], both[:, nl:nl + nh], both[:, -1]
+        else:
+            low, high, centres, high_total = self._floors(p)
         tiny = 1e-30
         # Floor power of a band: mean bin power times the bins (every bin, not only the ones sampled).
-        p_low = np.maximum(low.sum(axis=1) * _STEP * width, tiny)
-        p_high = np.maximum(high.sum(axis=1) * _STEP * width, tiny)
-        centroid = (high @ centres) / np.maximum(high.sum(axis=1), tiny)
+        # One product by _STEP * width: the one by _STEP (a power of two) before it was exact.
+        bins = _STEP * width
+        high_sum = np.add.reduce(high, axis=1)   # high.sum(axis=1), used thrice
+        p_low = np.maximum(np.add.reduce(low, axis=1) * bins, tiny)
+        p_high = np.maximum(high_sum * bins, tiny)
+        centroid = (high @ centres) / np.maximum(high_sum, tiny)
         # Slope: mean floor of the upper half of the sub-bands over that of the lower half, per octave
         # between the halves' geometric centres.
         h = high.shape[1] // 2
         # sum / h: np.mean's arithmetic without its wrapper.
-        d_lo = np.maximum(high[:, :h].sum(axis=1) / h, tiny)
-        d_hi = np.maximum(high[:, -h:].sum(axis=1) / h, tiny)
-        f_upper = math.sqrt(centres[-1] * centres[-h])
-        octaves = math.log2(f_upper / math.sqrt(centres[0] * centres[h - 1]))
+        d_lo = np.maximum(np.add.reduce(high[:, :h], axis=1) / h, tiny)
+        d_hi = np.maximum(np.add.reduce(high[:, -h:], axis=1) / h, tiny)
+        f_upper, octaves = self._octaves(centres, h)
         slope = 10.0 * np.log10(d_hi / d_lo) / octaves
         p_band = p_high
         if self._hidden is not None:
@@ -328,18 +341,21 @@ class FlangingAnalyzer:
         level = 10.0 * np.log10(p_band / P_REF_PA**2)
         # np.minimum(np.maximum(...)): np.clip's values without its wrapper's cost.
         tonal = np.minimum(np.maximum(1.0 - p_high / np.maximum(high_total, tiny), 0.0), 1.0)
-        base = (level >= config.min_level_db) & (tonal <= config.max_tonal_fraction) & config.enabled
-        fluctuation, limit = self._fluctuation(p_high, high)
+        base = (level >= config.min_level_db) & (tonal <= config.max_tonal_fraction)
+        if not config.enabled:
+            base[:] = False
+        fluctuation, limit = self._fluctuation(p_high, high, high_sum)
         start = base & (ratio >= config.min_ratio_db) & (slope >= config.min_slope_db_per_octave)
         if config.min_fluctuation_factor > 0.0 and self.n_fluctuation:
             start &= fluctuation >= limit   # NaN (too little stream seen) is False
         hold = base & (ratio >= config.hold_ratio_db) & (slope >= config.hold_slope_db_per_octave)
         return FlangingFeatures(ratio, level, slope, tonal, centroid, fluctuation, limit, start, hold)
 
-    def _fluctuation(self, p_high: NDArray[np.float64], high: NDArray[np.float64]
+    def _fluctuation(self, p_high: NDArray[np.float64], high: NDArray[np.float64], high_sum: NDArray[np.float64]
                      ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Per frame: the standard deviation, dB, of the measured high-band floor level (``p_high``,
-        Pa^2, the sub-bands seen, not the part continued above them) over the last
+        Pa^2, the sub-bands seen, not the part continued above them; ``high_sum`` the sum of the
+        sub-band floors ``high``) over the last
         :attr:`n_fluctuation` frames, NaN before so many have been seen (and without a hop); and the
         limit a steady noise stays under, dB.
 
@@ -357,30 +373,76 @@ class FlangingAnalyzer:
         same spectral shape (equipment, wind, a recorder's noise) does not start a run.
         """
         n = self.n_fluctuation
-        n_eff = high.sum(axis=1) ** 2 / np.maximum((high**2).sum(axis=1), 1e-300)
+        n_eff = high_sum ** 2 / np.maximum(np.add.reduce(high**2, axis=1), 1e-300)
         scatter = 10.0 * math.log10(math.e) / (math.log(2.0) * np.sqrt(self._width * np.maximum(n_eff, 1.0)))
         limit = self.config.min_fluctuation_factor * scatter
         if n == 0:
             return np.full(p_high.size, np.nan), limit
-        with np.errstate(divide='ignore'):
-            level = 10.0 * np.log10(np.maximum(p_high, 1e-30))
+        level = 10.0 * np.log10(p_high)   # p_high >= 1e-30 (push): no -inf
         stack = np.concatenate((self._level_history, level))
-        out = np.full(level.size, np.nan)
         first = stack.size - n + 1 - level.size   # the window that ends at the first new frame
-        if stack.size >= n:
-            # The windows ending at the new frames (those complete), gathered: every window's
-            # standard deviation is the same arithmetic on the same values whatever the batch.
-            start = max(0, first)
-            windows = stack[np.arange(start, stack.size - n + 1)[:, None] + np.arange(n)]
-            dev = windows - (windows.sum(axis=1) / n)[:, None]
-            out[start - first:] = np.sqrt((dev * dev).sum(axis=1) / n)
         self._level_history = stack[-(n - 1):]
+        if stack.size < n:
+            return np.full(level.size, np.nan), limit
+        # The windows ending at the new frames (those complete), gathered: every window's
+        # standard deviation is the same arithmetic on the same values whatever the batch.
+        start = max(0, first)
+        key = (start, stack.size)
+        at = self._window_at.get(key)
+        if at is None:
+            at = self._window_at[key] = np.arange(start, stack.size - n + 1)[:, None] + np.arange(n)
+            if len(self._window_at) > 16:
+                self._window_at = {key: at}
+        windows = stack[at]
+        dev = windows - (np.add.reduce(windows, axis=1) / n)[:, None]
+        sd = np.sqrt(np.add.reduce(dev * dev, axis=1) / n)
+        if start == first:
+            return sd, limit
+        out = np.full(level.size, np.nan)
+        out[start - first:] = sd
         return out, limit
+
+    def _octaves(self, centres: NDArray[np.float64], h: int) -> tuple[float, float]:
+        """The upper half's geometric centre, Hz, and the octaves between the halves' centres
+        (constant for the analyser: kept after the first batch)."""
+        if self._slope_axis is None:
+            f_upper = math.sqrt(centres[-1] * centres[-h])
+            self._slope_axis = (f_upper, math.log2(f_upper / math.sqrt(centres[0] * centres[h - 1])))
+        return self._slope_axis
 
     def _floors(self, p: NDArray[np.floating]) -> tuple[NDArray[np.float64], NDArray[np.float64],
                                                         NDArray[np.float64], NDArray[np.float64]]:
         """:func:`_floor` of the low and the high band (low floor, high floor, high sub-band centres,
         high-band total power), both bands' medians from one gather and one partition."""
+        sampled, n_lo, n_hi, i_hi, span, centres = self._grid_bins()
+        width = self._width
+        total = p[:, i_hi:i_hi + span].sum(axis=1, dtype=np.float64)
+        seg = p[:, sampled].reshape(p.shape[0], n_lo + n_hi, width)
+        k = width // 2
+        # The floors keep the memory layout of this gather (it depends on the batch), which the
+        # sums over sub-bands in push() see: _floor_rows gives the same values in C order.
+        mean = np.partition(seg, k, axis=2)[:, :, k].astype(np.float64) / math.log(2.0)
+        return mean[:, :n_lo], mean[:, n_lo:], centres, total
+
+    def _floor_rows(self, p: NDArray[np.floating]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The floors of :meth:`_floors` as one C-ordered array, (frames, low sub-bands + high
+        sub-bands + 1): the low floors, the high floors and the high band's total power (the
+        layout of their concatenation, which the sums over sub-bands see); and the high sub-band
+        centres, Hz."""
+        sampled, n_lo, n_hi, i_hi, span, centres = self._grid_bins()
+        width = self._width
+        out = np.empty((p.shape[0], n_lo + n_hi + 1))
+        np.add.reduce(p[:, i_hi:i_hi + span], axis=1, dtype=np.float64, out=out[:, -1])
+        seg = p.take(sampled, axis=1).reshape(p.shape[0], n_lo + n_hi, width)   # p[:, sampled], faster
+        k = width // 2
+        seg.partition(k, axis=2)   # in place: seg is a copy (np.partition's, without another)
+        # The medians in float64 over ln 2 (as astype(float64) / ln 2).
+        np.divide(seg[:, :, k], math.log(2.0), out=out[:, :-1], dtype=np.float64)
+        return out, centres
+
+    def _grid_bins(self) -> tuple[NDArray[np.intp], int, int, int, int, NDArray[np.float64]]:
+        """The sampled bins of both bands, the low and high sub-band counts, the high band's first
+        bin and span in bins, and the high sub-band centres, Hz (computed at the first batch)."""
         if self._bins is None:
             f, c, width = self.frequencies_hz, self.config, self._width
             f0, df = float(f[0]), float(f[1] - f[0])
@@ -401,13 +463,7 @@ class FlangingAnalyzer:
                     self._hidden = (seen_hz, nominal_hz)
             sampled = np.concatenate((i_lo + _STEP * np.arange(n_lo * width), i_hi + _STEP * np.arange(n_hi * width)))
             self._bins = (sampled.astype(np.intp), n_lo, n_hi, i_hi, _STEP * n_hi * width, centres)
-        sampled, n_lo, n_hi, i_hi, span, centres = self._bins
-        width = self._width
-        total = p[:, i_hi:i_hi + span].sum(axis=1, dtype=np.float64)
-        seg = p[:, sampled].reshape(p.shape[0], n_lo + n_hi, width)
-        k = width // 2
-        mean = np.partition(seg, k, axis=2)[:, :, k].astype(np.float64) / math.log(2.0)
-        return mean[:, :n_lo], mean[:, n_lo:], centres, total
+        return self._bins
 
 
 def flanging_features(power_pa2: ArrayLike, frequencies_hz: ArrayLike, config: FlangingConfig,
