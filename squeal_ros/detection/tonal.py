@@ -112,12 +112,13 @@ def _sum_offsets(cb_lo: NDArray[np.intp], cb_hi: NDArray[np.intp], bins: NDArray
     return np.stack((cb_lo, cb_hi, bins - half_width, bins + half_width + 1), axis=1).astype(np.intp)
 
 
-def _tnr_core(power: NDArray[np.floating], rows: NDArray[np.intp], offsets: NDArray[np.intp], n_tone: int,
+def _tnr_core(power: NDArray[np.floating], row_starts: NDArray[np.intp], offsets: NDArray[np.intp], n_tone: int,
               n_rest: NDArray[np.intp], cb_width_bins: NDArray[np.float64], tail: bool = True
               ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Tone power, noise power per bin and critical-band noise of peaks of a batch of spectra.
 
-    ``power`` is (n_frames, n_bins), C-contiguous; peak i lies in row ``rows[i]``, its critical
+    ``power`` is (n_frames, n_bins), C-contiguous; peak i lies in the row that starts at
+    ``row_starts[i]`` of the flattened batch (its row times n_bins), its critical
     band the bins [offsets[i, 0], offsets[i, 1]) and its tone bins [offsets[i, 2], offsets[i, 3])
     (``n_tone`` of them; see :func:`_sum_offsets`); ``n_rest`` is the number of the band's other
     bins (at least 1). Returns (W_t, noise per bin, W_n) in Pa^2; W_t has the noise of its own bins
@@ -128,12 +129,11 @@ def _tnr_core(power: NDArray[np.floating], rows: NDArray[np.intp], offsets: NDAr
     bins between two peaks' bands, never more than the rows hold. Each sum
     depends only on its own bins, not on the batch the frame came in.
     """
-    n_bins = power.shape[1]
     flat = power.reshape(-1)
-    if rows.size == 0:
+    if row_starts.size == 0:
         e = np.zeros(0)
         return e, e, e
-    idx = offsets + (rows * n_bins)[:, None]
+    idx = offsets + row_starts[:, None]
     if tail and idx.max() >= flat.size:
         flat = np.append(flat, 0.0)      # a band ending on the last bin of the last row
     sums = np.add.reduceat(flat, idx.reshape(-1), dtype=np.float64).reshape(-1, 4)
@@ -421,9 +421,10 @@ class TonalAnalyzer:
         # costs several times more on these short index arrays).
         p = np.ascontiguousarray(p)
         flat = p.reshape(-1)
-        flat_at = rows * p.shape[1] + bins
-        tone, per_bin, noise = _tnr_core(p, rows, self._sum_at[bins], 2 * h + 1, self._n_rest[bins],
-                                         self._cb_width[bins], self._sum_tail)
+        row_starts = rows * p.shape[1]
+        flat_at = row_starts + bins
+        tone, per_bin, noise = _tnr_core(p, row_starts, self._sum_at.take(bins, axis=0), 2 * h + 1,
+                                         self._n_rest.take(bins), self._cb_width.take(bins), self._sum_tail)
         with np.errstate(divide='ignore', invalid='ignore'):
             # The float32 peak is compared in float64 (numpy's promotion); the level is NaN or -inf
             # exactly where tone <= 0, which the level bound (finite) then drops.
@@ -451,14 +452,14 @@ class TonalAnalyzer:
         else:
             excess = np.full(rows.size, np.nan)
             band_crit = np.full(rows.size, np.nan)
-        rules = []
-        if cfg.use_tnr:
-            rules.append(tnr >= tnr_crit)
+        passed = tnr >= tnr_crit if cfg.use_tnr else None
         if cfg.use_third_octave:
             with np.errstate(invalid='ignore'):
-                rules.append(excess >= band_crit)
-        passed = np.logical_or.reduce(rules) if cfg.combine == 'any' else np.logical_and.reduce(rules)
-        idx = np.flatnonzero(passed)
+                band_rule = excess >= band_crit
+            passed = band_rule if passed is None else (passed | band_rule if cfg.combine == 'any'
+                                                       else passed & band_rule)
+        assert passed is not None   # TonalConfig: at least one rule
+        idx = passed.nonzero()[0]
         if idx.size == 0:
             return _empty()
         # Two maxima within one tone's lobe (a tone switched on or off inside the window has a
@@ -479,15 +480,18 @@ class TonalAnalyzer:
         # on i, i.e. on how the stream was cut into blocks) cannot change the result (Hann's d is
         # rounded alike: the frequencies of both ways agree).
         if self.window == 'hann':
-            offset = _hann_offset_bins(flat.take(flat_at - 1), flat.take(flat_at), flat.take(flat_at + 1))
+            # The bins k-1, k, k+1 of every peak by one take, converted to float64 once.
+            tri = flat.take(flat_at[:, None] + _TRIPLET).astype(np.float64)
+            offset = _hann_offset_bins(tri[:, 0], tri[:, 1], tri[:, 2])
         else:
             triplets = p[rows[:, None], bins[:, None] + np.array([-1, 0, 1])].ravel().astype(np.float64)
             at = 3 * np.arange(rows.size) + 1
             pos, _ = interpolate_peak(triplets, at, 1.0, 0.0, self.window)
             offset = np.asarray(pos) - at
-        freq = self.frequencies_hz[0] + (bins + np.round(offset, 6)) * self.df
-        out = ToneCandidates(rows, freq, level[idx], tone[idx], tnr[idx], tnr_crit[idx], excess[idx], band_crit[idx],
-                             (tnr if cfg.use_tnr else excess)[idx])
+        freq = self.frequencies_hz[0] + (bins + offset.round(6)) * self.df   # np.round's method
+        tnr, excess = tnr[idx], excess[idx]
+        out = ToneCandidates(rows, freq, level[idx], tone[idx], tnr, tnr_crit[idx], excess, band_crit[idx],
+                             tnr if cfg.use_tnr else excess)
         return _limit_per_frame(out, cfg.max_tones_per_frame)
 
 
@@ -498,14 +502,17 @@ def _hann_offset_bins(left: NDArray[np.floating], centre: NDArray[np.floating], 
     The arithmetic of :func:`~squeal_ros.detection.spectrum.interpolate_peak` (Grandke: d = +-(2 r - 1) /
     (r + 1), r the amplitude ratio of the larger neighbour to the peak), in float64.
     """
-    pl, pr = left.astype(np.float64), right.astype(np.float64)
-    pc = np.maximum(centre.astype(np.float64), _TINY)
+    pl, pr = np.asarray(left, dtype=np.float64), np.asarray(right, dtype=np.float64)
+    pc = np.maximum(np.asarray(centre, dtype=np.float64), _TINY)
     up = pr >= pl
     r = np.sqrt(np.where(up, pr, pl) / pc)
     # np.minimum(np.maximum(...)): np.clip's values (NaN stays NaN) without its wrapper's cost.
     d = np.minimum(np.maximum((2.0 * r - 1.0) / (r + 1.0), 0.0), 1.0)
     return np.where(up, d, -d)
 
+
+#: Offsets of the bins k-1, k, k+1 of a peak at bin k.
+_TRIPLET = np.array([-1, 0, 1], dtype=np.intp)
 
 #: The smallest normal float64 (np.finfo(float).tiny, which costs a lookup of tens of microseconds per call).
 _TINY = float(np.finfo(np.float64).tiny)
