@@ -302,18 +302,20 @@ class FrictionModifierDecision:
         return sum(self._trains)
 
     def _evaluate(self, t: float) -> tuple[list[Request], list[Suppression]]:
+        # Runs every frame: the run's length is taken only where the duration rule can be due.
         cfg = self.config
-        k = self._squeal_trains()
+        k = sum(self._trains)   # _squeal_trains()
         if k < cfg.recurrence_n:
             self._recurrence_armed = True
-        due = []
-        run = self.run_duration_s
         duration_due = (cfg.use_duration and self._duration_armed and self._run_start is not None
-                        and self._last_relevant == t and run >= cfg.min_duration_s)
+                        and self._last_relevant == t and self.run_duration_s >= cfg.min_duration_s)
         recurrence_due = cfg.use_recurrence and self._recurrence_armed and k >= cfg.recurrence_n
         if not (duration_due or recurrence_due):
-            self._last_suppression.clear()
+            if self._last_suppression:
+                self._last_suppression.clear()
             return [], []
+        due = []
+        run = self.run_duration_s
         cause, why = self._blocked(t)
         if cause is not None and all(self._last_suppression.get(rule) == cause for rule, is_due in
                                      (('duration', duration_due), ('recurrence', recurrence_due)) if is_due):

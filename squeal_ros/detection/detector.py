@@ -21,6 +21,7 @@ itself to the new rate (open tracks are closed; stream time continues).
 from __future__ import annotations
 
 import math
+from bisect import bisect_left
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 
@@ -439,16 +440,19 @@ class Detector:
         power = frames.power_pa2
         cands = self.tonal.analyse(power, frames.band_levels_db)
         fl = self.flanging_analyzer.push(power)
-        bounds = np.searchsorted(cands.row, np.arange(n_frames + 1)).tolist()
-        # Python lists: the per-frame loop below slices them many times.
+        # Python lists: the per-frame loop below slices them many times (and the rows, sorted,
+        # give each frame's candidates by bisection).
+        rows = cands.row.tolist()
+        bounds = [bisect_left(rows, j) for j in range(n_frames)] + [len(rows)]
         f_all, l_all = cands.frequency_hz.tolist(), cands.level_db.tolist()
         w_all, p_all = cands.power_pa2.tolist(), cands.prominence_db.tolist()
         # The narrowband criterion that may start a tone (TrackingConfig.min_strong_s); the
-        # band rule alone only continues one, unless it is the only rule.
-        with np.errstate(invalid='ignore'):
-            strong = (cands.tnr_db >= cands.tnr_criterion_db if cfg.tonal.use_tnr
-                      else cands.band_excess_db >= cands.band_criterion_db)
-        s_all = strong.tolist()
+        # band rule alone only continues one, unless it is the only rule (float comparisons:
+        # numpy's >= on the same float64 values, NaN false).
+        if cfg.tonal.use_tnr:
+            s_all = [a >= b for a, b in zip(cands.tnr_db.tolist(), cands.tnr_criterion_db.tolist())]
+        else:
+            s_all = [a >= b for a, b in zip(cands.band_excess_db.tolist(), cands.band_criterion_db.tolist())]
         starts, holds, ratios = fl.start.tolist(), fl.hold.tolist(), fl.ratio_db.tolist()
         highs, centroids = fl.high_level_db.tolist(), fl.centroid_hz.tolist()
         activity_db = cfg.activity_level_db
@@ -456,8 +460,8 @@ class Detector:
         index0 = frames.first_index
         time_base = self._time_base
         # Bound methods once per block: the loop runs 20 times per second of audio.
-        tracker, builder, strikes = self.tracker, self.builder, self.strikes
-        track_update, flanging_update, observe = tracker.update, self.flanging.update, self.decision.observe
+        tracker, builder, strikes, flanging = self.tracker, self.builder, self.strikes, self.flanging
+        track_update, flanging_update, observe = tracker.update, flanging.update, self.decision.observe
         delay_s = self.flanging_analyzer.delay_s
         out = []
         for j, time_s in enumerate(frames.times_s.tolist()):
@@ -477,7 +481,10 @@ class Detector:
                     builder.add(tr)
                     strikes.add(tr.times_s, tr.frequencies_hz, tr.levels_db)
                     self._confirmed.discard(tr.id)
-            new, flag = flanging_update(t - delay_s, starts[j], ratios[j], highs[j], centroids[j], holds[j])
+            if starts[j] or holds[j] or flanging.open:
+                new, flag = flanging_update(t - delay_s, starts[j], ratios[j], highs[j], centroids[j], holds[j])
+            else:
+                new, flag = [], False   # what update() returns for it, without the call
             new += builder.settle(t, tracker.open)
             if new:
                 events += self._matched_all(new)

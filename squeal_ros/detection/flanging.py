@@ -541,6 +541,12 @@ class FlangingSegmenter:
         """A flanging run is open (one that holds a start frame)."""
         return self._run is not None and self._run.confirmed
 
+    @property
+    def open(self) -> bool:
+        """A run is open (confirmed or not): :meth:`update` of a frame outside the hold bounds
+        returns ([], False) exactly when none is."""
+        return self._run is not None
+
     def update(self, time_s: float, start: bool, ratio_db: float, high_level_db: float,
                centroid_hz: float, hold: bool | None = None) -> tuple[list[Event], bool]:
         """Feed one frame; return the flanging events that ended, if any, and whether the frame is flanging.

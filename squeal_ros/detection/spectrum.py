@@ -313,14 +313,16 @@ class _BandSummer:
         self.stop = int(self.floor[-1]) + 1
         # reduceat returns p[i] (not 0) for an empty segment i == i+1
         self.empty = self.floor[1:] == self.floor[:-1]
+        self._any_empty = bool(self.empty.any())
         self.last_band_scale = float(last_band_scale)
 
     def __call__(self, power: NDArray) -> NDArray[np.float64]:
         """Band powers (n_frames, n_bands) from bin powers (n_frames, n_bins)."""
         p = power[:, : self.stop]
         whole = np.add.reduceat(p, self.floor, axis=1)[:, :-1]
-        whole[:, self.empty] = 0.0
-        edge = p[:, self.floor] * self.frac
+        if self._any_empty:
+            whole[:, self.empty] = 0.0
+        edge = p.take(self.floor, axis=1) * self.frac   # p[:, floor], the same values sooner
         out = (whole + edge[:, 1:] - edge[:, :-1]).astype(np.float64)
         if self.last_band_scale != 1.0:
             out[:, -1] *= self.last_band_scale
@@ -524,8 +526,7 @@ class StreamingSpectrum:
                 spec = _rfft()(view[c0:c1] * self._window, axis=1, overwrite_x=True)
             power = np.abs(spec)
             power *= power
-            power[:, 0] *= 0.5
-            power[:, -1] *= 0.5
+            power[:, ::power.shape[1] - 1] *= 0.5   # 0 Hz and Nyquist (n // 2 + 1 >= 2 bins)
             # einsum's row-wise sum of products, not BLAS gemv/gemm: the same bits whatever the
             # batch size (a test holds it to that), accumulated in the spectrum's precision.
             la[c0:c1] = np.einsum('ij,j->i', power, self._a_w)
