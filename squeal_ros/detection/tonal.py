@@ -311,6 +311,11 @@ class TonalAnalyzer:
         self._band_hi = hi_b
         self._band_of_bin = np.clip(np.searchsorted(hi_b, f), 0, max(centres.size - 1, 0))
         self._band_inside = (f >= lo_b[0]) & (f <= hi_b[-1]) if centres.size else np.zeros(f.size, bool)
+        # Per bin: its band where that has both neighbours (else the nearest such band: any, its
+        # excess is not used), and whether it has them and lies inside the bands (the band rule
+        # can name the bin's peak).
+        self._band_mid = np.clip(self._band_of_bin, 1, max(centres.size - 2, 1))
+        self._band_excess_ok = self._band_inside & (self._band_of_bin >= 1) & (self._band_of_bin <= centres.size - 2)
         self._band_crit = third_octave_criterion_db(centres, config.third_octave_thresholds_db)
         self._excess_gate = 10.0 ** (config.min_peak_excess_db / 10.0)
         # The TNR criterion at each bin frequency (see analyse), dB.
@@ -322,6 +327,7 @@ class TonalAnalyzer:
         column = np.where(self._band_inside, self._band_of_bin, -1)[self._b0:max(self._b0, self._b1)] - 1
         self._rule_valid = (column >= 0) & (column < centres.size - 2)
         self._rule_col = np.where(self._rule_valid, column, 0).astype(np.intp)
+        self._lobe_offsets = np.arange(-h, h + 1)[:, None]   # the +- h bins of a peak, as a column
         with np.errstate(invalid='ignore'):
             self._band_gain = (10.0 ** (0.1 * self._band_crit[1:-1]) * (1.0 - 1e-9)) if centres.size >= 3 else None
         # Per bin, the four offsets of the tone-to-noise sums and the noise bins of its critical band.
@@ -358,11 +364,10 @@ class TonalAnalyzer:
         inside &= is_max
         r, c = np.divmod(inside.reshape(-1).nonzero()[0], is_max.shape[1])
         k = c + self._b0
-        h = cfg.tone_half_width_bins
         # (2 h + 1, n) and summed over the first axis: row additions, far faster than short rows' sums.
         flat = np.ascontiguousarray(p).reshape(-1)
-        lobe = flat[np.arange(-h, h + 1)[:, None] + (r * p.shape[1] + k)[None, :]].sum(axis=0, dtype=np.float64)
-        keep = lobe >= (0.5 * P_REF_PA**2) * pw[r, self._band_of_bin[k]]
+        lobe = flat.take(self._lobe_offsets + (r * p.shape[1] + k)[None, :]).sum(axis=0, dtype=np.float64)
+        keep = lobe >= (0.5 * P_REF_PA**2) * pw.reshape(-1).take(r * pw.shape[1] + self._band_of_bin.take(k))
         return r[keep], c[keep]
 
     def analyse(self, power_pa2: ArrayLike, band_levels_db: ArrayLike) -> ToneCandidates:
@@ -441,14 +446,19 @@ class TonalAnalyzer:
         tnr = 10.0 * np.log10(tone / noise)
         tnr_crit = self._tnr_crit[bins]
         if self.band_centres_hz.size >= 3:
-            band = self._band_of_bin[bins]
-            band_at = rows * bands.shape[1] + band   # [rows, band] by flat index, as above
-            excess = third_octave_excess_db(bands).reshape(-1).take(band_at)
+            band = self._band_of_bin.take(bins)
+            # [rows, band] and its neighbours by flat index, as above: third_octave_excess_db at the
+            # peaks' bands only (the first and last band have no excess: NaN, by _band_excess_ok;
+            # their index is moved inside so that the neighbours exist).
+            levels = bands.reshape(-1)
+            band_at = rows * bands.shape[1] + self._band_mid.take(bins)
+            mid = levels.take(band_at)
+            excess = np.minimum(mid - levels.take(band_at - 1), mid - levels.take(band_at + 1))
             # The rule judges a band; it names this peak only if the peak holds at least half
             # the band's power, so that a noise peak sharing a band with a tone is not called tonal.
-            band_power = 10.0 ** (bands.reshape(-1).take(band_at) / 10.0) * P_REF_PA**2
-            excess = np.where(self._band_inside[bins] & (tone >= 0.5 * band_power), excess, np.nan)
-            band_crit = self._band_crit[band]
+            band_power = 10.0 ** (mid / 10.0) * P_REF_PA**2
+            excess = np.where(self._band_excess_ok.take(bins) & (tone >= 0.5 * band_power), excess, np.nan)
+            band_crit = self._band_crit.take(band)
         else:
             excess = np.full(rows.size, np.nan)
             band_crit = np.full(rows.size, np.nan)
