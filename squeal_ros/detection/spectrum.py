@@ -537,9 +537,10 @@ class StreamingSpectrum:
             bands = 10.0 * np.log10(bands) - _DB_P_REF
         kept.flags.writeable = False
         bands.flags.writeable = False
-        # Integer sample indices of the frame starts (exact), plus half a frame, over the rate.
-        starts = self._buf_start + self.hop * np.arange(n_frames, dtype=np.int64)
-        times = np.divide(starts + self.nfft / 2.0, self.sample_rate_hz, dtype=np.float64)
+        # Integer sample indices of the frame starts (exact), plus half a frame, over the rate: as
+        # Python numbers (exact integers, then the float64 addition and division numpy would do).
+        start, hop, half, fs = self._buf_start, self.hop, self.nfft / 2.0, self.sample_rate_hz
+        times = np.array([(start + hop * j + half) / fs for j in range(n_frames)], dtype=np.float64)
         batch = FrameBatch(self._index, times, kept, bands, la)
         self._index += n_frames
         return batch
