@@ -226,6 +226,10 @@ def _trailing_mean(history: NDArray[np.float64], new: NDArray[np.float64], n: in
     return acc / count[:, None], rest
 
 
+#: Batches of at most this many frames get their per-frame features on Python floats (FlangingAnalyzer._few_features).
+_FEW_FRAMES = 4
+
+
 #: Share of the sample rate up to which a recording's spectrum is the sound's: the anti-aliasing
 #: filter of a converter passes up to about 0.45 fs (the passband of delta-sigma decimation
 #: filters, 0.45-0.4535 fs) and rolls off between there and fs/2 (scipy's resample_poly is -6 dB
@@ -306,6 +310,8 @@ class FlangingAnalyzer:
             low, high, high_total = both[:, :nl], both[:, nl:nl + nh], both[:, -1]
         else:
             low, high, centres, high_total = self._floors(p)
+        if n <= _FEW_FRAMES and self._hidden is None:
+            return self._few_features(low, high, high_total, centres)
         tiny = 1e-30
         # Floor power of a band: mean bin power times the bins (every bin, not only the ones sampled).
         # One product by _STEP * width: the one by _STEP (a power of two) before it was exact.
@@ -372,18 +378,22 @@ class FlangingAnalyzer:
         fluctuates by several dB within a second (zischen.wav: median 2.5 dB); a steady hiss of the
         same spectral shape (equipment, wind, a recorder's noise) does not start a run.
         """
-        n = self.n_fluctuation
         n_eff = high_sum ** 2 / np.maximum(np.add.reduce(high**2, axis=1), 1e-300)
         scatter = 10.0 * math.log10(math.e) / (math.log(2.0) * np.sqrt(self._width * np.maximum(n_eff, 1.0)))
         limit = self.config.min_fluctuation_factor * scatter
-        if n == 0:
+        if self.n_fluctuation == 0:
             return np.full(p_high.size, np.nan), limit
-        level = 10.0 * np.log10(p_high)   # p_high >= 1e-30 (push): no -inf
+        return self._level_deviation(10.0 * np.log10(p_high)), limit   # p_high >= 1e-30 (push): no -inf
+
+    def _level_deviation(self, level: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The standard deviation, dB, of the high band's floor level over the last
+        :attr:`n_fluctuation` frames ending at each new frame's ``level``, dB (NaN before so many)."""
+        n = self.n_fluctuation
         stack = np.concatenate((self._level_history, level))
         first = stack.size - n + 1 - level.size   # the window that ends at the first new frame
         self._level_history = stack[-(n - 1):]
         if stack.size < n:
-            return np.full(level.size, np.nan), limit
+            return np.full(level.size, np.nan)
         # The windows ending at the new frames (those complete), gathered: every window's
         # standard deviation is the same arithmetic on the same values whatever the batch.
         start = max(0, first)
@@ -397,10 +407,62 @@ class FlangingAnalyzer:
         dev = windows - (np.add.reduce(windows, axis=1) / n)[:, None]
         sd = np.sqrt(np.add.reduce(dev * dev, axis=1) / n)
         if start == first:
-            return sd, limit
+            return sd
         out = np.full(level.size, np.nan)
         out[start - first:] = sd
-        return out, limit
+        return out
+
+    def _few_features(self, low: NDArray[np.float64], high: NDArray[np.float64], high_total: NDArray[np.float64],
+                      centres: NDArray[np.float64]) -> FlangingFeatures:
+        """:meth:`push`'s features of a batch of a few frames (a short block: two frames per 100 ms)
+        whose high band is seen whole, the per-frame arithmetic on Python floats.
+
+        The sums over sub-bands, the centroid's product and the logarithms stay numpy's (their
+        order of summation and numpy's log10 give the bits); the rest is the same IEEE arithmetic
+        as push()'s on arrays, operand by operand (maximum and minimum as max() and min() with the
+        value first: NaN propagates as in numpy), without a numpy call per operation on arrays of
+        two values.
+        """
+        config = self.config
+        tiny = 1e-30
+        bins = _STEP * self._width
+        h = high.shape[1] // 2
+        _, octaves = self._octaves(centres, h)
+        high_sum = np.add.reduce(high, axis=1)
+        hs = high_sum.tolist()
+        p_low = [max(v * bins, tiny) for v in np.add.reduce(low, axis=1).tolist()]
+        p_high = [max(v * bins, tiny) for v in hs]
+        centroid = [a / max(b, tiny) for a, b in zip((high @ centres).tolist(), hs)]
+        d_lo = [max(v / h, tiny) for v in np.add.reduce(high[:, :h], axis=1).tolist()]
+        d_hi = [max(v / h, tiny) for v in np.add.reduce(high[:, -h:], axis=1).tolist()]
+        n = len(hs)
+        # The four logarithms of every frame by one call (numpy's log10 of each value).
+        p_ref2 = P_REF_PA**2
+        logs = np.log10(np.array([a / b for a, b in zip(d_hi, d_lo)] + [a / b for a, b in zip(p_high, p_low)]
+                                 + [a / p_ref2 for a in p_high] + p_high))
+        lg = logs.tolist()
+        slope = [10.0 * v / octaves for v in lg[:n]]
+        ratio = [10.0 * v for v in lg[n:2 * n]]
+        level = [10.0 * v for v in lg[2 * n:3 * n]]
+        tonal = [min(max(1.0 - a / max(b, tiny), 0.0), 1.0) for a, b in zip(p_high, high_total.tolist())]
+        base = [config.enabled and lv >= config.min_level_db and tf <= config.max_tonal_fraction
+                for lv, tf in zip(level, tonal)]
+        # The limit of _fluctuation: its n_eff (high_sum ** 2 is the square), scatter and factor.
+        c_db, ln2, width = 10.0 * math.log10(math.e), math.log(2.0), self._width
+        n_eff = [a * a / max(b, 1e-300) for a, b in zip(hs, np.add.reduce(high**2, axis=1).tolist())]
+        limit = [config.min_fluctuation_factor * (c_db / (ln2 * math.sqrt(width * max(v, 1.0)))) for v in n_eff]
+        if self.n_fluctuation == 0:
+            fluctuation = np.full(n, np.nan)
+        else:
+            fluctuation = self._level_deviation(10.0 * logs[3 * n:])
+        start = [b and r >= config.min_ratio_db and s >= config.min_slope_db_per_octave
+                 for b, r, s in zip(base, ratio, slope)]
+        if config.min_fluctuation_factor > 0.0 and self.n_fluctuation:
+            start = [a and f >= lim for a, f, lim in zip(start, fluctuation.tolist(), limit)]
+        hold = [b and r >= config.hold_ratio_db and s >= config.hold_slope_db_per_octave
+                for b, r, s in zip(base, ratio, slope)]
+        return FlangingFeatures(np.array(ratio), np.array(level), np.array(slope), np.array(tonal), np.array(centroid),
+                                fluctuation, np.array(limit), np.array(start, bool), np.array(hold, bool))
 
     def _octaves(self, centres: NDArray[np.float64], h: int) -> tuple[float, float]:
         """The upper half's geometric centre, Hz, and the octaves between the halves' centres
