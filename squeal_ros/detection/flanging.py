@@ -241,18 +241,31 @@ def _floor(p: NDArray[np.floating], f: NDArray[np.float64], lo: float, hi: float
 
 
 def _trailing_mean(history: NDArray[np.float64], new: NDArray[np.float64], n: int,
-                   seen: int) -> NDArray[np.float64]:
+                   seen: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Mean of each new row and the up to ``n - 1`` rows before it; ``history`` holds the last
     ``n - 1`` rows of earlier batches (zeros before the stream's first row) and ``seen`` counts the
     rows before ``new``. Every row's mean adds the same rows in the same order whatever the batch
-    it came in, so the result does not depend on how the stream was cut into blocks."""
+    it came in, so the result does not depend on how the stream was cut into blocks.
+
+    Returns (the means, the last ``n - 1`` rows of history and ``new``: the next call's history).
+    """
     stack = np.concatenate([history, new])
     k = new.shape[0]
-    acc = stack[n - 1:n - 1 + k].copy()
-    for o in range(1, n):
-        acc += stack[n - 1 - o:n - 1 - o + k]
+    if n == 1:
+        acc = stack[:k].copy()
+    else:
+        acc = stack[n - 1:n - 1 + k] + stack[n - 2:n - 2 + k]
+        for o in range(2, n):
+            acc += stack[n - 1 - o:n - 1 - o + k]
+    rest = stack[stack.shape[0] - (n - 1):]
+    if seen + 1 >= n:
+        return acc / n, rest   # every row has its n - 1 predecessors: the same division by n
     count = np.minimum(seen + 1 + np.arange(k), n)
-    return acc / count[:, None]
+    return acc / count[:, None], rest
+
+
+#: Batches of at most this many frames get their per-frame features on Python floats (FlangingAnalyzer._few_features).
+_FEW_FRAMES = 4
 
 
 #: Length of the pieces of stream whose median ratio and low-band level make the site baseline, s
@@ -316,6 +329,8 @@ class FlangingAnalyzer:
         self._part = np.zeros((3, 0))   # ratio, low-band level, within the bounds: the unfinished second
         self._win = np.zeros((2, 0))    # median ratio and low-band level of the seconds kept
         self._keep_offsets = np.arange(self.n_baseline)[None, :]
+        self._window_at: dict[tuple[int, int], NDArray[np.intp]] = {}   # _fluctuation's gathers by (start, size)
+        self._slope_axis: tuple[float, float] | None = None
         f = self.frequencies_hz
         # Sub-band width of the floor, bins sampled (odd, at least 9).
         self._width = max(9, int(round(config.floor_width_hz / (_STEP * (f[1] - f[0])))) | 1) if f.size > 1 else 9
@@ -332,35 +347,39 @@ class FlangingAnalyzer:
             p = p.astype(np.float64)
         n = p.shape[0]
         width = self._width
-        low, high, centres, high_total = self._floors(p)
-        if low.shape[1] < 1 or high.shape[1] < 2:
+        _, nl, nh, _, _, _ = self._grid_bins()
+        if nl < 1 or nh < 2:
             # The sample rate leaves no high band (fs/2 below the split): no flanging can be seen.
             nan = np.full(n, np.nan)
             no = np.zeros(n, bool)
             return FlangingFeatures(nan, np.full(n, -np.inf), nan, nan, nan, nan, nan, nan, no, no)
         if self.n_smooth > 1:
-            # One array for the three floors: one trailing mean.
-            nl, nh = low.shape[1], high.shape[1]
-            both = np.concatenate([low, high, high_total[:, None]], axis=1)
+            # One array for the three floors [low | high | high total]: one trailing mean.
+            both, centres = self._floor_rows(p)
             if self._history is None or self._history.shape[1] != both.shape[1]:
                 self._history = np.zeros((self.n_smooth - 1, both.shape[1]))
-            mean = _trailing_mean(self._history, both, self.n_smooth, self._seen)
-            self._history = np.concatenate([self._history, both])[-(self.n_smooth - 1):]
+            both, self._history = _trailing_mean(self._history, both, self.n_smooth, self._seen)
             self._seen += n
-            low, high, high_total = mean[:, :nl], mean[:, nl:nl + nh], mean[:, -1]
+            low, high, high_total = both[:, :nl], both[:, nl:nl + nh], both[:, -1]
+        else:
+            low, high, centres, high_total = self._floors(p)
+        if n <= _FEW_FRAMES and self._hidden is None:
+            return self._few_features(low, high, high_total, centres)
         tiny = 1e-30
         # Floor power of a band: mean bin power times the bins (every bin, not only the ones sampled).
-        p_low = np.maximum(low.sum(axis=1) * _STEP * width, tiny)
-        p_high = np.maximum(high.sum(axis=1) * _STEP * width, tiny)
-        centroid = (high @ centres) / np.maximum(high.sum(axis=1), tiny)
+        # One product by _STEP * width: the one by _STEP (a power of two) before it was exact.
+        bins = _STEP * width
+        high_sum = np.add.reduce(high, axis=1)   # high.sum(axis=1), used thrice
+        p_low = np.maximum(np.add.reduce(low, axis=1) * bins, tiny)
+        p_high = np.maximum(high_sum * bins, tiny)
+        centroid = (high @ centres) / np.maximum(high_sum, tiny)
         # Slope: mean floor of the upper half of the sub-bands over that of the lower half, per octave
         # between the halves' geometric centres.
         h = high.shape[1] // 2
         # sum / h: np.mean's arithmetic without its wrapper.
-        d_lo = np.maximum(high[:, :h].sum(axis=1) / h, tiny)
-        d_hi = np.maximum(high[:, -h:].sum(axis=1) / h, tiny)
-        f_upper = math.sqrt(centres[-1] * centres[-h])
-        octaves = math.log2(f_upper / math.sqrt(centres[0] * centres[h - 1]))
+        d_lo = np.maximum(np.add.reduce(high[:, :h], axis=1) / h, tiny)
+        d_hi = np.maximum(np.add.reduce(high[:, -h:], axis=1) / h, tiny)
+        f_upper, octaves = self._octaves(centres, h)
         slope = 10.0 * np.log10(d_hi / d_lo) / octaves
         p_band = p_high
         if self._hidden is not None:
@@ -381,8 +400,10 @@ class FlangingAnalyzer:
         level = 10.0 * np.log10(p_band / P_REF_PA**2)
         # np.minimum(np.maximum(...)): np.clip's values without its wrapper's cost.
         tonal = np.minimum(np.maximum(1.0 - p_high / np.maximum(high_total, tiny), 0.0), 1.0)
-        base = (level >= config.min_level_db) & (tonal <= config.max_tonal_fraction) & config.enabled
-        fluctuation, limit = self._fluctuation(p_high, high)
+        base = (level >= config.min_level_db) & (tonal <= config.max_tonal_fraction)
+        if not config.enabled:
+            base[:] = False
+        fluctuation, limit = self._fluctuation(p_high, high, high_sum)
         start = (ratio >= config.min_ratio_db) & (slope >= config.min_slope_db_per_octave)
         hold = (ratio >= config.hold_ratio_db) & (slope >= config.hold_slope_db_per_octave)
         rise = self._rise(ratio, 10.0 * np.log10(p_low / P_REF_PA**2), base)
@@ -453,10 +474,11 @@ class FlangingAnalyzer:
         self._first_window += drop
         return out
 
-    def _fluctuation(self, p_high: NDArray[np.float64], high: NDArray[np.float64]
+    def _fluctuation(self, p_high: NDArray[np.float64], high: NDArray[np.float64], high_sum: NDArray[np.float64]
                      ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Per frame: the standard deviation, dB, of the measured high-band floor level (``p_high``,
-        Pa^2, the sub-bands seen, not the part continued above them) over the last
+        Pa^2, the sub-bands seen, not the part continued above them; ``high_sum`` the sum of the
+        sub-band floors ``high``) over the last
         :attr:`n_fluctuation` frames, NaN before so many have been seen (and without a hop); and the
         limit a steady noise stays under, dB.
 
@@ -473,31 +495,141 @@ class FlangingAnalyzer:
         fluctuates by several dB within a second (zischen.wav: median 2.5 dB); a steady hiss of the
         same spectral shape (equipment, wind, a recorder's noise) does not start a run.
         """
-        n = self.n_fluctuation
-        n_eff = high.sum(axis=1) ** 2 / np.maximum((high**2).sum(axis=1), 1e-300)
+        n_eff = high_sum ** 2 / np.maximum(np.add.reduce(high**2, axis=1), 1e-300)
         scatter = 10.0 * math.log10(math.e) / (math.log(2.0) * np.sqrt(self._width * np.maximum(n_eff, 1.0)))
         limit = self.config.min_fluctuation_factor * scatter
-        if n == 0:
+        if self.n_fluctuation == 0:
             return np.full(p_high.size, np.nan), limit
-        with np.errstate(divide='ignore'):
-            level = 10.0 * np.log10(np.maximum(p_high, 1e-30))
+        return self._level_deviation(10.0 * np.log10(p_high)), limit   # p_high >= 1e-30 (push): no -inf
+
+    def _level_deviation(self, level: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The standard deviation, dB, of the high band's floor level over the last
+        :attr:`n_fluctuation` frames ending at each new frame's ``level``, dB (NaN before so many)."""
+        n = self.n_fluctuation
         stack = np.concatenate((self._level_history, level))
-        out = np.full(level.size, np.nan)
         first = stack.size - n + 1 - level.size   # the window that ends at the first new frame
-        if stack.size >= n:
-            # The windows ending at the new frames (those complete), gathered: every window's
-            # standard deviation is the same arithmetic on the same values whatever the batch.
-            start = max(0, first)
-            windows = stack[np.arange(start, stack.size - n + 1)[:, None] + np.arange(n)]
-            dev = windows - (windows.sum(axis=1) / n)[:, None]
-            out[start - first:] = np.sqrt((dev * dev).sum(axis=1) / n)
         self._level_history = stack[-(n - 1):]
-        return out, limit
+        if stack.size < n:
+            return np.full(level.size, np.nan)
+        # The windows ending at the new frames (those complete), gathered: every window's
+        # standard deviation is the same arithmetic on the same values whatever the batch.
+        start = max(0, first)
+        key = (start, stack.size)
+        at = self._window_at.get(key)
+        if at is None:
+            at = self._window_at[key] = np.arange(start, stack.size - n + 1)[:, None] + np.arange(n)
+            if len(self._window_at) > 16:
+                self._window_at = {key: at}
+        windows = stack[at]
+        dev = windows - (np.add.reduce(windows, axis=1) / n)[:, None]
+        sd = np.sqrt(np.add.reduce(dev * dev, axis=1) / n)
+        if start == first:
+            return sd
+        out = np.full(level.size, np.nan)
+        out[start - first:] = sd
+        return out
+
+    def _few_features(self, low: NDArray[np.float64], high: NDArray[np.float64], high_total: NDArray[np.float64],
+                      centres: NDArray[np.float64]) -> FlangingFeatures:
+        """:meth:`push`'s features of a batch of a few frames (a short block: two frames per 100 ms)
+        whose high band is seen whole, the per-frame arithmetic on Python floats.
+
+        The sums over sub-bands, the centroid's product and the logarithms stay numpy's (their
+        order of summation and numpy's log10 give the bits); the rest is the same IEEE arithmetic
+        as push()'s on arrays, operand by operand (maximum and minimum as max() and min() with the
+        value first: NaN propagates as in numpy), without a numpy call per operation on arrays of
+        two values.
+        """
+        config = self.config
+        tiny = 1e-30
+        bins = _STEP * self._width
+        h = high.shape[1] // 2
+        _, octaves = self._octaves(centres, h)
+        high_sum = np.add.reduce(high, axis=1)
+        hs = high_sum.tolist()
+        p_low = [max(v * bins, tiny) for v in np.add.reduce(low, axis=1).tolist()]
+        p_high = [max(v * bins, tiny) for v in hs]
+        centroid = [a / max(b, tiny) for a, b in zip((high @ centres).tolist(), hs)]
+        d_lo = [max(v / h, tiny) for v in np.add.reduce(high[:, :h], axis=1).tolist()]
+        d_hi = [max(v / h, tiny) for v in np.add.reduce(high[:, -h:], axis=1).tolist()]
+        n = len(hs)
+        # The four logarithms of every frame by one call (numpy's log10 of each value).
+        p_ref2 = P_REF_PA**2
+        logs = np.log10(np.array([a / b for a, b in zip(d_hi, d_lo)] + [a / b for a, b in zip(p_high, p_low)]
+                                 + [a / p_ref2 for a in p_high] + p_high))
+        lg = logs.tolist()
+        slope = [10.0 * v / octaves for v in lg[:n]]
+        ratio = [10.0 * v for v in lg[n:2 * n]]
+        level = [10.0 * v for v in lg[2 * n:3 * n]]
+        tonal = [min(max(1.0 - a / max(b, tiny), 0.0), 1.0) for a, b in zip(p_high, high_total.tolist())]
+        base = [config.enabled and lv >= config.min_level_db and tf <= config.max_tonal_fraction
+                for lv, tf in zip(level, tonal)]
+        # The limit of _fluctuation: its n_eff (high_sum ** 2 is the square), scatter and factor.
+        c_db, ln2, width = 10.0 * math.log10(math.e), math.log(2.0), self._width
+        n_eff = [a * a / max(b, 1e-300) for a, b in zip(hs, np.add.reduce(high**2, axis=1).tolist())]
+        limit = [config.min_fluctuation_factor * (c_db / (ln2 * math.sqrt(width * max(v, 1.0)))) for v in n_eff]
+        if self.n_fluctuation == 0:
+            fluctuation = np.full(n, np.nan)
+        else:
+            fluctuation = self._level_deviation(10.0 * logs[3 * n:])
+        # The rise as push() computes it (the same numpy calls on the same values).
+        rise = self._rise(np.array(ratio), 10.0 * np.log10(np.array(p_low) / P_REF_PA**2), np.array(base, bool))
+        if self.n_baseline:
+            rises = rise.tolist()
+            up = [v >= config.min_rise_db for v in rises]     # NaN (no baseline) is False
+            keep = [v >= config.hold_rise_db for v in rises]
+        else:
+            up = keep = [False] * n
+        start = [b and ((r >= config.min_ratio_db and s >= config.min_slope_db_per_octave) or u)
+                 for b, r, s, u in zip(base, ratio, slope, up)]
+        if config.min_fluctuation_factor > 0.0 and self.n_fluctuation:
+            start = [a and f >= lim for a, f, lim in zip(start, fluctuation.tolist(), limit)]
+        hold = [b and ((r >= config.hold_ratio_db and s >= config.hold_slope_db_per_octave) or k)
+                for b, r, s, k in zip(base, ratio, slope, keep)]
+        return FlangingFeatures(np.array(ratio), np.array(level), np.array(slope), np.array(tonal), np.array(centroid),
+                                fluctuation, np.array(limit), rise, np.array(start, bool), np.array(hold, bool))
+
+    def _octaves(self, centres: NDArray[np.float64], h: int) -> tuple[float, float]:
+        """The upper half's geometric centre, Hz, and the octaves between the halves' centres
+        (constant for the analyser: kept after the first batch)."""
+        if self._slope_axis is None:
+            f_upper = math.sqrt(centres[-1] * centres[-h])
+            self._slope_axis = (f_upper, math.log2(f_upper / math.sqrt(centres[0] * centres[h - 1])))
+        return self._slope_axis
 
     def _floors(self, p: NDArray[np.floating]) -> tuple[NDArray[np.float64], NDArray[np.float64],
                                                         NDArray[np.float64], NDArray[np.float64]]:
         """:func:`_floor` of the low and the high band (low floor, high floor, high sub-band centres,
         high-band total power), both bands' medians from one gather and one partition."""
+        sampled, n_lo, n_hi, i_hi, span, centres = self._grid_bins()
+        width = self._width
+        total = p[:, i_hi:i_hi + span].sum(axis=1, dtype=np.float64)
+        seg = p[:, sampled].reshape(p.shape[0], n_lo + n_hi, width)
+        k = width // 2
+        # The floors keep the memory layout of this gather (it depends on the batch), which the
+        # sums over sub-bands in push() see: _floor_rows gives the same values in C order.
+        mean = np.partition(seg, k, axis=2)[:, :, k].astype(np.float64) / math.log(2.0)
+        return mean[:, :n_lo], mean[:, n_lo:], centres, total
+
+    def _floor_rows(self, p: NDArray[np.floating]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The floors of :meth:`_floors` as one C-ordered array, (frames, low sub-bands + high
+        sub-bands + 1): the low floors, the high floors and the high band's total power (the
+        layout of their concatenation, which the sums over sub-bands see); and the high sub-band
+        centres, Hz."""
+        sampled, n_lo, n_hi, i_hi, span, centres = self._grid_bins()
+        width = self._width
+        out = np.empty((p.shape[0], n_lo + n_hi + 1))
+        np.add.reduce(p[:, i_hi:i_hi + span], axis=1, dtype=np.float64, out=out[:, -1])
+        seg = p.take(sampled, axis=1).reshape(p.shape[0], n_lo + n_hi, width)   # p[:, sampled], faster
+        k = width // 2
+        seg.partition(k, axis=2)   # in place: seg is a copy (np.partition's, without another)
+        # The medians in float64 over ln 2 (as astype(float64) / ln 2).
+        np.divide(seg[:, :, k], math.log(2.0), out=out[:, :-1], dtype=np.float64)
+        return out, centres
+
+    def _grid_bins(self) -> tuple[NDArray[np.intp], int, int, int, int, NDArray[np.float64]]:
+        """The sampled bins of both bands, the low and high sub-band counts, the high band's first
+        bin and span in bins, and the high sub-band centres, Hz (computed at the first batch)."""
         if self._bins is None:
             f, c, width = self.frequencies_hz, self.config, self._width
             f0, df = float(f[0]), float(f[1] - f[0])
@@ -518,13 +650,7 @@ class FlangingAnalyzer:
                     self._hidden = (seen_hz, nominal_hz)
             sampled = np.concatenate((i_lo + _STEP * np.arange(n_lo * width), i_hi + _STEP * np.arange(n_hi * width)))
             self._bins = (sampled.astype(np.intp), n_lo, n_hi, i_hi, _STEP * n_hi * width, centres)
-        sampled, n_lo, n_hi, i_hi, span, centres = self._bins
-        width = self._width
-        total = p[:, i_hi:i_hi + span].sum(axis=1, dtype=np.float64)
-        seg = p[:, sampled].reshape(p.shape[0], n_lo + n_hi, width)
-        k = width // 2
-        mean = np.partition(seg, k, axis=2)[:, :, k].astype(np.float64) / math.log(2.0)
-        return mean[:, :n_lo], mean[:, n_lo:], centres, total
+        return self._bins
 
 
 def flanging_features(power_pa2: ArrayLike, frequencies_hz: ArrayLike, config: FlangingConfig,
@@ -601,6 +727,12 @@ class FlangingSegmenter:
     def active(self) -> bool:
         """A flanging run is open (one that holds a start frame)."""
         return self._run is not None and self._run.confirmed
+
+    @property
+    def open(self) -> bool:
+        """A run is open (confirmed or not): :meth:`update` of a frame outside the hold bounds
+        returns ([], False) exactly when none is."""
+        return self._run is not None
 
     def update(self, time_s: float, start: bool, ratio_db: float, high_level_db: float,
                centroid_hz: float, hold: bool | None = None) -> tuple[list[Event], bool]:

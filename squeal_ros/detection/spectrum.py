@@ -91,6 +91,10 @@ def get_window(window: str, n: int, fftbins: bool = True) -> NDArray[np.float64]
 # blocks (64 x 16384 float64 = 8 MB) while keeping the batch large.
 _MAX_CHUNK_SAMPLES = 1 << 20
 
+# Rows of float32 that pocketfft transforms together in one SIMD vector: 128-bit vectors (SSE2,
+# the x86-64 baseline scipy's wheels are built for, and NEON) hold four.
+_SIMD_ROWS = 4
+
 # 10 lg(p_ref^2): levels in dB re 20 uPa are 10 lg(p^2) minus this.
 _DB_P_REF = 10.0 * math.log10(P_REF_PA**2)
 
@@ -333,14 +337,16 @@ class _BandSummer:
         self.stop = int(self.floor[-1]) + 1
         # reduceat returns p[i] (not 0) for an empty segment i == i+1
         self.empty = self.floor[1:] == self.floor[:-1]
+        self._any_empty = bool(self.empty.any())
         self.last_band_scale = float(last_band_scale)
 
     def __call__(self, power: NDArray) -> NDArray[np.float64]:
         """Band powers (n_frames, n_bands) from bin powers (n_frames, n_bins)."""
         p = power[:, : self.stop]
         whole = np.add.reduceat(p, self.floor, axis=1)[:, :-1]
-        whole[:, self.empty] = 0.0
-        edge = p[:, self.floor] * self.frac
+        if self._any_empty:
+            whole[:, self.empty] = 0.0
+        edge = p.take(self.floor, axis=1) * self.frac   # p[:, floor], the same values sooner
         out = (whole + edge[:, 1:] - edge[:, :-1]).astype(np.float64)
         if self.last_band_scale != 1.0:
             out[:, -1] *= self.last_band_scale
@@ -440,6 +446,7 @@ class StreamingSpectrum:
         self._chunk = max(1, _MAX_CHUNK_SAMPLES // n)
         self._base_size = 2 * n + self.hop
         self._buf = np.zeros(self._base_size, dtype=self._dtype)
+        self._padded = np.zeros((0, n), dtype=self._dtype)   # see _analyse
         self.reset()
 
     # --- stream state -----------------------------------------------------
@@ -527,11 +534,23 @@ class StreamingSpectrum:
         la = np.empty(n_frames)
         for c0 in range(0, n_frames, self._chunk):
             c1 = min(n_frames, c0 + self._chunk)
-            spec = _rfft()(view[c0:c1] * self._window, axis=1, overwrite_x=True)
+            m = c1 - c0
+            if self._dtype is np.float32 and m % _SIMD_ROWS >= 2:
+                # Zero rows up to a multiple of the SIMD width: pocketfft transforms that many rows
+                # at once, so the two or three rows of a short block cost less as four (the same
+                # bits per row: each lane does a row's scalar arithmetic).
+                rows = m + _SIMD_ROWS - m % _SIMD_ROWS
+                if self._padded.shape[0] < rows:
+                    self._padded = np.zeros((rows, self.nfft), self._dtype)   # kept: no page faults per call
+                windowed = self._padded[:rows]
+                np.multiply(view[c0:c1], self._window, out=windowed[:m])
+                windowed[m:] = 0.0
+                spec = _rfft()(windowed, axis=1)[:m]
+            else:
+                spec = _rfft()(view[c0:c1] * self._window, axis=1, overwrite_x=True)
             power = np.abs(spec)
             power *= power
-            power[:, 0] *= 0.5
-            power[:, -1] *= 0.5
+            power[:, ::power.shape[1] - 1] *= 0.5   # 0 Hz and Nyquist (n // 2 + 1 >= 2 bins)
             # einsum's row-wise sum of products, not BLAS gemv/gemm: the same bits whatever the
             # batch size (a test holds it to that), accumulated in the spectrum's precision.
             la[c0:c1] = np.einsum('ij,j->i', power, self._a_w)
@@ -542,9 +561,10 @@ class StreamingSpectrum:
             bands = 10.0 * np.log10(bands) - _DB_P_REF
         kept.flags.writeable = False
         bands.flags.writeable = False
-        # Integer sample indices of the frame starts (exact), plus half a frame, over the rate.
-        starts = self._buf_start + self.hop * np.arange(n_frames, dtype=np.int64)
-        times = np.divide(starts + self.nfft / 2.0, self.sample_rate_hz, dtype=np.float64)
+        # Integer sample indices of the frame starts (exact), plus half a frame, over the rate: as
+        # Python numbers (exact integers, then the float64 addition and division numpy would do).
+        start, hop, half, fs = self._buf_start, self.hop, self.nfft / 2.0, self.sample_rate_hz
+        times = np.array([(start + hop * j + half) / fs for j in range(n_frames)], dtype=np.float64)
         batch = FrameBatch(self._index, times, kept, bands, la)
         self._index += n_frames
         return batch

@@ -106,41 +106,40 @@ def third_octave_excess_db(band_levels_db: ArrayLike) -> NDArray[np.float64]:
     return out
 
 
-def _tnr_core(power: NDArray[np.floating], rows: NDArray[np.intp], bins: NDArray[np.intp], half_width: int,
-              cb_lo: NDArray[np.intp], cb_hi: NDArray[np.intp], cb_width_bins: NDArray[np.float64]
+def _sum_offsets(cb_lo: NDArray[np.intp], cb_hi: NDArray[np.intp], bins: NDArray[np.intp], half_width: int
+                 ) -> NDArray[np.intp]:
+    """The four bin offsets of :func:`_tnr_core`'s sums per peak, (n, 4): [cb_lo, cb_hi), then [k - h, k + h + 1)."""
+    return np.stack((cb_lo, cb_hi, bins - half_width, bins + half_width + 1), axis=1).astype(np.intp)
+
+
+def _tnr_core(power: NDArray[np.floating], row_starts: NDArray[np.intp], offsets: NDArray[np.intp], n_tone: int,
+              n_rest: NDArray[np.intp], cb_width_bins: NDArray[np.float64], tail: bool = True
               ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Tone power, noise power per bin and critical-band noise of peaks of a batch of spectra.
 
-    ``power`` is (n_frames, n_bins), C-contiguous; peak i is bin ``bins[i]`` of
-    row ``rows[i]``, its critical band the bins [cb_lo, cb_hi). Returns (W_t,
-    noise per bin, W_n) in Pa^2; W_t has the noise of its own bins removed.
+    ``power`` is (n_frames, n_bins), C-contiguous; peak i lies in the row that starts at
+    ``row_starts[i]`` of the flattened batch (its row times n_bins), its critical
+    band the bins [offsets[i, 0], offsets[i, 1]) and its tone bins [offsets[i, 2], offsets[i, 3])
+    (``n_tone`` of them; see :func:`_sum_offsets`); ``n_rest`` is the number of the band's other
+    bins (at least 1). Returns (W_t, noise per bin, W_n) in Pa^2; W_t has the noise of its own bins
+    removed. ``tail`` False: no band ends on the last bin of a row (the check is skipped).
 
     The band and tone sums are one ``add.reduceat`` in float64 over the
-    flattened batch, four indices per peak ([cb_lo, cb_hi), then [k - h,
-    k + h + 1)); the segments between them are one element each or the
+    flattened batch, four indices per peak; the segments between them are one element each or the
     bins between two peaks' bands, never more than the rows hold. Each sum
     depends only on its own bins, not on the batch the frame came in.
     """
-    n_t = 2 * half_width + 1
-    n_bins = power.shape[1]
     flat = power.reshape(-1)
-    if rows.size == 0:
+    if row_starts.size == 0:
         e = np.zeros(0)
         return e, e, e
-    base = rows * n_bins
-    idx = np.empty((rows.size, 4), np.intp)
-    np.add(base, cb_lo, out=idx[:, 0])
-    np.add(base, cb_hi, out=idx[:, 1])
-    base += bins
-    np.subtract(base, half_width, out=idx[:, 2])
-    np.add(base, half_width + 1, out=idx[:, 3])
-    if idx.max() >= flat.size:
+    idx = offsets + row_starts[:, None]
+    if tail and idx.max() >= flat.size:
         flat = np.append(flat, 0.0)      # a band ending on the last bin of the last row
     sums = np.add.reduceat(flat, idx.reshape(-1), dtype=np.float64).reshape(-1, 4)
     w_cb, w_t = sums[:, 0], sums[:, 2]
-    n_rest = np.maximum(cb_hi - cb_lo - n_t, 1)
     per_bin = np.maximum(w_cb - w_t, 0.0) / n_rest
-    tone = w_t - n_t * per_bin
+    tone = w_t - n_tone * per_bin
     return tone, per_bin, per_bin * cb_width_bins
 
 
@@ -181,7 +180,8 @@ def tone_to_noise_ratio(
     fk = f[k]
     lo_f, hi_f = critical_band_edges_hz(fk)
     lo, hi = _band_bins(f, lo_f, hi_f)
-    tone, _, noise = _tnr_core(p[None, :], np.zeros_like(k), k, h, lo, hi, critical_bandwidth_hz(fk) / df)
+    tone, _, noise = _tnr_core(p[None, :], np.zeros_like(k), _sum_offsets(lo, hi, k, h), 2 * h + 1,
+                               np.maximum(hi - lo - (2 * h + 1), 1), critical_bandwidth_hz(fk) / df)
     with np.errstate(divide='ignore', invalid='ignore'):
         tnr = 10.0 * np.log10(np.maximum(tone, 0.0) / noise)
     return tnr, tone, noise
@@ -311,19 +311,31 @@ class TonalAnalyzer:
         self._band_hi = hi_b
         self._band_of_bin = np.clip(np.searchsorted(hi_b, f), 0, max(centres.size - 1, 0))
         self._band_inside = (f >= lo_b[0]) & (f <= hi_b[-1]) if centres.size else np.zeros(f.size, bool)
+        # Per bin: its band where that has both neighbours (else the nearest such band: any, its
+        # excess is not used), and whether it has them and lies inside the bands (the band rule
+        # can name the bin's peak).
+        self._band_mid = np.clip(self._band_of_bin, 1, max(centres.size - 2, 1))
+        self._band_excess_ok = self._band_inside & (self._band_of_bin >= 1) & (self._band_of_bin <= centres.size - 2)
         self._band_crit = third_octave_criterion_db(centres, config.third_octave_thresholds_db)
         self._excess_gate = 10.0 ** (config.min_peak_excess_db / 10.0)
         # The TNR criterion at each bin frequency (see analyse), dB.
         self._tnr_crit = tnr_criterion_db(f) + config.tnr_margin_db
-        # For _band_rule_maxima: the first searched bin and the number of searched bins of each band
-        # with both neighbours (none outside the search), and the Annex K excess as a power ratio,
-        # a hair low so that rounding cannot drop a band that the rule in dB passes (NaN: no rule).
-        column = np.where(self._band_inside, self._band_of_bin, -1)[self._b0:max(self._b0, self._b1)]
-        inner = np.arange(1, max(centres.size - 1, 1))
-        self._band_lo = np.searchsorted(column, inner, 'left')
-        self._band_n = np.searchsorted(column, inner, 'right') - self._band_lo
+        # For _band_rule_maxima: per searched bin, the column of its band among the bands with both
+        # neighbours (band j is column j - 1) and whether it has one (not outside the bands, not
+        # the first or last band), and the Annex K excess as a power ratio, a hair low so that
+        # rounding cannot drop a band that the rule in dB passes (NaN: no rule).
+        column = np.where(self._band_inside, self._band_of_bin, -1)[self._b0:max(self._b0, self._b1)] - 1
+        self._rule_valid = (column >= 0) & (column < centres.size - 2)
+        self._rule_col = np.where(self._rule_valid, column, 0).astype(np.intp)
+        self._lobe_offsets = np.arange(-h, h + 1)[:, None]   # the +- h bins of a peak, as a column
         with np.errstate(invalid='ignore'):
             self._band_gain = (10.0 ** (0.1 * self._band_crit[1:-1]) * (1.0 - 1e-9)) if centres.size >= 3 else None
+        # Per bin, the four offsets of the tone-to-noise sums and the noise bins of its critical band.
+        n_t = 2 * h + 1
+        self._sum_at = _sum_offsets(self._cb_lo, self._cb_hi, np.arange(f.size), h)
+        self._n_rest = np.maximum(self._cb_hi - self._cb_lo - n_t, 1)
+        # Whether a searched bin's band can end on the last bin (the sums then need a padded row).
+        self._sum_tail = bool(self._b1 > self._b0 and self._sum_at[self._b0:self._b1].max() >= f.size)
 
     def _band_rule_maxima(self, p: NDArray[np.floating], is_max: NDArray[np.bool_], bands_db: NDArray[np.float64]
                           ) -> tuple[NDArray[np.intp], NDArray[np.intp]] | None:
@@ -343,24 +355,19 @@ class TonalAnalyzer:
         pw = 10.0 ** (0.1 * bands_db)
         mid = pw[:, 1:-1]
         standing = (mid >= self._band_gain * pw[:, :-2]) & (mid >= self._band_gain * pw[:, 2:])
-        pairs = np.flatnonzero(standing)
-        if pairs.size == 0:
+        if not standing.any():
             return None
-        # The bins of every band that stands out, one gather for all: band j spans the searched
-        # bins [lo_j, lo_j + n_j).
-        rows, j = np.divmod(pairs, standing.shape[1])
-        n = self._band_n[j]
-        start = np.cumsum(n) - n
-        c = np.repeat(self._band_lo[j] - start, n) + np.arange(int(n.sum()))
-        r = np.repeat(rows, n)
-        at = is_max.reshape(-1).take(r * is_max.shape[1] + c)   # is_max[r, c], a flat take costs less
-        r, c = r[at], c[at]
+        # The maxima in every band that stands out: the bands' flags spread over their bins by one
+        # take (the same maxima, in the same row-then-bin order, as gathering each band's bins).
+        inside = standing.take(self._rule_col, axis=1)
+        inside &= self._rule_valid
+        inside &= is_max
+        r, c = np.divmod(inside.reshape(-1).nonzero()[0], is_max.shape[1])
         k = c + self._b0
-        h = cfg.tone_half_width_bins
         # (2 h + 1, n) and summed over the first axis: row additions, far faster than short rows' sums.
         flat = np.ascontiguousarray(p).reshape(-1)
-        lobe = flat[np.arange(-h, h + 1)[:, None] + (r * p.shape[1] + k)[None, :]].sum(axis=0, dtype=np.float64)
-        keep = lobe >= (0.5 * P_REF_PA**2) * pw[r, self._band_of_bin[k]]
+        lobe = flat.take(self._lobe_offsets + (r * p.shape[1] + k)[None, :]).sum(axis=0, dtype=np.float64)
+        keep = lobe >= (0.5 * P_REF_PA**2) * pw.reshape(-1).take(r * pw.shape[1] + self._band_of_bin.take(k))
         return r[keep], c[keep]
 
     def analyse(self, power_pa2: ArrayLike, band_levels_db: ArrayLike) -> ToneCandidates:
@@ -409,8 +416,8 @@ class TonalAnalyzer:
         is_max &= guard < 0.1 * core
         if band_maxima is not None:
             is_max[band_maxima] = True
-        # flatnonzero and divmod: np.nonzero on a 2-D mask costs several times more.
-        rows, bins = np.divmod(np.flatnonzero(is_max), b1 - b0)
+        # nonzero of the flat mask and divmod: np.nonzero on a 2-D mask costs several times more.
+        rows, bins = np.divmod(is_max.reshape(-1).nonzero()[0], b1 - b0)
         if rows.size == 0:
             return _empty()
         bins += b0
@@ -419,13 +426,15 @@ class TonalAnalyzer:
         # costs several times more on these short index arrays).
         p = np.ascontiguousarray(p)
         flat = p.reshape(-1)
-        flat_at = rows * p.shape[1] + bins
-        tone, per_bin, noise = _tnr_core(p, rows, bins, h, self._cb_lo[bins],
-                                         self._cb_hi[bins], self._cb_width[bins])
+        row_starts = rows * p.shape[1]
+        flat_at = row_starts + bins
+        tone, per_bin, noise = _tnr_core(p, row_starts, self._sum_at.take(bins, axis=0), 2 * h + 1,
+                                         self._n_rest.take(bins), self._cb_width.take(bins), self._sum_tail)
         with np.errstate(divide='ignore', invalid='ignore'):
-            keep = flat.take(flat_at).astype(np.float64) >= self._excess_gate * per_bin
-            keep &= tone > 0.0
-            level = 10.0 * np.log10(tone / P_REF_PA**2)   # NaN or -inf only where tone <= 0: not kept
+            # The float32 peak is compared in float64 (numpy's promotion); the level is NaN or -inf
+            # exactly where tone <= 0, which the level bound (finite) then drops.
+            keep = flat.take(flat_at) >= self._excess_gate * per_bin
+            level = 10.0 * np.log10(tone / P_REF_PA**2)
         keep &= level >= cfg.min_level_db
         rows, bins, tone, noise, level = rows[keep], bins[keep], tone[keep], noise[keep], level[keep]
         flat_at = flat_at[keep]
@@ -437,37 +446,43 @@ class TonalAnalyzer:
         tnr = 10.0 * np.log10(tone / noise)
         tnr_crit = self._tnr_crit[bins]
         if self.band_centres_hz.size >= 3:
-            band = self._band_of_bin[bins]
-            band_at = rows * bands.shape[1] + band   # [rows, band] by flat index, as above
-            excess = third_octave_excess_db(bands).reshape(-1).take(band_at)
+            band = self._band_of_bin.take(bins)
+            # [rows, band] and its neighbours by flat index, as above: third_octave_excess_db at the
+            # peaks' bands only (the first and last band have no excess: NaN, by _band_excess_ok;
+            # their index is moved inside so that the neighbours exist).
+            levels = bands.reshape(-1)
+            band_at = rows * bands.shape[1] + self._band_mid.take(bins)
+            mid = levels.take(band_at)
+            excess = np.minimum(mid - levels.take(band_at - 1), mid - levels.take(band_at + 1))
             # The rule judges a band; it names this peak only if the peak holds at least half
             # the band's power, so that a noise peak sharing a band with a tone is not called tonal.
-            band_power = 10.0 ** (bands.reshape(-1).take(band_at) / 10.0) * P_REF_PA**2
-            excess = np.where(self._band_inside[bins] & (tone >= 0.5 * band_power), excess, np.nan)
-            band_crit = self._band_crit[band]
+            band_power = 10.0 ** (mid / 10.0) * P_REF_PA**2
+            excess = np.where(self._band_excess_ok.take(bins) & (tone >= 0.5 * band_power), excess, np.nan)
+            band_crit = self._band_crit.take(band)
         else:
             excess = np.full(rows.size, np.nan)
             band_crit = np.full(rows.size, np.nan)
-        rules = []
-        if cfg.use_tnr:
-            rules.append(tnr >= tnr_crit)
+        passed = tnr >= tnr_crit if cfg.use_tnr else None
         if cfg.use_third_octave:
             with np.errstate(invalid='ignore'):
-                rules.append(excess >= band_crit)
-        passed = np.logical_or.reduce(rules) if cfg.combine == 'any' else np.logical_and.reduce(rules)
-        idx = np.flatnonzero(passed)
+                band_rule = excess >= band_crit
+            passed = band_rule if passed is None else (passed | band_rule if cfg.combine == 'any'
+                                                       else passed & band_rule)
+        assert passed is not None   # TonalConfig: at least one rule
+        idx = passed.nonzero()[0]
         if idx.size == 0:
             return _empty()
         # Two maxima within one tone's lobe (a tone switched on or off inside the window has a
         # broadened, rippled lobe) are one tone: keep the stronger peak bin (their W_t share the lobe).
-        close = (rows[idx[1:]] == rows[idx[:-1]]) & (bins[idx[1:]] - bins[idx[:-1]] <= h)
-        if close.any():
-            peak = flat.take(flat_at[idx])
-            drop = np.where(peak[1:] > peak[:-1], np.arange(idx.size - 1), np.arange(1, idx.size))
-            keep = np.ones(idx.size, bool)
-            keep[drop[close]] = False
-            idx = idx[keep]
         rows, bins, flat_at = rows[idx], bins[idx], flat_at[idx]
+        if idx.size > 1:
+            close = (rows[1:] == rows[:-1]) & (bins[1:] - bins[:-1] <= h)
+            if close.any():
+                peak = flat.take(flat_at)
+                drop = np.where(peak[1:] > peak[:-1], np.arange(idx.size - 1), np.arange(1, idx.size))
+                keep = np.ones(idx.size, bool)
+                keep[drop[close]] = False
+                idx, rows, bins, flat_at = idx[keep], rows[keep], bins[keep], flat_at[keep]
         # The peak offset d in bins. Hann: Grandke's estimate of interpolate_peak straight from the
         # peak bins (only d is needed). Other windows: interpolate_peak takes one 1-D spectrum, so
         # it gets the (k-1, k, k+1) triplets of the peaks side by side, peak i at index 3i+1, and d
@@ -475,15 +490,18 @@ class TonalAnalyzer:
         # on i, i.e. on how the stream was cut into blocks) cannot change the result (Hann's d is
         # rounded alike: the frequencies of both ways agree).
         if self.window == 'hann':
-            offset = _hann_offset_bins(flat.take(flat_at - 1), flat.take(flat_at), flat.take(flat_at + 1))
+            # The bins k-1, k, k+1 of every peak by one take, converted to float64 once.
+            tri = flat.take(flat_at[:, None] + _TRIPLET).astype(np.float64)
+            offset = _hann_offset_bins(tri[:, 0], tri[:, 1], tri[:, 2])
         else:
             triplets = p[rows[:, None], bins[:, None] + np.array([-1, 0, 1])].ravel().astype(np.float64)
             at = 3 * np.arange(rows.size) + 1
             pos, _ = interpolate_peak(triplets, at, 1.0, 0.0, self.window)
             offset = np.asarray(pos) - at
-        freq = self.frequencies_hz[0] + (bins + np.round(offset, 6)) * self.df
-        out = ToneCandidates(rows, freq, level[idx], tone[idx], tnr[idx], tnr_crit[idx], excess[idx], band_crit[idx],
-                             (tnr if cfg.use_tnr else excess)[idx])
+        freq = self.frequencies_hz[0] + (bins + offset.round(6)) * self.df   # np.round's method
+        tnr, excess = tnr[idx], excess[idx]
+        out = ToneCandidates(rows, freq, level[idx], tone[idx], tnr, tnr_crit[idx], excess, band_crit[idx],
+                             tnr if cfg.use_tnr else excess)
         return _limit_per_frame(out, cfg.max_tones_per_frame)
 
 
@@ -494,14 +512,17 @@ def _hann_offset_bins(left: NDArray[np.floating], centre: NDArray[np.floating], 
     The arithmetic of :func:`~squeal_ros.detection.spectrum.interpolate_peak` (Grandke: d = +-(2 r - 1) /
     (r + 1), r the amplitude ratio of the larger neighbour to the peak), in float64.
     """
-    pl, pr = left.astype(np.float64), right.astype(np.float64)
-    pc = np.maximum(centre.astype(np.float64), _TINY)
+    pl, pr = np.asarray(left, dtype=np.float64), np.asarray(right, dtype=np.float64)
+    pc = np.maximum(np.asarray(centre, dtype=np.float64), _TINY)
     up = pr >= pl
     r = np.sqrt(np.where(up, pr, pl) / pc)
     # np.minimum(np.maximum(...)): np.clip's values (NaN stays NaN) without its wrapper's cost.
     d = np.minimum(np.maximum((2.0 * r - 1.0) / (r + 1.0), 0.0), 1.0)
     return np.where(up, d, -d)
 
+
+#: Offsets of the bins k-1, k, k+1 of a peak at bin k.
+_TRIPLET = np.array([-1, 0, 1], dtype=np.intp)
 
 #: The smallest normal float64 (np.finfo(float).tiny, which costs a lookup of tens of microseconds per call).
 _TINY = float(np.finfo(np.float64).tiny)
@@ -514,7 +535,7 @@ def _empty() -> ToneCandidates:
 
 def _limit_per_frame(c: ToneCandidates, max_per_frame: int) -> ToneCandidates:
     """Keep the ``max_per_frame`` loudest peaks of each frame, then order by (frame, frequency)."""
-    if len(c) == 0 or np.bincount(c.row).max() <= max_per_frame:
+    if len(c) <= max_per_frame or np.bincount(c.row).max() <= max_per_frame:
         return c
     order = np.lexsort((-c.level_db, c.row))
     rows = c.row[order]
