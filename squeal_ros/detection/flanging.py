@@ -70,6 +70,7 @@ rise as it arrives: a synthetic case of that is called flanging through the pass
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -240,6 +241,13 @@ def _floor(p: NDArray[np.floating], f: NDArray[np.float64], lo: float, hi: float
     return mean, centres, total
 
 
+def _median(values: list[float]) -> float:
+    """Median of a non-empty list (the mean of the two middle values of an even count)."""
+    v = sorted(values)
+    m = len(v)
+    return 0.5 * (v[(m - 1) // 2] + v[m // 2])
+
+
 def _trailing_mean(history: NDArray[np.float64], new: NDArray[np.float64], n: int,
                    seen: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Mean of each new row and the up to ``n - 1`` rows before it; ``history`` holds the last
@@ -325,10 +333,12 @@ class FlangingAnalyzer:
         self.n_baseline_window = 0 if hop_s is None else max(1, int(round(BASELINE_WINDOW_S / hop_s)))
         self.n_baseline = 0 if hop_s is None else int(round(config.baseline_s / BASELINE_WINDOW_S))
         self._frames_seen = 0
-        self._first_window = 0
-        self._part = np.zeros((3, 0))   # ratio, low-band level, within the bounds: the unfinished second
-        self._win = np.zeros((2, 0))    # median ratio and low-band level of the seconds kept
-        self._keep_offsets = np.arange(self.n_baseline)[None, :]
+        #: (ratio, low-band level) of the frames within the bounds of the unfinished second, dB
+        self._part: list[tuple[float, float]] = []
+        #: (second, median ratio, median low-band level) of the last seconds with enough such frames
+        self._seconds: deque[tuple[int, float, float]] = deque(maxlen=max(1, self.n_baseline))
+        self._ranked: list[tuple[float, float]] = []
+        self._ranked_for = -1
         self._window_at: dict[tuple[int, int], NDArray[np.intp]] = {}   # _fluctuation's gathers by (start, size)
         self._slope_axis: tuple[float, float] | None = None
         f = self.frequencies_hz
@@ -432,47 +442,32 @@ class FlangingAnalyzer:
         """
         n_win, n_keep = self.n_baseline_window, self.n_baseline
         n = ratio.size
-        out = np.full(n, np.nan)
         if not n_keep:
-            return out
-        first = self._frames_seen   # stream index of ratio[0]
-        self._frames_seen += n
-        # Rows: ratio, low-band level, within the bounds (1.0) or not; the frames of the unfinished
-        # second first.
-        buf = np.concatenate((self._part, np.stack((ratio, low_db, base.astype(np.float64)))), axis=1)
-        done = buf.shape[1] // n_win
-        cut = done * n_win
-        new = np.full((2, done), np.nan)
-        if done:
-            # The medians of each second's frames within the bounds, all seconds at once: the others
-            # sorted to the end, the middle one (or two) of those within taken.
-            blocks = buf[:, :cut].reshape(3, done, n_win)
-            ok = blocks[2] > 0.5
-            count = ok.sum(axis=1)
-            vals = np.sort(np.where(ok, blocks[:2], np.inf), axis=2)
-            enough = 2 * count >= n_win
-            seconds = np.nonzero(enough)[0]
-            mid_lo, mid_hi = (count[seconds] - 1) // 2, count[seconds] // 2
-            new[:, seconds] = 0.5 * (vals[:, seconds, mid_lo] + vals[:, seconds, mid_hi])
-        self._part = buf[:, cut:]
-        # The seconds kept: those a frame of this batch or a later one may use, numbered from
-        # self._first_window (the one that starts at stream frame _first_window * n_win).
-        win = np.concatenate((self._win, new), axis=1) if done else self._win
-        if win.shape[1]:
-            # Frame g may use the seconds j with g // n_win - n_keep <= j < g // n_win (NaN rows,
-            # seconds not within the bounds, compare False).
-            g = first + np.arange(n)
-            j = (g // n_win - 1 - self._first_window)[:, None] - self._keep_offsets
-            valid = (j >= 0) & (j < win.shape[1])
-            jj = np.where(valid, j, 0)
-            use = valid & (np.abs(low_db[:, None] - win[1, jj]) <= self.config.baseline_level_range_db)
-            baseline = np.min(np.where(use, win[0, jj], np.inf), axis=1)
-            has = baseline < np.inf
-            out[has] = ratio[has] - baseline[has]
-        drop = max(0, win.shape[1] - n_keep)
-        self._win = win[:, drop:]
-        self._first_window += drop
-        return out
+            return np.full(n, np.nan)
+        # Frame by frame on Python floats: a frame costs a few list operations, where numpy's
+        # per-call cost would dominate the two frames of a 100 ms block.
+        out = [math.nan] * n
+        span = self.config.baseline_level_range_db
+        part = self._part
+        for i, (r, lo, ok) in enumerate(zip(ratio.tolist(), low_db.tolist(), base.tolist())):
+            g = self._frames_seen
+            self._frames_seen = g + 1
+            second = g // n_win
+            if second != self._ranked_for:
+                # The seconds this one may use, lowest ratio first (kept until the next second).
+                self._ranked = sorted((r_w, l_w) for k, r_w, l_w in self._seconds if k >= second - n_keep)
+                self._ranked_for = second
+            for r_w, l_w in self._ranked:
+                if abs(lo - l_w) <= span:   # NaN compares False
+                    out[i] = r - r_w
+                    break
+            if ok:
+                part.append((r, lo))
+            if (g + 1) % n_win == 0:   # this frame ends its second
+                if 2 * len(part) >= n_win:
+                    self._seconds.append((second, _median([v[0] for v in part]), _median([v[1] for v in part])))
+                part.clear()
+        return np.array(out)
 
     def _fluctuation(self, p_high: NDArray[np.float64], high: NDArray[np.float64], high_sum: NDArray[np.float64]
                      ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
