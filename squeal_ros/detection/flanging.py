@@ -29,7 +29,7 @@ hides flanging. Per frame:
 
 - rise: the ratio over the site's own baseline ratio, dB: the lowest of the median ratios of the
   seconds of the last ``baseline_s`` (30 s) whose low-band floor level lies within
-  ``baseline_level_range_db`` (10 dB) of the frame's (:meth:`FlangingAnalyzer._rise`): the rolling
+  ``baseline_level_range_db`` (10 dB) of the frame's (:class:`SiteBaseline`): the rolling
   noise of this train, at this site, through this microphone. A microphone's response and its
   distance from the track move the absolute ratio and slope (a -3 dB per octave tilt lowers the
   ratio by about 8 dB and the slope by 3 dB per octave; 50 m more air, ISO 9613-1, lowers them by
@@ -81,7 +81,8 @@ from squeal_ros.acoustics import P_REF_PA
 from squeal_ros.detection.tracking import Event
 from squeal_ros.validation import ParameterError, check_real
 
-__all__ = ['FlangingAnalyzer', 'FlangingConfig', 'FlangingFeatures', 'FlangingSegmenter', 'flanging_features']
+__all__ = ['FlangingAnalyzer', 'FlangingConfig', 'FlangingFeatures', 'FlangingSegmenter', 'SiteBaseline',
+           'flanging_features']
 
 
 @dataclass(frozen=True)
@@ -185,7 +186,7 @@ class FlangingFeatures:
             ``fluctuation_s``, dB (NaN until that much of the stream has been seen).
         fluctuation_limit_db: the fluctuation a steady noise stays under (the factor times the
             scatter of one frame's estimate), dB.
-        rise_db: the ratio over the site's baseline ratio (:meth:`FlangingAnalyzer._rise`), dB
+        rise_db: the ratio over the site's baseline ratio (:class:`SiteBaseline`), dB
             (NaN where there is no baseline yet, or the relative bounds are off).
         start: the frame may start a flanging run.
         hold: the frame may continue an open run.
@@ -277,7 +278,7 @@ _FEW_FRAMES = 4
 
 
 #: Length of the pieces of stream whose median ratio and low-band level make the site baseline, s
-#: (:meth:`FlangingAnalyzer._rise`): a median over a second of frames is steady for rolling noise
+#: (:class:`SiteBaseline`): a median over a second of frames is steady for rolling noise
 #: and long against a single wheel's burst of flanging.
 BASELINE_WINDOW_S = 1.0
 
@@ -287,6 +288,77 @@ BASELINE_WINDOW_S = 1.0
 #: filters, 0.45-0.4535 fs) and rolls off between there and fs/2 (scipy's resample_poly is -6 dB
 #: at fs/2). A floor measured above would fall with the filter, not with the sound.
 USABLE_BAND_FRACTION = 0.45
+
+
+class SiteBaseline:
+    """The site's own rolling-noise ratio, and the rise of each frame's ratio over it.
+
+    The stream is cut into seconds (:data:`BASELINE_WINDOW_S`) counted from its first frame; each
+    second whose frames are at least half within the level and tonal bounds gives the median ratio
+    and median low-band floor level (dB) of those frames. A frame's baseline is the lowest median
+    ratio among the seconds completed before it within the last ``baseline_s`` whose low-band level
+    lies within ``baseline_level_range_db`` of the frame's: the rolling noise of this train at this
+    site through this microphone, so the rise does not depend on the microphone's response or
+    distance (a response tilt or air absorption moves ratio and baseline alike). The seconds are
+    fixed by frame number and a frame sees only seconds completed before it, so the result does not
+    depend on how the stream was cut.
+
+    Args:
+        config: the rule (``baseline_s``, ``baseline_level_range_db``).
+        hop_s: frame hop, s; None: frames without a time axis, no baseline.
+    """
+
+    def __init__(self, config: FlangingConfig, hop_s: float | None) -> None:
+        self.config = config
+        #: frames per second of the baseline and seconds kept; 0 without a hop or with
+        #: ``baseline_s`` 0 (the relative bounds are off)
+        self.n_window = 0 if hop_s is None else max(1, int(round(BASELINE_WINDOW_S / hop_s)))
+        self.n_keep = 0 if hop_s is None else int(round(config.baseline_s / BASELINE_WINDOW_S))
+        self._frames_seen = 0
+        #: (ratio, low-band level) of the frames within the bounds of the unfinished second, dB
+        self._part: list[tuple[float, float]] = []
+        #: (second, median ratio, median low-band level) of the last seconds with enough such frames
+        self._seconds: deque[tuple[int, float, float]] = deque(maxlen=max(1, self.n_keep))
+        self._ranked: list[tuple[float, float]] = []
+        self._ranked_for = -1
+
+    def rise(self, ratio: NDArray[np.float64], low_db: NDArray[np.float64], base: NDArray[np.bool_]
+             ) -> NDArray[np.float64]:
+        """Per frame of a batch: the ratio over the baseline, dB; NaN where there is none.
+
+        Args:
+            ratio: the frames' high/low broadband ratio, dB.
+            low_db: their low-band floor level, dB re 20 uPa (or dBFS).
+            base: the frames within the level and tonal bounds (only those make a baseline).
+        """
+        n_win, n_keep = self.n_window, self.n_keep
+        n = ratio.size
+        if not n_keep:
+            return np.full(n, np.nan)
+        # Frame by frame on Python floats: a frame costs a few list operations, where numpy's
+        # per-call cost would dominate the two frames of a 100 ms block.
+        out = [math.nan] * n
+        span = self.config.baseline_level_range_db
+        part = self._part
+        for i, (r, lo, ok) in enumerate(zip(ratio.tolist(), low_db.tolist(), base.tolist())):
+            g = self._frames_seen
+            self._frames_seen = g + 1
+            second = g // n_win
+            if second != self._ranked_for:
+                # The seconds this one may use, lowest ratio first (kept until the next second).
+                self._ranked = sorted((r_w, l_w) for k, r_w, l_w in self._seconds if k >= second - n_keep)
+                self._ranked_for = second
+            for r_w, l_w in self._ranked:
+                if abs(lo - l_w) <= span:   # NaN compares False
+                    out[i] = r - r_w
+                    break
+            if ok:
+                part.append((r, lo))
+            if (g + 1) % n_win == 0:   # this frame ends its second
+                if 2 * len(part) >= n_win:
+                    self._seconds.append((second, _median([v[0] for v in part]), _median([v[1] for v in part])))
+                part.clear()
+        return np.array(out)
 
 
 class FlangingAnalyzer:
@@ -328,17 +400,7 @@ class FlangingAnalyzer:
         #: without a time axis: the test is not applied)
         self.n_fluctuation = 0 if hop_s is None else max(2, int(round(config.fluctuation_s / hop_s)))
         self._level_history = np.zeros(0)
-        #: frames per second of the baseline (:meth:`_rise`) and seconds kept; 0 without a hop or
-        #: with ``baseline_s`` 0 (the relative bounds are off)
-        self.n_baseline_window = 0 if hop_s is None else max(1, int(round(BASELINE_WINDOW_S / hop_s)))
-        self.n_baseline = 0 if hop_s is None else int(round(config.baseline_s / BASELINE_WINDOW_S))
-        self._frames_seen = 0
-        #: (ratio, low-band level) of the frames within the bounds of the unfinished second, dB
-        self._part: list[tuple[float, float]] = []
-        #: (second, median ratio, median low-band level) of the last seconds with enough such frames
-        self._seconds: deque[tuple[int, float, float]] = deque(maxlen=max(1, self.n_baseline))
-        self._ranked: list[tuple[float, float]] = []
-        self._ranked_for = -1
+        self.baseline = SiteBaseline(config, hop_s)
         self._window_at: dict[tuple[int, int], NDArray[np.intp]] = {}   # _fluctuation's gathers by (start, size)
         self._slope_axis: tuple[float, float] | None = None
         f = self.frequencies_hz
@@ -416,8 +478,8 @@ class FlangingAnalyzer:
         fluctuation, limit = self._fluctuation(p_high, high, high_sum)
         start = (ratio >= config.min_ratio_db) & (slope >= config.min_slope_db_per_octave)
         hold = (ratio >= config.hold_ratio_db) & (slope >= config.hold_slope_db_per_octave)
-        rise = self._rise(ratio, 10.0 * np.log10(p_low / P_REF_PA**2), base)
-        if self.n_baseline:
+        rise = self.baseline.rise(ratio, 10.0 * np.log10(p_low / P_REF_PA**2), base)
+        if self.baseline.n_keep:
             start |= rise >= config.min_rise_db   # NaN (no baseline) is False
             hold |= rise >= config.hold_rise_db
         start &= base
@@ -425,49 +487,6 @@ class FlangingAnalyzer:
         if config.min_fluctuation_factor > 0.0 and self.n_fluctuation:
             start &= fluctuation >= limit   # NaN (too little stream seen) is False
         return FlangingFeatures(ratio, level, slope, tonal, centroid, fluctuation, limit, rise, start, hold)
-
-    def _rise(self, ratio: NDArray[np.float64], low_db: NDArray[np.float64], base: NDArray[np.bool_]
-              ) -> NDArray[np.float64]:
-        """Per frame: the ratio over the site's baseline ratio, dB; NaN where there is none.
-
-        The stream is cut into seconds (:data:`BASELINE_WINDOW_S`) counted from its first frame;
-        each second whose frames are at least half within the level and tonal bounds gives the
-        median ratio and median low-band floor level (dB) of those frames. A frame's baseline is
-        the lowest median ratio among the seconds completed before it within the last
-        ``baseline_s`` whose low-band level lies within ``baseline_level_range_db`` of the frame's:
-        the rolling noise of this train at this site through this microphone, so the rise does not
-        depend on the microphone's response or distance (a response tilt or air absorption moves
-        ratio and baseline alike). The seconds are fixed by frame number and the frame sees only
-        seconds completed before it, so the result does not depend on how the stream was cut.
-        """
-        n_win, n_keep = self.n_baseline_window, self.n_baseline
-        n = ratio.size
-        if not n_keep:
-            return np.full(n, np.nan)
-        # Frame by frame on Python floats: a frame costs a few list operations, where numpy's
-        # per-call cost would dominate the two frames of a 100 ms block.
-        out = [math.nan] * n
-        span = self.config.baseline_level_range_db
-        part = self._part
-        for i, (r, lo, ok) in enumerate(zip(ratio.tolist(), low_db.tolist(), base.tolist())):
-            g = self._frames_seen
-            self._frames_seen = g + 1
-            second = g // n_win
-            if second != self._ranked_for:
-                # The seconds this one may use, lowest ratio first (kept until the next second).
-                self._ranked = sorted((r_w, l_w) for k, r_w, l_w in self._seconds if k >= second - n_keep)
-                self._ranked_for = second
-            for r_w, l_w in self._ranked:
-                if abs(lo - l_w) <= span:   # NaN compares False
-                    out[i] = r - r_w
-                    break
-            if ok:
-                part.append((r, lo))
-            if (g + 1) % n_win == 0:   # this frame ends its second
-                if 2 * len(part) >= n_win:
-                    self._seconds.append((second, _median([v[0] for v in part]), _median([v[1] for v in part])))
-                part.clear()
-        return np.array(out)
 
     def _fluctuation(self, p_high: NDArray[np.float64], high: NDArray[np.float64], high_sum: NDArray[np.float64]
                      ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -568,8 +587,8 @@ class FlangingAnalyzer:
         else:
             fluctuation = self._level_deviation(10.0 * logs[3 * n:])
         # The rise as push() computes it (the same numpy calls on the same values).
-        rise = self._rise(np.array(ratio), 10.0 * np.log10(np.array(p_low) / P_REF_PA**2), np.array(base, bool))
-        if self.n_baseline:
+        rise = self.baseline.rise(np.array(ratio), 10.0 * np.log10(np.array(p_low) / P_REF_PA**2), np.array(base, bool))
+        if self.baseline.n_keep:
             rises = rise.tolist()
             up = [v >= config.min_rise_db for v in rises]     # NaN (no baseline) is False
             keep = [v >= config.hold_rise_db for v in rises]
