@@ -304,7 +304,7 @@ class FrictionModifierDecision:
     def _evaluate(self, t: float) -> tuple[list[Request], list[Suppression]]:
         # Runs every frame: the run's length is taken only where the duration rule can be due.
         cfg = self.config
-        k = sum(self._trains)   # _squeal_trains()
+        k = self._squeal_trains()
         if k < cfg.recurrence_n:
             self._recurrence_armed = True
         duration_due = (cfg.use_duration and self._duration_armed and self._run_start is not None
