@@ -58,8 +58,9 @@ holds while the ratio stays above that of rolling noise (-15 dB) and the
 slope above -9 dB per octave (f^-3). The relative bounds say the same against the site's rolling
 noise: a rise of 9 dB (the start bound's distance above the model's rolling noise, -6 against
 -15.3 dB) is a flange noise with about 7 times the rolling noise's high-band power, and a rise of
-3 dB one with as much as the rolling noise has there. They need a baseline: a recording that is
-flanging from its first second to its last has none, and there only the absolute bounds judge.
+3 dB one with as much as the rolling noise has there. They need rolling noise without flanging to
+measure: in a recording that is flanging from its first second to its last the baseline is the
+flanging itself (no rise), and there only the absolute bounds judge.
 Measured (``bench/bench_robustness.py``): zischen.wav's flanging found 94.4 -> 100 % as recorded,
 0 -> 80 % behind a -3 dB per octave tilt, 55.0 -> 90.5 % and 28.7 -> 88.0 % behind 25 and 50 m
 more air, 50.0 -> 88.6 % behind an 8 kHz low-pass; kreischen.wav's squeal still never flanging.
