@@ -72,6 +72,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -323,7 +324,7 @@ class SiteBaseline:
         self._ranked: list[tuple[float, float]] = []
         self._ranked_for = -1
 
-    def rise(self, ratio: NDArray[np.float64], low_db: NDArray[np.float64], base: NDArray[np.bool_]
+    def rise(self, ratio: NDArray[np.float64], low_db: NDArray[np.float64], base: Sequence[bool]
              ) -> NDArray[np.float64]:
         """Per frame of a batch: the ratio over the baseline, dB; NaN where there is none.
 
@@ -341,7 +342,7 @@ class SiteBaseline:
         out = [math.nan] * n
         span = self.config.baseline_level_range_db
         part = self._part
-        for i, (r, lo, ok) in enumerate(zip(ratio.tolist(), low_db.tolist(), base.tolist())):
+        for i, (r, lo, ok) in enumerate(zip(ratio.tolist(), low_db.tolist(), base)):
             g = self._frames_seen
             self._frames_seen = g + 1
             second = g // n_win
@@ -414,7 +415,6 @@ class FlangingAnalyzer:
 
     def push(self, power_pa2: ArrayLike) -> FlangingFeatures:
         """Features of a batch of spectra, (n_frames, n_bins) bin powers in Pa^2."""
-        config = self.config
         p = np.atleast_2d(np.asarray(power_pa2))
         if p.dtype not in (np.float32, np.float64):
             p = p.astype(np.float64)
@@ -473,21 +473,33 @@ class FlangingAnalyzer:
         level = 10.0 * np.log10(p_band / P_REF_PA**2)
         # np.minimum(np.maximum(...)): np.clip's values without its wrapper's cost.
         tonal = np.minimum(np.maximum(1.0 - p_high / np.maximum(high_total, tiny), 0.0), 1.0)
-        base = (level >= config.min_level_db) & (tonal <= config.max_tonal_fraction)
-        if not config.enabled:
-            base[:] = False
         fluctuation, limit = self._fluctuation(p_high, high, high_sum)
-        start = (ratio >= config.min_ratio_db) & (slope >= config.min_slope_db_per_octave)
-        hold = (ratio >= config.hold_ratio_db) & (slope >= config.hold_slope_db_per_octave)
+        base = self._within(level.tolist(), tonal.tolist())
         rise = self.baseline.rise(ratio, 10.0 * np.log10(p_low / P_REF_PA**2), base)
-        if self.baseline.n_keep:
-            start |= rise >= config.min_rise_db   # NaN (no baseline) is False
-            hold |= rise >= config.hold_rise_db
-        start &= base
-        hold &= base
-        if config.min_fluctuation_factor > 0.0 and self.n_fluctuation:
-            start &= fluctuation >= limit   # NaN (too little stream seen) is False
+        start, hold = self._bounds(base, ratio.tolist(), slope.tolist(), rise.tolist(), fluctuation.tolist(),
+                                   limit.tolist())
         return FlangingFeatures(ratio, level, slope, tonal, centroid, fluctuation, limit, rise, start, hold)
+
+    def _within(self, level_db: list[float], tonal: list[float]) -> list[bool]:
+        """Per frame: the level and tonal bounds that every start and hold needs (and the rule on)."""
+        c = self.config
+        return [c.enabled and lv >= c.min_level_db and tf <= c.max_tonal_fraction for lv, tf in zip(level_db, tonal)]
+
+    def _bounds(self, base: list[bool], ratio: list[float], slope: list[float], rise: list[float],
+                fluctuation: list[float], limit: list[float]) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
+        """(start, hold) per frame: the absolute or the relative bounds within the level and tonal
+        bounds ``base``, starts only above the fluctuation limit. Python floats: the few frames of a
+        batch cost less so than in numpy calls; NaN (no baseline, too little stream for the
+        fluctuation) compares False."""
+        c = self.config
+        relative = self.baseline.n_keep > 0
+        gate = c.min_fluctuation_factor > 0.0 and self.n_fluctuation > 0
+        start = [b and ((r >= c.min_ratio_db and s >= c.min_slope_db_per_octave) or (relative and u >= c.min_rise_db))
+                 and (not gate or f >= lim)
+                 for b, r, s, u, f, lim in zip(base, ratio, slope, rise, fluctuation, limit)]
+        hold = [b and ((r >= c.hold_ratio_db and s >= c.hold_slope_db_per_octave) or (relative and u >= c.hold_rise_db))
+                for b, r, s, u in zip(base, ratio, slope, rise)]
+        return np.array(start, dtype=bool), np.array(hold, dtype=bool)
 
     def _fluctuation(self, p_high: NDArray[np.float64], high: NDArray[np.float64], high_sum: NDArray[np.float64]
                      ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -577,8 +589,7 @@ class FlangingAnalyzer:
         ratio = [10.0 * v for v in lg[n:2 * n]]
         level = [10.0 * v for v in lg[2 * n:3 * n]]
         tonal = [min(max(1.0 - a / max(b, tiny), 0.0), 1.0) for a, b in zip(p_high, high_total.tolist())]
-        base = [config.enabled and lv >= config.min_level_db and tf <= config.max_tonal_fraction
-                for lv, tf in zip(level, tonal)]
+        base = self._within(level, tonal)
         # The limit of _fluctuation: its n_eff (high_sum ** 2 is the square), scatter and factor.
         c_db, ln2, width = 10.0 * math.log10(math.e), math.log(2.0), self._width
         n_eff = [a * a / max(b, 1e-300) for a, b in zip(hs, np.add.reduce(high**2, axis=1).tolist())]
@@ -588,21 +599,10 @@ class FlangingAnalyzer:
         else:
             fluctuation = self._level_deviation(10.0 * logs[3 * n:])
         # The rise as push() computes it (the same numpy calls on the same values).
-        rise = self.baseline.rise(np.array(ratio), 10.0 * np.log10(np.array(p_low) / P_REF_PA**2), np.array(base, bool))
-        if self.baseline.n_keep:
-            rises = rise.tolist()
-            up = [v >= config.min_rise_db for v in rises]     # NaN (no baseline) is False
-            keep = [v >= config.hold_rise_db for v in rises]
-        else:
-            up = keep = [False] * n
-        start = [b and ((r >= config.min_ratio_db and s >= config.min_slope_db_per_octave) or u)
-                 for b, r, s, u in zip(base, ratio, slope, up)]
-        if config.min_fluctuation_factor > 0.0 and self.n_fluctuation:
-            start = [a and f >= lim for a, f, lim in zip(start, fluctuation.tolist(), limit)]
-        hold = [b and ((r >= config.hold_ratio_db and s >= config.hold_slope_db_per_octave) or k)
-                for b, r, s, k in zip(base, ratio, slope, keep)]
+        rise = self.baseline.rise(np.array(ratio), 10.0 * np.log10(np.array(p_low) / P_REF_PA**2), base)
+        start, hold = self._bounds(base, ratio, slope, rise.tolist(), fluctuation.tolist(), limit)
         return FlangingFeatures(np.array(ratio), np.array(level), np.array(slope), np.array(tonal), np.array(centroid),
-                                fluctuation, np.array(limit), rise, np.array(start, bool), np.array(hold, bool))
+                                fluctuation, np.array(limit), rise, start, hold)
 
     def _octaves(self, centres: NDArray[np.float64], h: int) -> tuple[float, float]:
         """The upper half's geometric centre, Hz, and the octaves between the halves' centres
