@@ -56,7 +56,7 @@ from squeal_ros.acoustics import (
 )
 from squeal_ros.detection.gather import BlockGatherer
 from squeal_ros.detection.levels import TIME_CONSTANTS_S, weighting_design
-from squeal_ros.detection.recursion import first_order, sosfilt
+from squeal_ros.detection.recursion import first_order, sosfilt_inplace
 from squeal_ros.validation import SAMPLE_RATE_RANGE_HZ, ParameterError, check_real, check_sample_rate
 
 #: Frequency range of the band spectrum, Hz (nominal one-third-octave mid-band frequencies).
@@ -113,6 +113,17 @@ def _segment_starts(pos: int, m: int, n: int) -> NDArray[np.intp]:
     """Starts of the pieces of n items cut at multiples of m, the first item at position pos."""
     starts = np.arange((m - pos) % m, n, m)
     return starts if starts.size and starts[0] == 0 else np.concatenate(([0], starts))
+
+
+def _check_finite(x: NDArray[np.float64]) -> None:
+    """Raise unless every sample is finite.
+
+    The meter's first section (two zeros at z = 1, a double pole: b1 = -2 b0, a1 < 0) turns a NaN
+    or an inf input into a NaN in its state that every later sample keeps (inf: b1 x - a1 x_new is
+    inf - inf), so a finite state after a chunk proves the chunk finite: only the rest are looked at.
+    """
+    if not np.isfinite(x).all():
+        raise ParameterError('pressure_pa', 'non-finite samples', 'finite values (condition the input first)')
 
 
 def _frame_length(sample_rate_hz: float) -> int:
@@ -175,6 +186,7 @@ class PassByMeter:
         self.tau_s = TIME_CONSTANTS_S['F']
         a = math.exp(-1.0 / (fs * self.tau_s))
         self._decay, self._decay_sub = a, a**sub
+        self._sub_sos = np.array([[1.0, 0.0, 0.0, 1.0, -self._decay_sub, 0.0]])   # y_k = a^L y_k-1 + u_k
         #: dB by which LAFmax may read low (F evaluated at sub-block ends), never high.
         self.lafmax_bound_db = 10.0 * math.log10(math.e) * (sub - 1) / (fs * self.tau_s)
         # Rows: the sum of a sub-block's squares; their weights in y at its end.
@@ -212,6 +224,7 @@ class PassByMeter:
         self._edge_frac = u - self._edge_floor
         # bands inside one bin (only above Nyquist): reduceat would give that bin, not an empty sum
         self._one_bin_bands = np.diff(self._edge_floor) == 0
+        self._any_one_bin = bool(self._one_bin_bands.any())
         self._slots = np.zeros((3, 1024))   # rows: sum pA^2, max LAF mean square, max |pC|
         self._n_slots = 0
         self._first_slot = 0
@@ -245,14 +258,14 @@ class PassByMeter:
         x = np.asarray(pressure_pa, dtype=np.float64)
         if x.ndim != 1:
             raise ParameterError('pressure_pa.shape', x.shape, 'a 1-D array')
-        # A NaN or inf makes the sum non-finite; only then (or for a sum beyond the float range) look closer.
-        if not math.isfinite(float(np.sum(x))) and not np.isfinite(x).all():
-            raise ParameterError('pressure_pa', 'non-finite samples', 'finite values (condition the input first)')
         if x.size == 0:
             return
         if not self._pending and x.size >= self._pending.limit:
-            self._process(x)   # done before returning: no copy needed
+            self._process(x, checked=False)   # done before returning: no copy needed
             return
+        # A NaN or inf makes the sum non-finite; only then (or for a sum beyond the float range) look closer.
+        if not math.isfinite(float(np.sum(x))):
+            _check_finite(x)
         self._pending.add(x)
         if self._pending.full:
             self._process_pending()
@@ -262,11 +275,21 @@ class PassByMeter:
         if x is not None:
             self._process(x)
 
-    def _process(self, x: NDArray[np.float64]) -> None:
-        w, self._zi = sosfilt(self._sos, x, self._zi)
-        # The FIRs over w preceded by its kept last samples: 'valid' gives one output per sample of w.
+    def _process(self, x: NDArray[np.float64], checked: bool = True) -> None:
+        """Run a chunk through the meter; ``checked``: its samples are known to be finite, else the
+        recursion checks them (a NaN or inf sample leaves a NaN in the state of the first section,
+        see :func:`_check_finite`) and a non-finite chunk raises with the meter unchanged."""
+        # w (the recursion's output) filtered in place behind its kept last samples: the FIRs
+        # over the whole buffer in 'valid' mode give one output per sample of w.
         h = self._w_hist.size
-        ext = np.concatenate((self._w_hist, w))
+        ext = np.empty(h + x.size)
+        ext[:h] = self._w_hist
+        ext[h:] = x
+        zi = self._zi.copy()
+        sosfilt_inplace(self._sos, ext[h:], zi)
+        if not checked and not math.isfinite(float(zi[0, 0] + zi[0, 1])):
+            _check_finite(x)
+        self._zi = zi
         self._w_hist = ext[-h:].copy()
         pc = np.convolve(ext[h + 1 - self._fir_c.size:], self._fir_c, 'valid')
         pa = np.convolve(ext[h + 1 - self._fir_a.size:], self._fir_a, 'valid')
@@ -301,7 +324,9 @@ class PassByMeter:
             blocks = np.vstack((first[None, :], blocks))
         if blocks.shape[0] == 0:
             return np.zeros(0), np.zeros(0)
-        y, _ = first_order(1.0, 0.0, -self._decay_sub, blocks @ self._sub_weights[1], self._decay_sub * self._y)
+        # first_order(1, 0, -a^L, u, a^L y) in place on u (the same section, the same kernel)
+        y = blocks @ self._sub_weights[1]
+        sosfilt_inplace(self._sub_sos, y, np.array([[self._decay_sub * self._y, 0.0]]))
         self._y = float(y[-1])
         return blocks @ self._sub_weights[0], y
 
@@ -314,11 +339,11 @@ class PassByMeter:
         rows = np.zeros((3, n_done))
         if e.size:
             starts = _segment_starts(pos, m, e.size)
-            ey = np.vstack((np.add.reduceat(e, starts), np.maximum.reduceat(y, starts)))
-            ey[0, 0] += self._part[0]
-            ey[1, 0] = max(ey[1, 0], self._part[1])
-            rows[:2] = ey[:, :n_done]
-            self._part[:2] = [0.0, 0.0] if ey.shape[1] == n_done else [float(ey[0, -1]), float(ey[1, -1])]
+            es, ys = np.add.reduceat(e, starts), np.maximum.reduceat(y, starts)
+            es[0] += self._part[0]
+            ys[0] = max(ys[0], self._part[1])
+            rows[0], rows[1] = es[:n_done], ys[:n_done]
+            self._part[:2] = [0.0, 0.0] if es.size == n_done else [float(es[-1]), float(ys[-1])]
         # The peak per slot from the samples (per sub-block it would cost a reduction of short rows).
         ms = self.slot_samples
         starts = _segment_starts(self._n % ms, ms, c.size)
@@ -365,7 +390,9 @@ class PassByMeter:
         if not every_frame:
             n_new -= n_new % FRAME_BATCH
         if n_new > 0:
-            frames = np.lib.stride_tricks.sliding_window_view(buf, self.nfft)[::self.hop][:n_new]
+            # frame i = buf[i hop:i hop + nfft], a read-only strided view (sliding_window_view's, cheaper)
+            frames = np.lib.stride_tricks.as_strided(buf, (n_new, self.nfft), (self.hop * buf.itemsize,
+                                                                               buf.itemsize), writeable=False)
             edges = self._edge_floor
             for k in range(0, n_new, 8 * FRAME_BATCH):   # bounded temporary memory for long blocks
                 spec = _rfft()(frames[k:k + 8 * FRAME_BATCH] * self._window32, axis=1)[:, self._bins]
@@ -376,7 +403,8 @@ class PassByMeter:
                 # the edge bins (C(u_i+1) - C(u_i) of the cumulative power, without the cumsum).
                 inner = np.add.reduceat(power[:, :edges[-1] + 1], edges[:-1], axis=1, dtype=np.float64)
                 inner[:, -1] -= power[:, edges[-1]]
-                inner[:, self._one_bin_bands] = 0.0
+                if self._any_one_bin:
+                    inner[:, self._one_bin_bands] = 0.0
                 frac = self._edge_frac * power[:, edges]
                 rows = inner + frac[:, 1:] - frac[:, :-1]
                 self._store_frames(np.multiply(rows, 2.0 / self.nfft, out=rows))

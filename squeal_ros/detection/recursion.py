@@ -104,6 +104,29 @@ def sosfilt(sos: ArrayLike, x: ArrayLike, zi: ArrayLike) -> tuple[NDArray[np.flo
     return y, z
 
 
+def sosfilt_inplace(sos: NDArray[np.float64], y: NDArray[np.float64], zi: NDArray[np.float64]) -> None:
+    """:func:`sosfilt` overwriting its arguments: ``y`` becomes the output, ``zi`` the state after it.
+
+    For a caller that owns its buffers and runs one filter block after block (the pass-by meter):
+    no copies and no checks beyond the kernel's own. The results are :func:`sosfilt`'s, bit for bit
+    (the same kernel on the same values).
+
+    Args:
+        sos: (n_sections, 6) float64, C-contiguous, writable, ``sos[:, 3] == 1``.
+        y: 1-D float64, C-contiguous, writable: the input on entry (any unit).
+        zi: (n_sections, 2) float64, C-contiguous, writable: the state before ``y`` on entry.
+    """
+    if not (y.flags.c_contiguous and zi.flags.c_contiguous):   # reshape would copy: results lost
+        raise ValueError('y and zi must be C-contiguous')
+    kernel = _kernel()
+    if kernel is None:
+        out, zf = sosfilt(sos, y, zi)
+        y[...] = out
+        zi[...] = zf
+        return
+    kernel(sos, y.reshape(1, -1), zi.reshape(1, sos.shape[0], 2))
+
+
 def first_order(b0: float, b1: float, a1: float, x: ArrayLike,
                 zi: float) -> tuple[NDArray[np.float64], float]:
     """``scipy.signal.lfilter([b0, b1], [1, a1], x, zi=[zi])`` for a 1-D float64 signal.

@@ -350,3 +350,34 @@ def test_lcpeak_of_iec_61672_tone_bursts(f, cycles, sign, reference_db):
     x[10000:10001 + n] = sign * np.sin(2 * np.pi * f * np.arange(n + 1) / FS)
     lc = 20 * math.log10(1.0 / math.sqrt(2) / P_REF_PA) + float(c_weighting_db(f))
     assert meter_of(x).levels()['lcpeak_db'] - lc == pytest.approx(reference_db, abs=0.1)
+
+
+@pytest.mark.parametrize('bad', [np.nan, np.inf, -np.inf])
+@pytest.mark.parametrize('where', [0, 2400, 47999, 95999])
+@pytest.mark.parametrize('block', [96000, 48000, 4800])
+def test_non_finite_samples_are_refused_and_change_nothing(bad, where, block):
+    """A NaN or inf anywhere in a block raises, whether the block is filtered at once (its check is
+    the recursion's state) or gathered first, and the meter goes on as if the block had not come."""
+    x = syn.rolling_noise(4.0, FS, 75.0, 3)
+    ref = meter_of(x, block=48000)
+    m = PassByMeter(FS)
+    m.push(x[:48000])
+    y = x[48000:48000 + block].copy()
+    y[where % block] = bad
+    with pytest.raises(ParameterError, match='non-finite'):
+        m.push(y)
+    for i in range(48000, x.size, 48000):
+        m.push(x[i:i + 48000])
+    m.finish()
+    assert m.levels() == ref.levels()
+
+
+def test_huge_finite_samples_are_taken():
+    """Samples whose sum overflows are finite all the same: taken on both paths (levels beyond the
+    float range are the input's business)."""
+    for block in (48000, 4800):
+        m = PassByMeter(FS)
+        with np.errstate(all='ignore'):
+            m.push(np.full(block, 1e305))
+            m.push(np.full(block, -1e305))
+        assert m.duration_s == 2 * block / FS

@@ -97,6 +97,25 @@ def test_fallback_through_scipy_signal_gives_the_same_results(monkeypatch):
     assert np.array_equal(direct[0], fallback[0]) and np.array_equal(direct[1], fallback[1])
 
 
+@pytest.mark.parametrize('use_kernel', [True, False])
+def test_sosfilt_inplace_overwrites_with_sosfilts_results(monkeypatch, use_kernel):
+    """Block after block, the in-place form leaves sosfilt's output and state, bit for bit (kernel
+    and fallback), and refuses buffers its reshape would copy."""
+    if not use_kernel:
+        monkeypatch.setattr(recursion, '_kernel', lambda: None)
+    sos = _stable_sections(np.random.default_rng(8), 5)
+    x = np.random.default_rng(9).standard_normal(90000)
+    zi = np.zeros((5, 2))
+    z2 = zi.copy()
+    for block in _blocks(x):
+        want, zi = recursion.sosfilt(sos, block, zi)
+        got = block.copy()
+        recursion.sosfilt_inplace(sos, got, z2)
+        assert np.array_equal(got, want) and np.array_equal(z2, zi)
+    with pytest.raises(ValueError, match='contiguous'):
+        recursion.sosfilt_inplace(sos, np.zeros(20)[::2], np.zeros((5, 2)))
+
+
 def test_the_kernel_is_loaded_directly_in_a_fresh_interpreter():
     probe = ('import sys, numpy as np\n'
              'from squeal_ros.detection import recursion\n'
