@@ -7,12 +7,18 @@ factors (:class:`WeightingDesign`):
 
 - the double pole f1 with two zeros at 0 Hz, by the bilinear transform (its
   frequency warping is negligible where this factor is not flat);
-- the double pole f4 as the square of a rational fit of one pole (three
-  second-order sections): the bilinear transform would put its zeros at
-  Nyquist, and at 48 kHz the plain bilinear C reads -0.53 dB at 8 kHz,
+- the double pole f4 by a rational fit: the bilinear transform would put its
+  zeros at Nyquist, and at 48 kHz the plain bilinear C reads -0.53 dB at 8 kHz,
   -1.22 dB at 10 kHz, -2.74 dB at 12.5 kHz, -6.22 dB at 16 kHz and -15.67 dB at
   20 kHz: inside the class-1 acceptance limits of IEC 61672-1 Table 3
-  (-3.1, -3.6, -6.0, -17 dB, none at 20 kHz) but using most of them;
+  (-3.1, -3.6, -6.0, -17 dB, none at 20 kHz) but using most of them. Two fits
+  are made at each rate: the square of a degree-3 fit of one pole (three
+  second-order sections) and a free degree-4 fit of the square (two sections).
+  The free fit is taken where none of its poles lies within 0.01 of a zero and
+  its A and C errors (below) are no larger than the square's: from about
+  30 kHz (32, 44.1, 48, 88.2, 96 kHz; 0.001 dB and better there). Below, it
+  puts a near-cancelling pole-zero pair by Nyquist (distance 1e-10 to 1e-2, and
+  0.03 dB off at 26 kHz), so 8 to about 29.5 kHz keep the square;
 - for A, the poles f2, f3 with two more zeros at 0 Hz: (1 - z^-1)^2 exactly,
   times a rational fit of the rest (the bilinear map warps it by 0.16 dB at
   fs/3 at 8 kHz).
@@ -22,9 +28,10 @@ The fits are least squares on the relative error of |H|^2 from 0 Hz to
 of cosine series, minimum-phase spectral factors). The cascades follow
 :func:`squeal_ros.acoustics.a_weighting_db` and ``c_weighting_db`` within
 0.015 dB (A) and 0.006 dB (C) from 10 Hz to 0.46 fs at every rate from 8 to
-96 kHz (both within 0.002 dB from 10 Hz to 20 kHz at 44.1 and 48 kHz;
-measured in the tests), well inside
-the class-1 limits: 6 sections for A, 4 for C, minimum phase. Each cascade is
+96 kHz (both within 0.001 dB from 10 Hz to 0.46 fs at 44.1 and 48 kHz;
+measured in the tests), well inside the class-1 limits: 6 sections for A and 4
+for C below about 30 kHz, 5 and 3 above (one recursion fewer per sample for
+the pass-by meter), minimum phase. Each cascade is
 one second-order-section array run with carried state, so results do not
 depend on how the stream is cut into blocks.
 
@@ -58,6 +65,11 @@ TIME_CONSTANTS_S = {'F': 0.125, 'S': 1.0}
 
 #: Degree of the rational fit of one f4 pole (the low-pass is its square: three second-order sections).
 _LP_DEGREE = 3
+#: The free fit of the f4 square has twice this degree (two second-order sections).
+_LP_FREE_HALF_DEGREE = 2
+#: The free fit is refused when a pole lies this close to a zero (z plane): a near-cancelling pair,
+#: a section spent on nothing and ill-conditioned where it closes in (fs 26.5 to 28.5 kHz: 1e-10).
+_LP_FREE_MIN_SEPARATION = 0.01
 #: Highest frequency of the fits, as a fraction of the sample rate.
 FIT_TOP_FRACTION = 0.46
 _DB_P_REF = 10.0 * math.log10(P_REF_PA**2)
@@ -193,7 +205,7 @@ class WeightingDesign:
     Attributes:
         sample_rate_hz: Hz.
         hp: (6,) second-order section: two zeros at z = 1, the double pole of f1 (bilinear).
-        lp: (3, 6) sections: the fitted low-pass of the double pole f4.
+        lp: (3, 6) or (2, 6) sections: the fitted low-pass of the double pole f4 (see the module notes).
         r_num, r_den: (3,) the fitted part with the poles of f2 and f3 (r_den[0] = 1).
         c_gain: C(1 kHz) = c_weighting_db(1000) (-0.062 dB re the Annex E definition).
         a_gain: A(1 kHz) = 0 dB.
@@ -208,7 +220,7 @@ class WeightingDesign:
     a_gain: float
 
     def c_sos(self) -> NDArray[np.float64]:
-        """C weighting, (4, 6) second-order sections."""
+        """C weighting, (4, 6) or (3, 6) second-order sections."""
         sos = np.vstack((self.hp, self.lp))
         sos[0, :3] *= self.c_gain
         return sos
@@ -219,7 +231,7 @@ class WeightingDesign:
                          [*self.r_num, *self.r_den]])
 
     def a_sos(self) -> NDArray[np.float64]:
-        """A weighting, (6, 6) second-order sections."""
+        """A weighting, (6, 6) or (5, 6) second-order sections."""
         return np.vstack((self.c_sos(), self.c_to_a_sos()))
 
 
@@ -235,26 +247,48 @@ def weighting_design(sample_rate_hz: float) -> WeightingDesign:
     top = fit_top_hz(fs)
     f = np.asarray((np.arange(1000) + 0.5) * (top / 1000.0), dtype=np.float64)
     omega = np.asarray(2.0 * np.pi * f / fs, dtype=np.float64)
-    # The double pole as the square of one fitted pole: a free fit of the square puts a
-    # near-cancelling pole-zero pair by Nyquist at some rates (fs near 2 to 3 f4).
-    b_lp, a_lp = _magnitude_fit(np.asarray(1.0 / (1.0 + (f / _F4) ** 2), dtype=np.float64), omega, _LP_DEGREE)
-    z_lp, p_lp = np.tile(np.roots(b_lp), 2), np.tile(np.roots(a_lp), 2)
-    lp = _zpk_to_sos(z_lp, p_lp, b_lp[0] ** 2)
     # The f2, f3 part without its two zeros at 0 Hz, which (1 - z^-1)^2 supplies exactly.
     s2 = f**4 / ((f**2 + _F2**2) * (f**2 + _F3**2))
     r_num, r_den = _magnitude_fit(np.asarray(s2 / (2.0 * np.sin(omega / 2.0)) ** 4, dtype=np.float64), omega, 2)
-    k1 = np.array([1000.0])
-    c_raw = abs(_response(np.vstack((hp, lp)), k1, fs)[0])
-    s_raw = abs(_response(np.array([[1.0, -2.0, 1.0, 1.0, 0.0, 0.0], [*r_num, *r_den]]), k1, fs)[0])
-    design = WeightingDesign(fs, hp, lp, r_num, r_den,
-                             c_gain=10.0 ** (float(c_weighting_db(k1)[0]) / 20.0) / c_raw,
-                             a_gain=10.0 ** (float(a_weighting_db(k1)[0]) / 20.0) / (c_raw * s_raw))
-    for arr in (hp, lp, r_num, r_den):
+    # The double pole f4 as the square of one fitted pole (three sections), or where it is better
+    # a free fit of the square (two sections: one recursion fewer per sample, see the module notes).
+    target = np.asarray(1.0 / (1.0 + (f / _F4) ** 2), dtype=np.float64)
+    b_lp, a_lp = _magnitude_fit(target, omega, _LP_DEGREE)
+    z_lp, p_lp = np.tile(np.roots(b_lp), 2), np.tile(np.roots(a_lp), 2)
+    design = _assemble(fs, hp, _zpk_to_sos(z_lp, p_lp, b_lp[0] ** 2), r_num, r_den)
+    b_free, a_free = _magnitude_fit(np.asarray(target**2, dtype=np.float64), omega, 2 * _LP_FREE_HALF_DEGREE)
+    z_free, p_free = np.roots(b_free), np.roots(a_free)
+    if (np.min(np.abs(p_free[:, None] - z_free[None, :])) >= _LP_FREE_MIN_SEPARATION
+            and np.all(np.abs(p_free) < 1.0)):
+        free = _assemble(fs, hp, _zpk_to_sos(z_free.astype(np.complex128), p_free.astype(np.complex128),
+                                             float(b_free[0])), r_num, r_den)
+        if all(e_free <= e for e_free, e in zip(_design_errors_db(free), _design_errors_db(design))):
+            design, p_lp = free, p_free
+    for arr in (hp, design.lp, r_num, r_den):
         arr.flags.writeable = False
     poles = np.concatenate((p_lp, np.roots(r_den), [p1]))
     if not np.all(np.abs(poles) < 1.0):
         raise RuntimeError(f'weighting design at {fs:g} Hz: a fitted pole on or outside the unit circle')
     return design
+
+
+def _assemble(fs: float, hp: NDArray[np.float64], lp: NDArray[np.float64], r_num: NDArray[np.float64],
+              r_den: NDArray[np.float64]) -> WeightingDesign:
+    """The design of these factors, its gains set at 1 kHz (C to c_weighting_db, A to 0 dB)."""
+    k1 = np.array([1000.0])
+    c_raw = abs(_response(np.vstack((hp, lp)), k1, fs)[0])
+    s_raw = abs(_response(np.array([[1.0, -2.0, 1.0, 1.0, 0.0, 0.0], [*r_num, *r_den]]), k1, fs)[0])
+    return WeightingDesign(fs, hp, lp, r_num, r_den,
+                           c_gain=10.0 ** (float(c_weighting_db(k1)[0]) / 20.0) / c_raw,
+                           a_gain=10.0 ** (float(a_weighting_db(k1)[0]) / 20.0) / (c_raw * s_raw))
+
+
+def _design_errors_db(design: WeightingDesign) -> tuple[float, float]:
+    """Largest |error| of the design's A and C against Annex E from 10 Hz to 0.46 fs, dB."""
+    fs = design.sample_rate_hz
+    f = np.geomspace(10.0, fit_top_hz(fs), 1500)
+    return (float(np.max(np.abs(20.0 * np.log10(np.abs(_response(design.a_sos(), f, fs))) - a_weighting_db(f)))),
+            float(np.max(np.abs(20.0 * np.log10(np.abs(_response(design.c_sos(), f, fs))) - c_weighting_db(f)))))
 
 
 @lru_cache(maxsize=32)
@@ -273,7 +307,7 @@ def a_weighting_filter(sample_rate_hz: float, weighting: str = 'A') -> NDArray[n
         weighting: 'A' or 'C' (IEC 61672-1 Annex E).
 
     Returns:
-        (n_sections, 6) array (a fresh copy): A 6 sections, C 4 (the factors of
+        (n_sections, 6) array (a fresh copy): A 6 sections and C 4, or 5 and 3 (the factors of
         :class:`WeightingDesign`, minimum phase). Gain at 1 kHz is exactly
         A(1 kHz) = 0 dB (C: -0.062 dB re the Annex E definition, i.e. c_weighting_db(1000)).
     """

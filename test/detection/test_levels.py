@@ -216,7 +216,23 @@ def test_weightings_follow_annex_e_to_046_fs_at_every_rate(fs):
         assert np.all(sos[:, 3] == 1.0)
         for row in sos:
             assert np.all(np.abs(np.roots(row[3:])) < 1.0)
-    assert a_weighting_filter(fs).shape == (6, 6) and a_weighting_filter(fs, 'C').shape == (4, 6)
+    n_lp = 2 if fs >= 29750.0 else 3   # the free fit of the f4 square from about 30 kHz (module notes)
+    assert a_weighting_filter(fs).shape == (3 + n_lp, 6) and a_weighting_filter(fs, 'C').shape == (1 + n_lp, 6)
+
+
+@pytest.mark.parametrize('fs', [29750.0, 32000.0, 32768.0, 44100.0, 48000.0, 88200.0, 96000.0])
+def test_free_f4_fit_where_taken_is_more_accurate_than_the_square(fs):
+    """Where the design takes the two-section free fit of the f4 square, the A and C cascades are
+    within 0.001 dB of Annex E from 10 Hz to 0.46 fs, and no larger than with the squared fit."""
+    from squeal_ros.detection import levels
+    d = levels.weighting_design(fs)
+    assert d.lp.shape == (2, 6)
+    f = (np.arange(1000) + 0.5) * (levels.fit_top_hz(fs) / 1000.0)
+    b, a = levels._magnitude_fit(1.0 / (1.0 + (f / levels._F4) ** 2), 2.0 * np.pi * f / fs, levels._LP_DEGREE)
+    square = levels._assemble(fs, d.hp, levels._zpk_to_sos(np.tile(np.roots(b), 2), np.tile(np.roots(a), 2),
+                                                           b[0] ** 2), d.r_num, d.r_den)
+    got, old = levels._design_errors_db(d), levels._design_errors_db(square)
+    assert max(got) < 0.001 and got[0] <= old[0] and got[1] <= old[1]
 
 
 @pytest.mark.parametrize('fs', [44100.0, 48000.0])
@@ -270,9 +286,14 @@ def test_sections_pair_as_scipy_zpk2sos():
     for fs in [8000.0, 11025.0, 16000.0, 22050.0, 32000.0, 44100.0, 48000.0, 88200.0, 96000.0]:
         lp = levels.weighting_design(fs).lp
         f = (np.arange(1000) + 0.5) * (levels.fit_top_hz(fs) / 1000.0)
-        b, a = levels._magnitude_fit(1.0 / (1.0 + (f / levels._F4) ** 2), 2.0 * np.pi * f / fs, levels._LP_DEGREE)
-        z, p = np.tile(np.roots(b), 2), np.tile(np.roots(a), 2)
-        ref = signal.zpk2sos(z, p, b[0] ** 2)
+        target = 1.0 / (1.0 + (f / levels._F4) ** 2)
+        if lp.shape[0] == 3:   # the square of the fit of one pole
+            b, a = levels._magnitude_fit(target, 2.0 * np.pi * f / fs, levels._LP_DEGREE)
+            z, p, k = np.tile(np.roots(b), 2), np.tile(np.roots(a), 2), b[0] ** 2
+        else:                  # the free fit of the square
+            b, a = levels._magnitude_fit(target**2, 2.0 * np.pi * f / fs, 2 * levels._LP_FREE_HALF_DEGREE)
+            z, p, k = np.roots(b), np.roots(a), b[0]
+        ref = signal.zpk2sos(z, p, k)
         np.testing.assert_allclose(lp, ref, rtol=1e-14, atol=1e-15)
     for degree in (1, 2, 3, 4, 5):
         for _ in range(20):
