@@ -240,7 +240,16 @@ class AudioConditioner:
         # Integers become float64 before abs() (abs(int16(-32768)) overflows); float input is
         # only read here, and the calibration below makes the one copy that is returned.
         x = arr if arr.dtype.kind == 'f' else arr.astype(np.float64)
-        if arr.dtype.kind == 'f' and not np.isfinite(x).all():
+        # The calibrated block's sum (for its mean below) tests the samples: a finite sum has only
+        # finite terms (NaN and infinities propagate through additions), and a finite sensitivity
+        # > 0 keeps a sample finite or not. Only a sum that is not finite (non-finite samples, or
+        # an overflow of finite ones) needs the test of every sample; the floating-point warnings
+        # are those of the calibration of finite samples only (computed again for them below).
+        with np.errstate(over='ignore', invalid='ignore'):
+            pressure = np.multiply(x, cfg.sensitivity_pa_per_unit, dtype=np.float64)
+            total = float(np.add.reduce(pressure))
+        finite_sum = math.isfinite(total)
+        if arr.dtype.kind == 'f' and not finite_sum and not np.isfinite(x).all():
             n_bad = n - int(np.count_nonzero(np.isfinite(x)))
             issues.append(BlockIssue(
                 IssueKind.NON_FINITE,
@@ -261,8 +270,10 @@ class AudioConditioner:
                     f'({cfg.clip_fraction:g} of full scale {full_scale:g}): allowed below',
                     n_clip))
 
-        pressure = np.multiply(x, cfg.sensitivity_pa_per_unit, dtype=np.float64)
-        mean = float(np.add.reduce(pressure)) / n   # np.mean's sum and division, without its wrapper
+        if not finite_sum:   # finite samples that overflow: the calibration again, with its warnings
+            pressure = np.multiply(x, cfg.sensitivity_pa_per_unit, dtype=np.float64)
+            total = float(np.add.reduce(pressure))
+        mean = total / n   # np.mean's sum and division, without its wrapper
         if abs(mean) > cfg.dc_threshold_pa:
             action = (f'removed by the {cfg.highpass_hz:g} Hz high-pass' if self._hp is not None
                       else 'not removed: high-pass off (Hann-windowed spectra hold DC in bins 0 and 1 only)')
