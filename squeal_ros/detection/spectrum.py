@@ -347,7 +347,8 @@ class _BandSummer:
         if self._any_empty:
             whole[:, self.empty] = 0.0
         edge = p.take(self.floor, axis=1) * self.frac   # p[:, floor], the same values sooner
-        out = (whole + edge[:, 1:] - edge[:, :-1]).astype(np.float64)
+        out = whole + edge[:, 1:]   # float64 (edge is), in place below
+        out -= edge[:, :-1]
         if self.last_band_scale != 1.0:
             out[:, -1] *= self.last_band_scale
         return out
@@ -447,6 +448,7 @@ class StreamingSpectrum:
         self._base_size = 2 * n + self.hop
         self._buf = np.zeros(self._base_size, dtype=self._dtype)
         self._padded = np.zeros((0, n), dtype=self._dtype)   # see _analyse
+        self._padded_used = 0   # its rows from this one on are zero
         self.reset()
 
     # --- stream state -----------------------------------------------------
@@ -530,8 +532,10 @@ class StreamingSpectrum:
         step = data.strides[0]
         view = np.ndarray((n_frames, self.nfft), data.dtype, data, 0, (self.hop * step, step))
         kept = np.empty((n_frames, self._k1 - self._k0), self._dtype)
-        bands = np.empty((n_frames, self.band_centres_hz.size))
-        la = np.empty(n_frames)
+        n_bands = self.band_centres_hz.size
+        levels = np.empty(n_frames * (n_bands + 1))   # the band powers, then the LA powers
+        bands = levels[:n_frames * n_bands].reshape(n_frames, n_bands)
+        la = levels[n_frames * n_bands:]
         for c0 in range(0, n_frames, self._chunk):
             c1 = min(n_frames, c0 + self._chunk)
             m = c1 - c0
@@ -542,9 +546,12 @@ class StreamingSpectrum:
                 rows = m + _SIMD_ROWS - m % _SIMD_ROWS
                 if self._padded.shape[0] < rows:
                     self._padded = np.zeros((rows, self.nfft), self._dtype)   # kept: no page faults per call
+                    self._padded_used = 0
                 windowed = self._padded[:rows]
                 np.multiply(view[c0:c1], self._window, out=windowed[:m])
-                windowed[m:] = 0.0
+                if self._padded_used > m:
+                    windowed[m:self._padded_used] = 0.0   # rows beyond stay zero from the start
+                self._padded_used = m
                 spec = _rfft()(windowed, axis=1)[:m]
             else:
                 spec = _rfft()(view[c0:c1] * self._window, axis=1, overwrite_x=True)
@@ -556,9 +563,12 @@ class StreamingSpectrum:
             la[c0:c1] = np.einsum('ij,j->i', power, self._a_w)
             bands[c0:c1] = self._bands(power)
             kept[c0:c1] = power[:, self._k0:self._k1]
+        # 10 lg(P) - 10 lg(p_ref^2) of the band powers and the LA powers side by side in one
+        # array, in place (the same operations on each value as on two arrays).
         with np.errstate(divide='ignore'):
-            la = 10.0 * np.log10(la) - _DB_P_REF
-            bands = 10.0 * np.log10(bands) - _DB_P_REF
+            np.log10(levels, out=levels)
+        levels *= 10.0
+        levels -= _DB_P_REF
         kept.flags.writeable = False
         bands.flags.writeable = False
         # Integer sample indices of the frame starts (exact), plus half a frame, over the rate: as
