@@ -321,12 +321,19 @@ class TonalAnalyzer:
         # The TNR criterion at each bin frequency (see analyse), dB.
         self._tnr_crit = tnr_criterion_db(f) + config.tnr_margin_db
         # For _band_rule_maxima: per searched bin, the column of its band among the bands with both
-        # neighbours (band j is column j - 1) and whether it has one (not outside the bands, not
-        # the first or last band), and the Annex K excess as a power ratio, a hair low so that
-        # rounding cannot drop a band that the rule in dB passes (NaN: no rule).
+        # neighbours (band j is column j - 1), where it has one (not outside the bands, not the
+        # first or last band). Those bins are one run of searched bins [c0, c1) (the bands are
+        # contiguous, a bin's band rises with its frequency), the bins of columns j0, j0 + 1, ...
+        # in turn: _rule_bins = (c0, c1, j0, j1, bins per column j0..j1-1), None without such bins.
+        # And the Annex K excess as a power ratio, a hair low so that rounding cannot drop a band
+        # that the rule in dB passes (NaN: no rule).
         column = np.where(self._band_inside, self._band_of_bin, -1)[self._b0:max(self._b0, self._b1)] - 1
-        self._rule_valid = (column >= 0) & (column < centres.size - 2)
-        self._rule_col = np.where(self._rule_valid, column, 0).astype(np.intp)
+        runs = np.flatnonzero((column >= 0) & (column < centres.size - 2))
+        self._rule_bins: tuple[int, int, int, int, NDArray[np.intp]] | None = None
+        if runs.size:
+            c0, c1 = int(runs[0]), int(runs[-1]) + 1
+            j0, j1 = int(column[c0]), int(column[c1 - 1]) + 1
+            self._rule_bins = (c0, c1, j0, j1, np.bincount(column[c0:c1] - j0, minlength=j1 - j0).astype(np.intp))
         self._lobe_offsets = np.arange(-h, h + 1)[:, None]   # the +- h bins of a peak, as a column
         with np.errstate(invalid='ignore'):
             self._band_gain = (10.0 ** (0.1 * self._band_crit[1:-1]) * (1.0 - 1e-9)) if centres.size >= 3 else None
@@ -349,20 +356,25 @@ class TonalAnalyzer:
         with the TNR rule on, which the guard bins stand for).
         """
         cfg = self.config
-        if self._band_gain is None or not cfg.use_third_octave or (cfg.combine == 'all' and cfg.use_tnr):
+        if (self._band_gain is None or self._rule_bins is None or not cfg.use_third_octave
+                or (cfg.combine == 'all' and cfg.use_tnr)):
             return None
         # Annex K in band powers (an empty band, -inf dB, is 0 Pa^2; no criterion: NaN, never true).
+        # Over both neighbours at once: g a >= ... and g b >= ... is g max(a, b) (the product
+        # rounds monotonically; a NaN fails either way).
         pw = 10.0 ** (0.1 * bands_db)
         mid = pw[:, 1:-1]
-        standing = (mid >= self._band_gain * pw[:, :-2]) & (mid >= self._band_gain * pw[:, 2:])
+        standing = mid >= self._band_gain * np.maximum(pw[:, :-2], pw[:, 2:])
         if not standing.any():
             return None
-        # The maxima in every band that stands out: the bands' flags spread over their bins by one
-        # take (the same maxima, in the same row-then-bin order, as gathering each band's bins).
-        inside = standing.take(self._rule_col, axis=1)
-        inside &= self._rule_valid
-        inside &= is_max
-        r, c = np.divmod(inside.reshape(-1).nonzero()[0], is_max.shape[1])
+        # The maxima in every band that stands out: the bands' flags spread over their run of bins
+        # by one repeat (the same maxima, in the same row-then-bin order, as gathering each band's
+        # bins).
+        c0, c1, j0, j1, per_column = self._rule_bins
+        inside = np.repeat(standing[:, j0:j1], per_column, axis=1)
+        inside &= is_max[:, c0:c1]
+        r, c = np.divmod(inside.reshape(-1).nonzero()[0], c1 - c0)
+        c += c0
         k = c + self._b0
         # (2 h + 1, n) and summed over the first axis: row additions, far faster than short rows' sums.
         flat = np.ascontiguousarray(p).reshape(-1)
