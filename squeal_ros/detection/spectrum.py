@@ -31,8 +31,9 @@ from __future__ import annotations
 
 import math
 import operator
+from collections.abc import Callable
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import lru_cache, partial
 from typing import Any
 
 import numpy as np
@@ -48,10 +49,25 @@ from squeal_ros.validation import ParameterError, check_choice, check_int, check
 
 
 @lru_cache(maxsize=1)
-def _rfft() -> Any:
-    """scipy.fft.rfft, imported at first use (scipy.fft costs about 0.25 s at start-up)."""
+def _rfft_rows() -> Callable[[NDArray[np.floating]], NDArray[np.complexfloating]]:
+    """``scipy.fft.rfft(x, axis=1)`` of a 2-D aligned native float array, imported at first use
+    (scipy.fft costs about 0.25 s at start-up).
+
+    The transform is pocketfft's r2c called as scipy.fft.rfft calls it with its default backend
+    and one worker (``r2c(x, (1,), True, 0, None, 1)``: forward, no normalisation): the same
+    kernel on the same array, so the same bits (tested), without the 2-4 us per call of the
+    backend dispatch and the argument checks (3 to 7 % of a 100 ms block's FFT). scipy is pinned
+    in requirements.txt; should its private module move, scipy.fft.rfft is used.
+    """
     from scipy import fft
-    return fft.rfft
+    try:
+        from scipy.fft._pocketfft.pypocketfft import r2c
+    except ImportError:
+        return partial(fft.rfft, axis=1)
+
+    def rows(x: NDArray[np.floating]) -> NDArray[np.complexfloating]:
+        return r2c(x, (1,), True, 0, None, 1)   # positional: keywords cost the binding 0.5 us
+    return rows
 
 
 #: Coefficients a_k of the cosine-sum windows w = sum_k a_k cos(k x), x from -pi to pi, exactly
@@ -552,9 +568,9 @@ class StreamingSpectrum:
                 if self._padded_used > m:
                     windowed[m:self._padded_used] = 0.0   # rows beyond stay zero from the start
                 self._padded_used = m
-                spec = _rfft()(windowed, axis=1)[:m]
+                spec = _rfft_rows()(windowed)[:m]
             else:
-                spec = _rfft()(view[c0:c1] * self._window, axis=1, overwrite_x=True)
+                spec = _rfft_rows()(view[c0:c1] * self._window)
             power = np.abs(spec)
             power *= power
             power[:, ::power.shape[1] - 1] *= 0.5   # 0 Hz and Nyquist (n // 2 + 1 >= 2 bins)

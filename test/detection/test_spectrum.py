@@ -375,3 +375,17 @@ def test_window_names_and_lengths_are_checked():
     with pytest.raises(ParameterError, match='window length'):
         get_window('hann', 0)
     assert get_window('hann', np.int64(4)).tolist() == [0.0, 0.5, 1.0, 0.5]
+
+
+@pytest.mark.parametrize('dtype', [np.float32, np.float64])
+@pytest.mark.parametrize('rows', [1, 2, 4, 5, 20])
+def test_row_transform_is_scipy_rfft_bit_for_bit(dtype, rows):
+    from scipy import fft
+
+    from squeal_ros.detection.spectrum import _rfft_rows
+    x = np.random.default_rng(rows).standard_normal((rows, 8192)).astype(dtype)
+    ours, scipys = _rfft_rows()(x), fft.rfft(x, axis=1)
+    assert ours.dtype == scipys.dtype
+    assert ours.tobytes() == scipys.tobytes()
+    y = x[:, :6000]   # a fast length other than a power of two, strided rows
+    assert _rfft_rows()(y).tobytes() == fft.rfft(y, axis=1).tobytes()
