@@ -371,7 +371,7 @@ class TonalAnalyzer:
         # by one repeat (the same maxima, in the same row-then-bin order, as gathering each band's
         # bins).
         c0, c1, j0, j1, per_column = self._rule_bins
-        inside = np.repeat(standing[:, j0:j1], per_column, axis=1)
+        inside = standing[:, j0:j1].repeat(per_column, axis=1)
         inside &= is_max[:, c0:c1]
         r, c = np.divmod(inside.reshape(-1).nonzero()[0], c1 - c0)
         c += c0
@@ -403,7 +403,13 @@ class TonalAnalyzer:
         if b1 <= b0 or n_frames == 0:
             return _empty()
         core = p[:, b0:b1]
-        is_max = (core > p[:, b0 - 1:b1 - 1]) & (core >= p[:, b0 + 1:b1 + 1])
+        # Local maxima, P_k > P_k-1 and P_k >= P_k+1, from one comparison of neighbours: with
+        # rises[k] = P_k > P_k-1, a maximum is rises[k] and not rises[k + 1] (bools: >). The same
+        # mask but where P_k+1 is NaN (called a maximum here, not by P_k >= P_k+1): that bin is
+        # among the peak's tone and band bins, so its sums are NaN and the excess and level gates
+        # drop it, as the band rule drops its NaN lobe (the same candidates for any input).
+        rises = p[:, b0:b1 + 1] > p[:, b0 - 1:b1]
+        is_max = rises[:, :-1] > rises[:, 1:]
         # Cheap pre-filter before the critical-band sums: a tone's lobe (+- h bins, a few more
         # when a glide smears it) stands 10 dB over the bins h + 3 and h + 6 away. A tone that passes the
         # TNR rule (>= 8 dB: its peak bin is >= 19 dB over the mean noise bin even in the

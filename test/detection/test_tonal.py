@@ -93,6 +93,26 @@ def test_tone_in_white_noise_frequency_level_and_tnr():
     np.testing.assert_allclose(c.tnr_criterion_db, 8.0)
 
 
+
+def test_a_nan_bin_beside_a_peak_makes_no_candidate():
+    # A NaN bin after a peak (the bin a local maximum must not fall short of) leaves that peak's
+    # tone and band sums NaN: no candidate there, the other frames and tones as without it.
+    rng = np.random.default_rng(3)
+    x = syn.tone(2.0, FS, 2345.6, 80.0) + syn.tone(2.0, FS, 5678.9, 78.0) + 0.05 * rng.standard_normal(int(2.0 * FS))
+    sp, p, b = spectra(x)
+    an = TonalAnalyzer(TonalConfig(), sp.frequencies_hz, sp.band_centres_hz)
+    clean = an.analyse(p, b)
+    assert len(clean) == 2 * p.shape[0]
+    k = int(np.argmax(p[3] * (sp.frequencies_hz < 4000.0)))   # the 2345.6 Hz peak of frame 3
+    q = p.copy()
+    q[3, k + 1] = np.nan
+    c = an.analyse(q, b)
+    lost = (clean.row == 3) & (clean.frequency_hz < 4000.0)
+    assert lost.sum() == 1
+    for name in ('row', 'frequency_hz', 'level_db', 'tnr_db', 'band_excess_db'):
+        np.testing.assert_array_equal(getattr(c, name), getattr(clean, name)[~lost])
+
+
 def test_rules_switch_and_combine():
     # tones of several prominences in rolling noise: 'any' is the union, 'all' the intersection
     x = syn.rolling_noise(4.0, FS, 80.0, 2)
