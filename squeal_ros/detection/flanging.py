@@ -580,10 +580,11 @@ class FlangingAnalyzer:
         d_lo = [max(v / h, tiny) for v in np.add.reduce(high[:, :h], axis=1).tolist()]
         d_hi = [max(v / h, tiny) for v in np.add.reduce(high[:, -h:], axis=1).tolist()]
         n = len(hs)
-        # The four logarithms of every frame by one call (numpy's log10 of each value).
+        # The five logarithms of every frame by one call (numpy's log10 of each value): slope,
+        # ratio, level, the measured level for the fluctuation and the low band's level for the rise.
         p_ref2 = P_REF_PA**2
         logs = np.log10(np.array([a / b for a, b in zip(d_hi, d_lo)] + [a / b for a, b in zip(p_high, p_low)]
-                                 + [a / p_ref2 for a in p_high] + p_high))
+                                 + [a / p_ref2 for a in p_high] + p_high + [a / p_ref2 for a in p_low]))
         lg = logs.tolist()
         slope = [10.0 * v / octaves for v in lg[:n]]
         ratio = [10.0 * v for v in lg[n:2 * n]]
@@ -597,12 +598,13 @@ class FlangingAnalyzer:
         if self.n_fluctuation == 0:
             fluctuation = np.full(n, np.nan)
         else:
-            fluctuation = self._level_deviation(10.0 * logs[3 * n:])
-        # The rise as push() computes it (the same numpy calls on the same values).
-        rise = self.baseline.rise(np.array(ratio), 10.0 * np.log10(np.array(p_low) / P_REF_PA**2), base)
+            fluctuation = self._level_deviation(10.0 * logs[3 * n:4 * n])
+        # The features as the rows of one array (one conversion instead of one per feature).
+        rows = np.array([ratio, level, slope, tonal, centroid, limit], dtype=np.float64)
+        # The rise as push() computes it (the same operations on the same values).
+        rise = self.baseline.rise(rows[0], 10.0 * logs[4 * n:], base)
         start, hold = self._bounds(base, ratio, slope, rise.tolist(), fluctuation.tolist(), limit)
-        return FlangingFeatures(np.array(ratio), np.array(level), np.array(slope), np.array(tonal), np.array(centroid),
-                                fluctuation, np.array(limit), rise, start, hold)
+        return FlangingFeatures(rows[0], rows[1], rows[2], rows[3], rows[4], fluctuation, rows[5], rise, start, hold)
 
     def _octaves(self, centres: NDArray[np.float64], h: int) -> tuple[float, float]:
         """The upper half's geometric centre, Hz, and the octaves between the halves' centres
