@@ -482,8 +482,7 @@ class TonalAnalyzer:
             band_crit = np.full(rows.size, np.nan)
         passed = tnr >= tnr_crit if cfg.use_tnr else None
         if cfg.use_third_octave:
-            with np.errstate(invalid='ignore'):
-                band_rule = excess >= band_crit
+            band_rule = excess >= band_crit   # NaN: False (numpy's comparisons raise no FP warnings)
             passed = band_rule if passed is None else (passed | band_rule if cfg.combine == 'any'
                                                        else passed & band_rule)
         assert passed is not None   # TonalConfig: at least one rule
