@@ -427,10 +427,11 @@ class TonalAnalyzer:
         bands = np.atleast_2d(np.asarray(band_levels_db, dtype=float))
         band_maxima = self._band_rule_maxima(p, is_max, bands)
         # All four guard bins below a tenth of the peak: their maximum is (a NaN fails either way).
+        # The maximum in two steps: pair[j] = max(P_j, P_j+3), so that pair[k - g - 3] holds the
+        # two guard bins below bin k and pair[k + g] the two above (the same four values).
         g, g3 = self._guard, self._guard + 3
-        guard = np.maximum(p[:, b0 - g:b1 - g], p[:, b0 + g:b1 + g])
-        np.maximum(guard, p[:, b0 - g3:b1 - g3], out=guard)
-        np.maximum(guard, p[:, b0 + g3:b1 + g3], out=guard)
+        pair = np.maximum(p[:, b0 - g3:b1 + g], p[:, b0 - g:b1 + g3])
+        guard = np.maximum(pair[:, :b1 - b0], pair[:, g + g3:g + g3 + b1 - b0])
         is_max &= guard < 0.1 * core
         if band_maxima is not None:
             is_max[band_maxima] = True
