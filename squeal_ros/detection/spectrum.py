@@ -31,8 +31,9 @@ from __future__ import annotations
 
 import math
 import operator
+from collections.abc import Callable
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import lru_cache, partial
 from typing import Any
 
 import numpy as np
@@ -48,10 +49,25 @@ from squeal_ros.validation import ParameterError, check_choice, check_int, check
 
 
 @lru_cache(maxsize=1)
-def _rfft() -> Any:
-    """scipy.fft.rfft, imported at first use (scipy.fft costs about 0.25 s at start-up)."""
+def _rfft_rows() -> Callable[[NDArray[np.floating]], NDArray[np.complexfloating]]:
+    """``scipy.fft.rfft(x, axis=1)`` of a 2-D aligned native float array, imported at first use
+    (scipy.fft costs about 0.25 s at start-up).
+
+    The transform is pocketfft's r2c called as scipy.fft.rfft calls it with its default backend
+    and one worker (``r2c(x, (1,), True, 0, None, 1)``: forward, no normalisation): the same
+    kernel on the same array, so the same bits (tested), without the 2-4 us per call of the
+    backend dispatch and the argument checks (3 to 7 % of a 100 ms block's FFT). scipy is pinned
+    in requirements.txt; should its private module move, scipy.fft.rfft is used.
+    """
     from scipy import fft
-    return fft.rfft
+    try:
+        from scipy.fft._pocketfft.pypocketfft import r2c
+    except ImportError:
+        return partial(fft.rfft, axis=1)
+
+    def rows(x: NDArray[np.floating]) -> NDArray[np.complexfloating]:
+        return r2c(x, (1,), True, 0, None, 1)   # positional: keywords cost the binding 0.5 us
+    return rows
 
 
 #: Coefficients a_k of the cosine-sum windows w = sum_k a_k cos(k x), x from -pi to pi, exactly
@@ -347,7 +363,8 @@ class _BandSummer:
         if self._any_empty:
             whole[:, self.empty] = 0.0
         edge = p.take(self.floor, axis=1) * self.frac   # p[:, floor], the same values sooner
-        out = (whole + edge[:, 1:] - edge[:, :-1]).astype(np.float64)
+        out = whole + edge[:, 1:]   # float64 (edge is), in place below
+        out -= edge[:, :-1]
         if self.last_band_scale != 1.0:
             out[:, -1] *= self.last_band_scale
         return out
@@ -447,6 +464,7 @@ class StreamingSpectrum:
         self._base_size = 2 * n + self.hop
         self._buf = np.zeros(self._base_size, dtype=self._dtype)
         self._padded = np.zeros((0, n), dtype=self._dtype)   # see _analyse
+        self._padded_used = 0   # its rows from this one on are zero
         self.reset()
 
     # --- stream state -----------------------------------------------------
@@ -530,8 +548,10 @@ class StreamingSpectrum:
         step = data.strides[0]
         view = np.ndarray((n_frames, self.nfft), data.dtype, data, 0, (self.hop * step, step))
         kept = np.empty((n_frames, self._k1 - self._k0), self._dtype)
-        bands = np.empty((n_frames, self.band_centres_hz.size))
-        la = np.empty(n_frames)
+        n_bands = self.band_centres_hz.size
+        levels = np.empty(n_frames * (n_bands + 1))   # the band powers, then the LA powers
+        bands = levels[:n_frames * n_bands].reshape(n_frames, n_bands)
+        la = levels[n_frames * n_bands:]
         for c0 in range(0, n_frames, self._chunk):
             c1 = min(n_frames, c0 + self._chunk)
             m = c1 - c0
@@ -542,12 +562,15 @@ class StreamingSpectrum:
                 rows = m + _SIMD_ROWS - m % _SIMD_ROWS
                 if self._padded.shape[0] < rows:
                     self._padded = np.zeros((rows, self.nfft), self._dtype)   # kept: no page faults per call
+                    self._padded_used = 0
                 windowed = self._padded[:rows]
                 np.multiply(view[c0:c1], self._window, out=windowed[:m])
-                windowed[m:] = 0.0
-                spec = _rfft()(windowed, axis=1)[:m]
+                if self._padded_used > m:
+                    windowed[m:self._padded_used] = 0.0   # rows beyond stay zero from the start
+                self._padded_used = m
+                spec = _rfft_rows()(windowed)[:m]
             else:
-                spec = _rfft()(view[c0:c1] * self._window, axis=1, overwrite_x=True)
+                spec = _rfft_rows()(view[c0:c1] * self._window)
             power = np.abs(spec)
             power *= power
             power[:, ::power.shape[1] - 1] *= 0.5   # 0 Hz and Nyquist (n // 2 + 1 >= 2 bins)
@@ -556,9 +579,12 @@ class StreamingSpectrum:
             la[c0:c1] = np.einsum('ij,j->i', power, self._a_w)
             bands[c0:c1] = self._bands(power)
             kept[c0:c1] = power[:, self._k0:self._k1]
+        # 10 lg(P) - 10 lg(p_ref^2) of the band powers and the LA powers side by side in one
+        # array, in place (the same operations on each value as on two arrays).
         with np.errstate(divide='ignore'):
-            la = 10.0 * np.log10(la) - _DB_P_REF
-            bands = 10.0 * np.log10(bands) - _DB_P_REF
+            np.log10(levels, out=levels)
+        levels *= 10.0
+        levels -= _DB_P_REF
         kept.flags.writeable = False
         bands.flags.writeable = False
         # Integer sample indices of the frame starts (exact), plus half a frame, over the rate: as

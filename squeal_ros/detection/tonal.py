@@ -321,12 +321,19 @@ class TonalAnalyzer:
         # The TNR criterion at each bin frequency (see analyse), dB.
         self._tnr_crit = tnr_criterion_db(f) + config.tnr_margin_db
         # For _band_rule_maxima: per searched bin, the column of its band among the bands with both
-        # neighbours (band j is column j - 1) and whether it has one (not outside the bands, not
-        # the first or last band), and the Annex K excess as a power ratio, a hair low so that
-        # rounding cannot drop a band that the rule in dB passes (NaN: no rule).
+        # neighbours (band j is column j - 1), where it has one (not outside the bands, not the
+        # first or last band). Those bins are one run of searched bins [c0, c1) (the bands are
+        # contiguous, a bin's band rises with its frequency), the bins of columns j0, j0 + 1, ...
+        # in turn: _rule_bins = (c0, c1, j0, j1, bins per column j0..j1-1), None without such bins.
+        # And the Annex K excess as a power ratio, a hair low so that rounding cannot drop a band
+        # that the rule in dB passes (NaN: no rule).
         column = np.where(self._band_inside, self._band_of_bin, -1)[self._b0:max(self._b0, self._b1)] - 1
-        self._rule_valid = (column >= 0) & (column < centres.size - 2)
-        self._rule_col = np.where(self._rule_valid, column, 0).astype(np.intp)
+        runs = np.flatnonzero((column >= 0) & (column < centres.size - 2))
+        self._rule_bins: tuple[int, int, int, int, NDArray[np.intp]] | None = None
+        if runs.size:
+            c0, c1 = int(runs[0]), int(runs[-1]) + 1
+            j0, j1 = int(column[c0]), int(column[c1 - 1]) + 1
+            self._rule_bins = (c0, c1, j0, j1, np.bincount(column[c0:c1] - j0, minlength=j1 - j0).astype(np.intp))
         self._lobe_offsets = np.arange(-h, h + 1)[:, None]   # the +- h bins of a peak, as a column
         with np.errstate(invalid='ignore'):
             self._band_gain = (10.0 ** (0.1 * self._band_crit[1:-1]) * (1.0 - 1e-9)) if centres.size >= 3 else None
@@ -349,20 +356,25 @@ class TonalAnalyzer:
         with the TNR rule on, which the guard bins stand for).
         """
         cfg = self.config
-        if self._band_gain is None or not cfg.use_third_octave or (cfg.combine == 'all' and cfg.use_tnr):
+        if (self._band_gain is None or self._rule_bins is None or not cfg.use_third_octave
+                or (cfg.combine == 'all' and cfg.use_tnr)):
             return None
         # Annex K in band powers (an empty band, -inf dB, is 0 Pa^2; no criterion: NaN, never true).
+        # Over both neighbours at once: g a >= ... and g b >= ... is g max(a, b) (the product
+        # rounds monotonically; a NaN fails either way).
         pw = 10.0 ** (0.1 * bands_db)
         mid = pw[:, 1:-1]
-        standing = (mid >= self._band_gain * pw[:, :-2]) & (mid >= self._band_gain * pw[:, 2:])
+        standing = mid >= self._band_gain * np.maximum(pw[:, :-2], pw[:, 2:])
         if not standing.any():
             return None
-        # The maxima in every band that stands out: the bands' flags spread over their bins by one
-        # take (the same maxima, in the same row-then-bin order, as gathering each band's bins).
-        inside = standing.take(self._rule_col, axis=1)
-        inside &= self._rule_valid
-        inside &= is_max
-        r, c = np.divmod(inside.reshape(-1).nonzero()[0], is_max.shape[1])
+        # The maxima in every band that stands out: the bands' flags spread over their run of bins
+        # by one repeat (the same maxima, in the same row-then-bin order, as gathering each band's
+        # bins).
+        c0, c1, j0, j1, per_column = self._rule_bins
+        inside = standing[:, j0:j1].repeat(per_column, axis=1)
+        inside &= is_max[:, c0:c1]
+        r, c = np.divmod(inside.reshape(-1).nonzero()[0], c1 - c0)
+        c += c0
         k = c + self._b0
         # (2 h + 1, n) and summed over the first axis: row additions, far faster than short rows' sums.
         flat = np.ascontiguousarray(p).reshape(-1)
@@ -391,7 +403,13 @@ class TonalAnalyzer:
         if b1 <= b0 or n_frames == 0:
             return _empty()
         core = p[:, b0:b1]
-        is_max = (core > p[:, b0 - 1:b1 - 1]) & (core >= p[:, b0 + 1:b1 + 1])
+        # Local maxima, P_k > P_k-1 and P_k >= P_k+1, from one comparison of neighbours: with
+        # rises[k] = P_k > P_k-1, a maximum is rises[k] and not rises[k + 1] (bools: >). The same
+        # mask but where P_k+1 is NaN (called a maximum here, not by P_k >= P_k+1): that bin is
+        # among the peak's tone and band bins, so its sums are NaN and the excess and level gates
+        # drop it, as the band rule drops its NaN lobe (the same candidates for any input).
+        rises = p[:, b0:b1 + 1] > p[:, b0 - 1:b1]
+        is_max = rises[:, :-1] > rises[:, 1:]
         # Cheap pre-filter before the critical-band sums: a tone's lobe (+- h bins, a few more
         # when a glide smears it) stands 10 dB over the bins h + 3 and h + 6 away. A tone that passes the
         # TNR rule (>= 8 dB: its peak bin is >= 19 dB over the mean noise bin even in the
@@ -409,10 +427,11 @@ class TonalAnalyzer:
         bands = np.atleast_2d(np.asarray(band_levels_db, dtype=float))
         band_maxima = self._band_rule_maxima(p, is_max, bands)
         # All four guard bins below a tenth of the peak: their maximum is (a NaN fails either way).
+        # The maximum in two steps: pair[j] = max(P_j, P_j+3), so that pair[k - g - 3] holds the
+        # two guard bins below bin k and pair[k + g] the two above (the same four values).
         g, g3 = self._guard, self._guard + 3
-        guard = np.maximum(p[:, b0 - g:b1 - g], p[:, b0 + g:b1 + g])
-        np.maximum(guard, p[:, b0 - g3:b1 - g3], out=guard)
-        np.maximum(guard, p[:, b0 + g3:b1 + g3], out=guard)
+        pair = np.maximum(p[:, b0 - g3:b1 + g], p[:, b0 - g:b1 + g3])
+        guard = np.maximum(pair[:, :b1 - b0], pair[:, g + g3:g + g3 + b1 - b0])
         is_max &= guard < 0.1 * core
         if band_maxima is not None:
             is_max[band_maxima] = True
@@ -464,8 +483,7 @@ class TonalAnalyzer:
             band_crit = np.full(rows.size, np.nan)
         passed = tnr >= tnr_crit if cfg.use_tnr else None
         if cfg.use_third_octave:
-            with np.errstate(invalid='ignore'):
-                band_rule = excess >= band_crit
+            band_rule = excess >= band_crit   # NaN: False (numpy's comparisons raise no FP warnings)
             passed = band_rule if passed is None else (passed | band_rule if cfg.combine == 'any'
                                                        else passed & band_rule)
         assert passed is not None   # TonalConfig: at least one rule
