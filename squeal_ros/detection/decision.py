@@ -264,8 +264,7 @@ class FrictionModifierDecision:
             return self._evaluate(t)
         # A clipped block still shows the squeal (clipping means it is loud) but its levels are
         # wrong: it counts as evidence and blocks the request until the clipping stops.
-        relevant = bool(matched and match_confidence >= cfg.min_match_confidence if cfg.policy == 'matched'
-                        else squeal)
+        relevant = self.counts(squeal, matched, match_confidence)
         if relevant:
             if self._last_relevant is None or t - self._last_relevant > cfg.bridge_gap_s:
                 self._run_start = t
@@ -290,6 +289,13 @@ class FrictionModifierDecision:
         if self._train_open and relevant:
             self._train_squeal = True
         return self._evaluate(t)
+
+    def counts(self, squeal: bool, matched: bool = False, match_confidence: float = 1.0) -> bool:
+        """Whether an observation's squeal is the one the rules count (policy ``'matched'``: matched
+        with at least ``min_match_confidence``; ``'any_tonal'``: any); only its ``detail`` is kept."""
+        if self.config.policy == 'matched':
+            return bool(matched and match_confidence >= self.config.min_match_confidence)
+        return bool(squeal)
 
     def finish(self, time_s: float) -> tuple[list[Request], list[Suppression]]:
         """End of the stream: close the open train and evaluate once more."""

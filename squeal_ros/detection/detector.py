@@ -57,6 +57,18 @@ _RATIOS_EVERY_FRAMES = 4
 _LIVE_STRIKES = 2
 
 
+def _squeal_detail(tr: Track | None, m: Match | None) -> dict[str, object]:
+    """The facts on the squeal of a frame that the decision keeps for its reasons: the describing
+    track's latest frequency (Hz) and level (dB), its id, and its match."""
+    assert tr is not None
+    detail: dict[str, object] = {'frequency_hz': round(tr.frequencies_hz[-1], 3),
+                                 'level_db': round(tr.levels_db[-1], 2), 'track_id': tr.id}
+    if m is not None:
+        detail.update(matched_frequency_hz=round(m.predicted_frequency_hz, 3), label=m.tone.label,
+                      harmonic=m.harmonic, confidence=round(m.confidence, 3))
+    return detail
+
+
 @dataclass(frozen=True)
 class DetectorConfig:
     """Everything the detector needs.
@@ -443,16 +455,25 @@ class Detector:
         # Python lists: the per-frame loop below slices them many times (and the rows, sorted,
         # give each frame's candidates by bisection).
         rows = cands.row.tolist()
-        bounds = [bisect_left(rows, j) for j in range(n_frames)] + [len(rows)]
-        f_all, l_all = cands.frequency_hz.tolist(), cands.level_db.tolist()
-        w_all, p_all = cands.power_pa2.tolist(), cands.prominence_db.tolist()
-        # The narrowband criterion that may start a tone (TrackingConfig.min_strong_s); the
-        # band rule alone only continues one, unless it is the only rule (float comparisons:
-        # numpy's >= on the same float64 values, NaN false).
-        if cfg.tonal.use_tnr:
-            s_all = [a >= b for a, b in zip(cands.tnr_db.tolist(), cands.tnr_criterion_db.tolist())]
+        f_all: list[float] = []
+        l_all: list[float] = []
+        w_all: list[float] = []
+        p_all: list[float] = []
+        s_all: list[bool] = []
+        if not rows:
+            # No peak in the block (quiet stretches, most 100 ms blocks): no columns to convert.
+            bounds = [0] * (n_frames + 1)
         else:
-            s_all = [a >= b for a, b in zip(cands.band_excess_db.tolist(), cands.band_criterion_db.tolist())]
+            bounds = [bisect_left(rows, j) for j in range(n_frames)] + [len(rows)]
+            f_all, l_all = cands.frequency_hz.tolist(), cands.level_db.tolist()
+            w_all, p_all = cands.power_pa2.tolist(), cands.prominence_db.tolist()
+            # The narrowband criterion that may start a tone (TrackingConfig.min_strong_s); the
+            # band rule alone only continues one, unless it is the only rule (float comparisons:
+            # numpy's >= on the same float64 values, NaN false).
+            if cfg.tonal.use_tnr:
+                s_all = [a >= b for a, b in zip(cands.tnr_db.tolist(), cands.tnr_criterion_db.tolist())]
+            else:
+                s_all = [a >= b for a, b in zip(cands.band_excess_db.tolist(), cands.band_criterion_db.tolist())]
         starts, holds, ratios = fl.start.tolist(), fl.hold.tolist(), fl.ratio_db.tolist()
         highs, centroids = fl.high_level_db.tolist(), fl.centroid_hz.tolist()
         activity_db = cfg.activity_level_db
@@ -462,25 +483,23 @@ class Detector:
         # Bound methods once per block: the loop runs 20 times per second of audio.
         tracker, builder, strikes, flanging = self.tracker, self.builder, self.strikes, self.flanging
         track_update, flanging_update, observe = tracker.update, flanging.update, self.decision.observe
+        counts, confirmed = self.decision.counts, self._confirmed
         delay_s = self.flanging_analyzer.delay_s
         out = []
         for j, time_s in enumerate(frames.times_s.tolist()):
             t = time_base + time_s
             la = la_all[j]
             a, b = bounds[j], bounds[j + 1]
-            if a == b:
-                freqs = levels = proms = ()
-                if tracker.open:
-                    for tr in track_update(index0 + j, t, (), (), (), (), ()):
-                        builder.add(tr)
-                        strikes.add(tr.times_s, tr.frequencies_hz, tr.levels_db)
-                        self._confirmed.discard(tr.id)
-            else:
+            if a < b:
                 freqs, levels, proms = tuple(f_all[a:b]), tuple(l_all[a:b]), tuple(p_all[a:b])
-                for tr in track_update(index0 + j, t, freqs, levels, w_all[a:b], proms, s_all[a:b]):
-                    builder.add(tr)
-                    strikes.add(tr.times_s, tr.frequencies_hz, tr.levels_db)
-                    self._confirmed.discard(tr.id)
+                closed = track_update(index0 + j, t, freqs, levels, w_all[a:b], proms, s_all[a:b])
+            else:
+                freqs = levels = proms = ()
+                closed = track_update(index0 + j, t, (), (), (), (), ()) if tracker.open else []
+            for tr in closed:
+                builder.add(tr)
+                strikes.add(tr.times_s, tr.frequencies_hz, tr.levels_db)
+                confirmed.discard(tr.id)
             if starts[j] or holds[j] or flanging.open:
                 new, flag = flanging_update(t - delay_s, starts[j], ratios[j], highs[j], centroids[j], holds[j])
             else:
@@ -488,8 +507,14 @@ class Detector:
             new += builder.settle(t, tracker.open)
             if new:
                 events += self._matched_all(new)
-            squeal, matched, detail, confidence = (self._squeal_state(t) if tracker.open
-                                                   else (False, False, {}, 0.0))
+            detail = None
+            if tracker.open:
+                squeal, matched, loudest, match, confidence = self._squeal_state()
+                if squeal and counts(squeal, matched, confidence):
+                    # The decision keeps the facts of the squeal it counts only: built for that alone.
+                    detail = _squeal_detail(loudest, match)
+            else:
+                squeal, matched, confidence = False, False, 0.0
             clipped = bool(self._clipped) and self._frame_clipped((t - time_base) * self.sample_rate_hz)
             active = flag or (activity_db is not None and la >= activity_db)
             r, s = observe(t, squeal=squeal, matched=matched, activity=active, valid=True,
@@ -502,16 +527,23 @@ class Detector:
             out.append(FrameResult(t, la, freqs, levels, proms, flag, ratios[j], squeal, matched, clipped))
         return tuple(out)
 
-    def _squeal_state(self, t: float) -> tuple[bool, bool, dict, float]:
-        """Whether a confirmed track is present now, whether one matches, the loudest one's facts, the
-        best match confidence."""
+    def _squeal_state(self) -> tuple[bool, bool, Track | None, Match | None, float]:
+        """Whether a confirmed track is present now, whether one matches, the track that describes the
+        squeal (the loudest matched one, else the loudest) and its match, the best match confidence."""
+        known = self._confirmed
+        live = [tr for tr in self.tracker.open if tr.missed == 0 and (tr.id in known or self._confirm(tr))]
+        if not live:
+            return False, False, None, None, 0.0
+        if len(live) == 1:
+            # The usual case: one tone, heard alone (no simultaneous frequencies to match against).
+            tr = live[0]
+            m = self._track_match(tr, [])
+            return True, m is not None, tr, m, 0.0 if m is None else max(0.0, m.confidence)
         best: tuple[tuple, Track, Match | None] | None = None
         matched_any = False
         confidence = 0.0
-        known = self._confirmed
-        live = [tr for tr in self.tracker.open if tr.missed == 0 and (tr.id in known or self._confirm(tr))]
         # A track's own frequency among the simultaneous ones is harmless: f/k never equals f for k >= 2.
-        heard = [o.frequencies_hz[-1] for o in live] if len(live) > 1 else []
+        heard = [o.frequencies_hz[-1] for o in live]
         for tr in live:
             m = self._track_match(tr, heard)
             matched_any |= m is not None
@@ -520,15 +552,8 @@ class Detector:
             key = (m is not None, tr.levels_db[-1])
             if best is None or key > best[0]:
                 best = (key, tr, m)
-        if best is None:
-            return False, False, {}, 0.0
-        _, tr, m = best
-        detail: dict[str, object] = {'frequency_hz': round(tr.frequencies_hz[-1], 3),
-                                     'level_db': round(tr.levels_db[-1], 2), 'track_id': tr.id}
-        if m is not None:
-            detail.update(matched_frequency_hz=round(m.predicted_frequency_hz, 3), label=m.tone.label,
-                          harmonic=m.harmonic, confidence=round(m.confidence, 3))
-        return True, matched_any, detail, confidence
+        assert best is not None
+        return True, matched_any, best[1], best[2], confidence
 
     def _confirm(self, tr: Track) -> bool:
         """Whether an open track is confirmed (remembered once it is)."""
