@@ -316,7 +316,8 @@ class Detector:
         events: list[Event] = []
         requests: list[Request] = []
         suppressed: list[Suppression] = []
-        if report.has(IssueKind.SAMPLE_RATE):
+        issues = report.issues   # a clean block (the usual one) has none to look through
+        if issues and report.has(IssueKind.SAMPLE_RATE):
             self._reconfigure(sample_rate_hz, events)
         if pressure.size == 0:
             t = self._stream_time(report.start_sample + report.n_samples)
@@ -324,7 +325,7 @@ class Detector:
             requests += r
             suppressed += s
             return self._update(report, (), events, requests, suppressed)
-        if report.clipped:
+        if issues and report.clipped:
             self._clipped.append((report.start_sample, report.start_sample + report.n_samples))
         frames = self.spectrum.push_batch(pressure, start_sample=report.start_sample)
         results = self._process(frames, events, requests, suppressed)
@@ -647,6 +648,7 @@ class Detector:
         return tuple(out)
 
     def _update(self, report, frames, events, requests, suppressed) -> DetectorUpdate:
-        self.requests += [r for r in requests if r not in self.requests]
-        return DetectorUpdate(report, tuple(frames), tuple(events), self._open_states(), tuple(requests),
-                              tuple(suppressed), self.decision.state)
+        if requests:
+            self.requests += [r for r in requests if r not in self.requests]
+        return DetectorUpdate(report, tuple(frames), tuple(events), self._open_states() if self.tracker.open else (),
+                              tuple(requests), tuple(suppressed), self.decision.state)
