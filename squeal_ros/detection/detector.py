@@ -163,6 +163,22 @@ class FrameResult:
     clipped: bool
 
 
+def _frame_result(time_s: float, la_db: float, tone_frequencies_hz: tuple[float, ...],
+                  tone_levels_db: tuple[float, ...], tone_prominences_db: tuple[float, ...], flanging: bool,
+                  flanging_ratio_db: float, squeal: bool, matched: bool, clipped: bool) -> FrameResult:
+    """``FrameResult(...)`` of the per-frame loop: the same object (the same fields, in order, in
+    its ``__dict__``), without the frozen dataclass's ten ``object.__setattr__`` calls, which cost
+    half a microsecond more per frame than the rest of this (FrameResult has no checks to skip)."""
+    fr = _new_object(FrameResult)
+    fr.__dict__.update(time_s=time_s, la_db=la_db, tone_frequencies_hz=tone_frequencies_hz,
+                       tone_levels_db=tone_levels_db, tone_prominences_db=tone_prominences_db, flanging=flanging,
+                       flanging_ratio_db=flanging_ratio_db, squeal=squeal, matched=matched, clipped=clipped)
+    return fr
+
+
+_new_object = object.__new__
+
+
 @dataclass(frozen=True)
 class TrackState:
     """An open tone track.
@@ -525,7 +541,7 @@ class Detector:
             if s:
                 suppressed += s
             self._last_time = t
-            out.append(FrameResult(t, la, freqs, levels, proms, flag, ratios[j], squeal, matched, clipped))
+            out.append(_frame_result(t, la, freqs, levels, proms, flag, ratios[j], squeal, matched, clipped))
         return tuple(out)
 
     def _squeal_state(self) -> tuple[bool, bool, Track | None, Match | None, float]:
