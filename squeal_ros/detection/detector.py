@@ -517,22 +517,23 @@ class Detector:
                 builder.add(tr)
                 strikes.add(tr.times_s, tr.frequencies_hz, tr.levels_db)
                 confirmed.discard(tr.id)
+            open_tracks = tracker.open   # as the update left them, for the rest of the frame
             if starts[j] or holds[j] or flanging.open:
                 new, flag = flanging_update(t - delay_s, starts[j], ratios[j], highs[j], centroids[j], holds[j])
             else:
                 new, flag = [], False   # what update() returns for it, without the call
-            new += builder.settle(t, tracker.open)
-            if new:
-                events += self._matched_all(new)
+            settled = builder.settle(t, open_tracks)
+            if new or settled:
+                events += self._matched_all(new + settled)
             detail = None
-            if tracker.open:
-                squeal, matched, loudest, match, confidence = self._squeal_state()
+            if open_tracks:
+                squeal, matched, loudest, match, confidence = self._squeal_state(open_tracks)
                 if squeal and counts(squeal, matched, confidence):
                     # The decision keeps the facts of the squeal it counts only: built for that alone.
                     detail = _squeal_detail(loudest, match)
             else:
                 squeal, matched, confidence = False, False, 0.0
-            clipped = bool(self._clipped) and self._frame_clipped((t - time_base) * self.sample_rate_hz)
+            clipped = self._frame_clipped((t - time_base) * self.sample_rate_hz) if self._clipped else False
             active = flag or (activity_db is not None and la >= activity_db)
             r, s = observe(t, squeal=squeal, matched=matched, activity=active, valid=True,
                            clipped=clipped, detail=detail, match_confidence=confidence)
@@ -544,11 +545,12 @@ class Detector:
             out.append(_frame_result(t, la, freqs, levels, proms, flag, ratios[j], squeal, matched, clipped))
         return tuple(out)
 
-    def _squeal_state(self) -> tuple[bool, bool, Track | None, Match | None, float]:
-        """Whether a confirmed track is present now, whether one matches, the track that describes the
-        squeal (the loudest matched one, else the loudest) and its match, the best match confidence."""
+    def _squeal_state(self, open_tracks: list[Track]) -> tuple[bool, bool, Track | None, Match | None, float]:
+        """Whether a confirmed track of the open ones is present now, whether one matches, the track that
+        describes the squeal (the loudest matched one, else the loudest) and its match, the best match
+        confidence."""
         known = self._confirmed
-        live = [tr for tr in self.tracker.open if tr.missed == 0 and (tr.id in known or self._confirm(tr))]
+        live = [tr for tr in open_tracks if tr.missed == 0 and (tr.id in known or self._confirm(tr))]
         if not live:
             return False, False, None, None, 0.0
         if len(live) == 1:
