@@ -57,10 +57,9 @@ _RATIOS_EVERY_FRAMES = 4
 _LIVE_STRIKES = 2
 
 
-def _squeal_detail(tr: Track | None, m: Match | None) -> dict[str, object]:
+def _squeal_detail(tr: Track, m: Match | None) -> dict[str, object]:
     """The facts on the squeal of a frame that the decision keeps for its reasons: the describing
     track's latest frequency (Hz) and level (dB), its id, and its match."""
-    assert tr is not None
     detail: dict[str, object] = {'frequency_hz': round(tr.frequencies_hz[-1], 3),
                                  'level_db': round(tr.levels_db[-1], 2), 'track_id': tr.id}
     if m is not None:
@@ -169,14 +168,11 @@ def _frame_result(time_s: float, la_db: float, tone_frequencies_hz: tuple[float,
     """``FrameResult(...)`` of the per-frame loop: the same object (the same fields, in order, in
     its ``__dict__``), without the frozen dataclass's ten ``object.__setattr__`` calls, which cost
     half a microsecond more per frame than the rest of this (FrameResult has no checks to skip)."""
-    fr = _new_object(FrameResult)
+    fr = object.__new__(FrameResult)
     fr.__dict__.update(time_s=time_s, la_db=la_db, tone_frequencies_hz=tone_frequencies_hz,
                        tone_levels_db=tone_levels_db, tone_prominences_db=tone_prominences_db, flanging=flanging,
                        flanging_ratio_db=flanging_ratio_db, squeal=squeal, matched=matched, clipped=clipped)
     return fr
-
-
-_new_object = object.__new__
 
 
 @dataclass(frozen=True)
@@ -528,7 +524,7 @@ class Detector:
             detail = None
             if open_tracks:
                 squeal, matched, loudest, match, confidence = self._squeal_state(open_tracks)
-                if squeal and counts(squeal, matched, confidence):
+                if loudest is not None and counts(squeal, matched, confidence):
                     # The decision keeps the facts of the squeal it counts only: built for that alone.
                     detail = _squeal_detail(loudest, match)
             else:
@@ -547,8 +543,8 @@ class Detector:
 
     def _squeal_state(self, open_tracks: list[Track]) -> tuple[bool, bool, Track | None, Match | None, float]:
         """Whether a confirmed track of the open ones is present now, whether one matches, the track that
-        describes the squeal (the loudest matched one, else the loudest) and its match, the best match
-        confidence."""
+        describes the squeal (the loudest matched one, else the loudest; None without squeal) and its
+        match, the best match confidence."""
         known = self._confirmed
         live = [tr for tr in open_tracks if tr.missed == 0 and (tr.id in known or self._confirm(tr))]
         if not live:
