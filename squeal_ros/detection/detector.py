@@ -655,7 +655,13 @@ class Detector:
     def _open_states(self) -> tuple[TrackState, ...]:
         out = []
         for tr in self.tracker.open:
+            # The report reads the match without keeping it: a cache entry made here, at a push
+            # boundary and without the simultaneous tones, would move the frames' re-match schedule
+            # to wherever the stream is cut into blocks (one frame's matched flag differed between
+            # 1 s and 100 ms blocks on bench_detection's scene).
+            kept = tr.match_cache
             m = self._track_match(tr)
+            tr.match_cache = kept
             out.append(TrackState(tr.id, tr.times_s[0], tr.times_s[-1], tr.frequencies_hz[-1], tr.levels_db[-1],
                                   tr.id in self._confirmed or self._confirm(tr),
                                   None if m is None else m.predicted_frequency_hz))

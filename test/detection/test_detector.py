@@ -187,6 +187,25 @@ def test_results_do_not_depend_on_block_cutting():
     assert [e.to_dict() for e in events] == ref_events
 
 
+def test_frame_flags_do_not_depend_on_block_cutting():
+    """The per-frame squeal and matched flags too, with matching against predicted tones: the
+    open tracks' report at each push end must not move the frames' re-match schedule."""
+    x = (syn.rolling_noise(12.0, FS, 75.0, 1) + syn.tone(12.0, FS, 1856.0, 85.0, start_s=2.0, end_s=5.0)
+         + syn.flanging_noise(12.0, FS, 80.0, 2, start_s=6.0, end_s=7.5)
+         + syn.doppler_passby(12.0, FS, 2470.0, 80.0, 15.0, 7.5, 6.0)
+         + syn.warning_bell(12.0, FS, 78.0, start_s=1.0, end_s=6.0))
+    flags = {}
+    for block in (48000, 4800, 7777):
+        det = Detector(DetectorConfig())
+        det.set_predicted([PredictedTone(1850.0, 85.0, label='0L4'), PredictedTone(2980.0, 85.0, label='0L5')])
+        det.set_speed(15.0)
+        frames = [f for i in range(0, x.size, block) for f in det.push(x[i:i + block]).frames]
+        flags[block] = [(f.time_s, f.squeal, f.matched) for f in frames]
+    # the 1856 Hz tone matches 0L4 until it shows no glide (a stationary source, refused at wayside)
+    assert sum(m for _, _, m in flags[48000]) >= 5
+    assert flags[4800] == flags[48000] and flags[7777] == flags[48000]
+
+
 def test_bad_blocks_are_reported_and_the_detector_recovers():
     x = tone_in_noise(2000.0, 25.0, 2, duration=6.0, start=0.5, end=5.5)
     det = Detector()
