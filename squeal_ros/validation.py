@@ -48,6 +48,10 @@ def _interval(lo: float | None, hi: float | None, lo_open: bool, hi_open: bool) 
     return f'{left}{lo_s}, {hi_s}{right}'
 
 
+def _allowed(lo: float | None, hi: float | None, lo_open: bool, hi_open: bool, unit: str) -> str:
+    return _interval(lo, hi, lo_open, hi_open) + (f' {unit}' if unit else '')
+
+
 def check_real(
     field: str,
     value: Any,
@@ -69,30 +73,28 @@ def check_real(
         allow_inf: accept +-inf (e.g. curve radius of tangent track).
         unit: unit appended to the allowed range in the message.
     """
-    suffix = f' {unit}' if unit else ''
-    allowed = _interval(lo, hi, lo_open, hi_open) + suffix
+    # The allowed range is formatted only for an error: the hot paths validate on every call.
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParameterError(field, value, 'a real number in ' + allowed)
+        raise ParameterError(field, value, 'a real number in ' + _allowed(lo, hi, lo_open, hi_open, unit))
     v = float(value)
     if math.isnan(v) or (math.isinf(v) and not allow_inf):
-        raise ParameterError(field, value, 'a finite real number in ' + allowed)
+        raise ParameterError(field, value, 'a finite real number in ' + _allowed(lo, hi, lo_open, hi_open, unit))
     if lo is not None and (v < lo or (lo_open and v == lo)):
-        raise ParameterError(field, value, allowed)
+        raise ParameterError(field, value, _allowed(lo, hi, lo_open, hi_open, unit))
     if hi is not None and (v > hi or (hi_open and v == hi)):
-        raise ParameterError(field, value, allowed)
+        raise ParameterError(field, value, _allowed(lo, hi, lo_open, hi_open, unit))
     return v
 
 
 def check_int(field: str, value: Any, lo: int | None = None, hi: int | None = None) -> int:
     """Return ``value`` as an int after checking type and range."""
-    allowed = f'an integer in {_interval(lo, hi, False, False)}'
     if isinstance(value, bool) or not isinstance(value, int):
         if isinstance(value, float) and value.is_integer():
             value = int(value)
         else:
-            raise ParameterError(field, value, allowed)
+            raise ParameterError(field, value, f'an integer in {_interval(lo, hi, False, False)}')
     if (lo is not None and value < lo) or (hi is not None and value > hi):
-        raise ParameterError(field, value, allowed)
+        raise ParameterError(field, value, f'an integer in {_interval(lo, hi, False, False)}')
     return int(value)
 
 
