@@ -172,8 +172,11 @@ def main() -> None:
         meter_cpu.append(time.process_time() - t0)
     meter_rtf = duration / min(meter_cpu)
     both = 1.0 / (1.0 / cpu_1s + 1.0 / meter_rtf)
-    print(f'pass-by meter alone, 1 s blocks: {meter_rtf:6.0f}x CPU time; detector and meter together: {both:6.0f}x '
-          f'(goal >= {GOAL_RTF:.0f}x: ratio {both / GOAL_RTF:.2f})')
+    # The goal holds at the reference speed: the figure divided by the host speed measured above.
+    at_ref = both / common.LAST_SPEED if common.LAST_SPEED else float('nan')
+    print(f'pass-by meter alone, 1 s blocks: {meter_rtf:6.0f}x CPU time; detector and meter together: {both:6.0f}x, '
+          f'{at_ref:.0f}x divided by the host speed (goal >= {GOAL_RTF:.0f}x at the reference speed: '
+          f'ratio {at_ref / GOAL_RTF:.2f})')
     quiet = syn.rolling_noise(duration, FS, 75.0, 2)
     rtf_q, cpu_q, min_q, _ = throughput(quiet, 48000, repeats)
     print(f'real-time factor, 1 s blocks, rolling noise only: {rtf_q:5.0f}x wall, {cpu_q:6.0f}x CPU time, '

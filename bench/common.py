@@ -54,10 +54,14 @@ def host_speed(repeats: int = 7) -> float:
     return best
 
 
+#: The last :func:`host_speed` ratio to the quiet reference that :func:`speed_note` measured (None before).
+LAST_SPEED: float | None = None
+
+
 def speed_note() -> str:
-    """One line: the host-speed workload's time and its ratio to the quiet reference."""
+    """One line: the host-speed workload's time and its ratio to the quiet reference (kept in :data:`LAST_SPEED`)."""
+    global LAST_SPEED
     t = host_speed()
-    if QUIET_REFERENCE_S is None:
-        return f'host speed workload: {t * 1e3:.1f} ms'
-    return (f'host speed workload: {t * 1e3:.1f} ms, {QUIET_REFERENCE_S / t:.2f} of the quiet reference '
+    LAST_SPEED = QUIET_REFERENCE_S / t
+    return (f'host speed workload: {t * 1e3:.1f} ms, {LAST_SPEED:.2f} of the quiet reference '
             f'({QUIET_REFERENCE_S * 1e3:.1f} ms; below 1: the figures here are slowed by as much)')
