@@ -162,19 +162,6 @@ class FrameResult:
     clipped: bool
 
 
-def _frame_result(time_s: float, la_db: float, tone_frequencies_hz: tuple[float, ...],
-                  tone_levels_db: tuple[float, ...], tone_prominences_db: tuple[float, ...], flanging: bool,
-                  flanging_ratio_db: float, squeal: bool, matched: bool, clipped: bool) -> FrameResult:
-    """``FrameResult(...)`` of the per-frame loop: the same object (the same fields, in order, in
-    its ``__dict__``), without the frozen dataclass's ten ``object.__setattr__`` calls, which cost
-    half a microsecond more per frame than the rest of this (FrameResult has no checks to skip)."""
-    fr = object.__new__(FrameResult)
-    fr.__dict__.update(time_s=time_s, la_db=la_db, tone_frequencies_hz=tone_frequencies_hz,
-                       tone_levels_db=tone_levels_db, tone_prominences_db=tone_prominences_db, flanging=flanging,
-                       flanging_ratio_db=flanging_ratio_db, squeal=squeal, matched=matched, clipped=clipped)
-    return fr
-
-
 @dataclass(frozen=True)
 class TrackState:
     """An open tone track.
@@ -538,7 +525,7 @@ class Detector:
             if s:
                 suppressed += s
             self._last_time = t
-            out.append(_frame_result(t, la, freqs, levels, proms, flag, ratios[j], squeal, matched, clipped))
+            out.append(FrameResult(t, la, freqs, levels, proms, flag, ratios[j], squeal, matched, clipped))
         return tuple(out)
 
     def _squeal_state(self, open_tracks: list[Track]) -> tuple[bool, bool, Track | None, Match | None, float]:

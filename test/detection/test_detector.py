@@ -475,18 +475,3 @@ def test_a_distant_approaching_wheel_is_matched_once_it_passes():
     after = (t >= t0 + 1.0) & (t <= t0 + 10.0)
     assert squealing[after].all()
     assert matched[after].mean() >= 0.95
-
-
-def test_the_loops_frame_results_are_frame_results():
-    # The per-frame loop builds its FrameResults without __init__: a field added to the class
-    # must be added there too (the same fields in the same order, equal, hashed alike).
-    from dataclasses import fields
-
-    from squeal_ros.detection.detector import FrameResult, _frame_result
-    values = (1.25, 71.5, (1850.0,), (80.0,), (12.0,), True, 3.5, True, False, True)
-    fast, slow = _frame_result(*values), FrameResult(*values)
-    assert type(fast) is FrameResult and fast == slow and hash(fast) == hash(slow)
-    assert list(vars(fast)) == [f.name for f in fields(FrameResult)] == list(vars(slow))
-    assert repr(fast) == repr(slow)
-    with pytest.raises(AttributeError):
-        fast.squeal = False   # still frozen
