@@ -475,6 +475,14 @@ class EventBuilder:
     a detection that passed the narrowband criterion chain an episode, and
     the episode needs ``min_strong_s`` of such detections; a weaker track
     that overlaps an episode joins it as a partner without extending it.
+    A track chains from its first detection once any of its detections
+    passes: a tone that comes back below the criterion after a dropout (its
+    amplitude follows the contact conditions) and passes it later continues
+    the episode, so an episode is not settled while such a track, started
+    within the gap after its last detection, is still open (settled sooner,
+    one squeal was cut in two where the returning tone passed the criterion
+    more than ``episode_gap_s`` after the dropout: kreischen.wav mixed 10 dB
+    under SR157.wav's pass-by, squeal found 64.2 -> 73.4 %).
     The event is that of the dominant tone (the most energy over the
     episode); tones at integer multiples of it are its harmonics, the
     others its partner tones.
@@ -523,20 +531,29 @@ class EventBuilder:
         plan = self._planned()
         # Strong open tracks started before an episode's end plus the gap will chain with it.
         first_open = min((tr.times_s[0] for tr in open_tracks if tr.n_strong > 0), default=math.inf)
-        gap = cfg.episode_gap_s
+        # So will a weak open track that started after the episode's last detection, within the gap,
+        # once it passes the narrowband criterion: the episode's tone faded below the criterion
+        # through a dropout and came back (_chain counts a track from its first detection). Until
+        # that track closes or passes, the episode can still grow.
+        weak_starts = [tr.times_s[0] for tr in open_tracks if tr.n_strong == 0]
+        hop, gap = self.hop_s, cfg.episode_gap_s
+
+        def resumed(last: float) -> bool:   # last: the episode's last detection plus one hop, s
+            return any(last - hop < t0 <= last + gap + 1e-9 for t0 in weak_starts)
+
         if not flush:
             # Nothing settles while the earliest episode still grows and waited no longer than the
             # delay, and the earliest weak track of no episode is reached or recent: the tests below
             # are monotonic in an episode's last detection and end, and in a weak track's end.
             last, end, weak_end = plan.min_last, plan.min_end, plan.min_free_weak_end
-            if ((first_open - last <= gap or now_s - last <= gap or last == math.inf)
+            if ((first_open - last <= gap or now_s - last <= gap or last == math.inf or resumed(last))
                     and (now_s - end <= cfg.max_event_delay_s or end == math.inf)
                     and (first_open < weak_end or now_s - weak_end <= gap or weak_end == math.inf)):
                 return []
         out: list[Event] = []
         done: set[int] = set()
         for ep, end, last in zip(plan.episodes, plan.ends, plan.lasts):
-            growing = first_open - last <= cfg.episode_gap_s or now_s - last <= cfg.episode_gap_s
+            growing = first_open - last <= gap or now_s - last <= gap or resumed(last)
             if not flush and growing and now_s - end <= cfg.max_event_delay_s:
                 continue
             start = min(p.start_s for p in ep)

@@ -187,3 +187,26 @@ def test_settle_with_its_kept_plan_matches_a_builder_that_replans_every_frame():
     out_fresh.append(fresh.settle(600 * hop, [], flush=True))
     assert sum(len(e) for e in out_kept) >= 5
     assert out_kept == out_fresh
+
+
+def test_a_tone_back_below_the_criterion_after_a_dropout_continues_its_episode():
+    # A squealing tone drops out for 0.2 s (its track closes), comes back below the narrowband
+    # criterion and passes it again 0.55 s later: one track from its first detection, chained with
+    # the episode by _chain. Settled frame by frame, the episode must wait for it (it settled 0.3 s
+    # after the dropout, before the returning track passed the criterion: two events).
+    cfg = TrackingConfig()
+    tracker, live, offline = ToneTracker(cfg, HOP), EventBuilder(cfg, HOP, 0.5), EventBuilder(cfg, HOP, 0.5)
+    events = []
+    for i in range(100):
+        t = i * HOP
+        on = 1.0 <= t < 2.0 or 2.25 <= t < 4.0
+        strong = not 2.25 <= t < 2.8
+        f = [2000.0] if on else []
+        for tr in tracker.update(i, t, f, [80.0] * len(f), [1.0] * len(f), [20.0] * len(f), [strong] * len(f)):
+            live.add(tr)
+            offline.add(tr)
+        events += live.settle(t, tracker.open)
+    events += live.settle(100 * HOP, [], flush=True)
+    reference = offline.settle(100 * HOP, [], flush=True)
+    assert len(events) == 1 and events == reference
+    assert events[0].start_s == pytest.approx(1.0, abs=HOP) and events[0].end_s == pytest.approx(4.0, abs=HOP)
