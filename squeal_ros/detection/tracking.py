@@ -450,17 +450,20 @@ class _Pending:
 @dataclass
 class _Plan:
     """The pending tracks split into strong and weak ones, the strong ones chained into episodes
-    (with each episode's latest edge, s, and last detection plus one hop, s), per weak track
-    whether a pending strong one overlaps it, and the smallest last detection plus hop, edge and
-    end of a weak track no strong one overlaps, s (inf when there is none)."""
+    (with each episode's latest edge, s, last detection plus one hop, s, and first detection, s),
+    per weak track whether a pending strong one overlaps it, and the smallest last detection plus
+    hop (with that episode's first detection), edge and end of a weak track no strong one
+    overlaps, s (inf when there is none)."""
 
     strong: list[_Pending]
     weak: list[_Pending]
     episodes: list[list[_Pending]]
     ends: list[float]
     lasts: list[float]
+    firsts: list[float]
     weak_overlapped: list[bool]
     min_last: float
+    first_of_min_last: float
     min_end: float
     min_free_weak_end: float
 
@@ -477,12 +480,15 @@ class EventBuilder:
     that overlaps an episode joins it as a partner without extending it.
     A track chains from its first detection once any of its detections
     passes: a tone that comes back below the criterion after a dropout (its
-    amplitude follows the contact conditions) and passes it later continues
-    the episode, so an episode is not settled while such a track, started
-    within the gap after its last detection, is still open (settled sooner,
-    one squeal was cut in two where the returning tone passed the criterion
-    more than ``episode_gap_s`` after the dropout: kreischen.wav mixed 10 dB
-    under SR157.wav's pass-by, squeal found 64.2 -> 73.4 %).
+    amplitude follows the contact conditions) or a partner tone that rises
+    and passes it later continues the episode, so an episode is not settled
+    while such a track, started during it or within the gap after its last
+    detection, is still open (settled sooner, one squeal was cut in two where
+    the returning tone passed the criterion more than ``episode_gap_s`` after
+    the dropout: kreischen.wav mixed 10 dB under SR157.wav's pass-by, squeal
+    found 64.2 -> 82.6 %). A weak tone open since before the episode does not
+    hold it; one that started in it holds its event back until that tone
+    closes (at most ``max_event_delay_s``).
     The event is that of the dominant tone (the most energy over the
     episode); tones at integer multiples of it are its harmonics, the
     others its partner tones.
@@ -517,9 +523,12 @@ class EventBuilder:
             # A dropout is the time between detections, less the hop: frames missing.
             ends = [max(p.end_s for p in ep) for ep in episodes]
             lasts = [max(p.track.times_s[-1] for p in ep) + self.hop_s for ep in episodes]
+            firsts = [min(p.track.times_s[0] for p in ep) for ep in episodes]
             overlapped = [any(p.start_s < w.end_s and p.end_s > w.start_s for p in strong) for w in weak]
             free_ends = [w.end_s for w, o in zip(weak, overlapped) if not o]
-            self._plan = _Plan(strong, weak, episodes, ends, lasts, overlapped, min(lasts, default=math.inf),
+            min_last = min(lasts, default=math.inf)
+            first_of_min_last = firsts[lasts.index(min_last)] if lasts else math.inf
+            self._plan = _Plan(strong, weak, episodes, ends, lasts, firsts, overlapped, min_last, first_of_min_last,
                                min(ends, default=math.inf), min(free_ends, default=math.inf))
         return self._plan
 
@@ -531,29 +540,32 @@ class EventBuilder:
         plan = self._planned()
         # Strong open tracks started before an episode's end plus the gap will chain with it.
         first_open = min((tr.times_s[0] for tr in open_tracks if tr.n_strong > 0), default=math.inf)
-        # So will a weak open track that started after the episode's last detection, within the gap,
-        # once it passes the narrowband criterion: the episode's tone faded below the criterion
-        # through a dropout and came back (_chain counts a track from its first detection). Until
-        # that track closes or passes, the episode can still grow.
+        # So will a weak open track that started during the episode or within the gap after its
+        # last detection, once it passes the narrowband criterion: the episode's tone faded below
+        # the criterion through a dropout and came back, or a partner tone rises (_chain counts a
+        # track from its first detection). Until that track closes or passes, the episode can still
+        # grow. A weak tone open since before the episode (a faint steady tone) does not hold it.
         weak_starts = [tr.times_s[0] for tr in open_tracks if tr.n_strong == 0]
-        hop, gap = self.hop_s, cfg.episode_gap_s
+        gap = cfg.episode_gap_s
 
-        def resumed(last: float) -> bool:   # last: the episode's last detection plus one hop, s
-            return any(last - hop < t0 <= last + gap + 1e-9 for t0 in weak_starts)
+        def resumed(first: float, last: float) -> bool:
+            # first: the episode's first detection, s; last: its last one plus one hop, s
+            return any(first <= t0 <= last + gap + 1e-9 for t0 in weak_starts)
 
         if not flush:
             # Nothing settles while the earliest episode still grows and waited no longer than the
             # delay, and the earliest weak track of no episode is reached or recent: the tests below
             # are monotonic in an episode's last detection and end, and in a weak track's end.
             last, end, weak_end = plan.min_last, plan.min_end, plan.min_free_weak_end
-            if ((first_open - last <= gap or now_s - last <= gap or last == math.inf or resumed(last))
+            if ((first_open - last <= gap or now_s - last <= gap or last == math.inf
+                 or resumed(plan.first_of_min_last, last))
                     and (now_s - end <= cfg.max_event_delay_s or end == math.inf)
                     and (first_open < weak_end or now_s - weak_end <= gap or weak_end == math.inf)):
                 return []
         out: list[Event] = []
         done: set[int] = set()
-        for ep, end, last in zip(plan.episodes, plan.ends, plan.lasts):
-            growing = first_open - last <= gap or now_s - last <= gap or resumed(last)
+        for ep, end, last, first in zip(plan.episodes, plan.ends, plan.lasts, plan.firsts):
+            growing = first_open - last <= gap or now_s - last <= gap or resumed(first, last)
             if not flush and growing and now_s - end <= cfg.max_event_delay_s:
                 continue
             start = min(p.start_s for p in ep)

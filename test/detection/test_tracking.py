@@ -210,3 +210,28 @@ def test_a_tone_back_below_the_criterion_after_a_dropout_continues_its_episode()
     reference = offline.settle(100 * HOP, [], flush=True)
     assert len(events) == 1 and events == reference
     assert events[0].start_s == pytest.approx(1.0, abs=HOP) and events[0].end_s == pytest.approx(4.0, abs=HOP)
+
+
+def test_a_partner_tone_rising_holds_its_episode_and_a_faint_steady_tone_does_not():
+    cfg = TrackingConfig()
+    tracker, builder = ToneTracker(cfg, HOP), EventBuilder(cfg, HOP, 0.5)
+    settled = []   # (frame time, event)
+    for i in range(200):
+        t = i * HOP
+        # 1000 Hz squeals 1-2 s; its partner at 1480 Hz is heard from 1.5 s and passes the criterion
+        # from 2.5 s to 3.5 s; a faint 700 Hz tone is there from the start to 9 s (never passing it);
+        # a second squeal at 2000 Hz, 5-6 s.
+        peaks = [(f, s) for f, s, on in ((1000.0, True, 1.0 <= t < 2.0), (1480.0, t >= 2.5, 1.5 <= t < 3.5),
+                                          (700.0, False, t < 9.0), (2000.0, True, 5.0 <= t < 6.0)) if on]
+        f = [p[0] for p in peaks]
+        for tr in tracker.update(i, t, f, [80.0] * len(f), [1.0] * len(f), [20.0] * len(f), [p[1] for p in peaks]):
+            builder.add(tr)
+        settled += [(t, e) for e in builder.settle(t, tracker.open)]
+    settled += [(200 * HOP, e) for e in builder.settle(200 * HOP, [], flush=True)]
+    assert len(settled) == 2
+    (t1, first), (t2, second) = settled
+    # One episode of both tones, 1 to 3.5 s, settled once the partner's track closed and the gap
+    # passed, not held until the faint tone ends at 9 s; the second squeal likewise.
+    assert first.start_s == pytest.approx(1.0, abs=HOP) and first.end_s == pytest.approx(3.5, abs=HOP)
+    assert 1480.0 in first.partner_tones_hz or first.frequency_hz == 1480.0
+    assert t1 < 4.0 and second.start_s == pytest.approx(5.0, abs=HOP) and t2 < 6.5
