@@ -357,35 +357,13 @@ class ToneTracker:
                 (Hz, dB, Pa^2, dB; sequences or arrays).
             strong: per peak, whether it passed the narrowband criterion (default: all).
         """
-        open_tracks = self.open
-        n_peaks = len(frequencies_hz)
-        if not open_tracks and n_peaks == 0:
+        if not self.open and len(frequencies_hz) == 0:
             return []
         cfg = self.config
         max_gap = cfg.max_gap_frames
         hop = self.hop_s
         # Frames each open track missed before this one (see _skipped), once per track.
-        skipped = [round((time_s - tr.times_s[-1]) / hop) - 1 for tr in open_tracks]
-        if n_peaks == 0:
-            # No peak (a dropout, the frames after a tone): what the general case below does with
-            # every track unmatched and nothing to start, without its lists.
-            closed: list[Track] = []
-            still: list[Track] = []
-            for tr, k in zip(open_tracks, skipped):
-                tr.missed = k + 1
-                (closed if tr.missed > max_gap else still).append(tr)
-            self.open = still
-            return closed
-        if n_peaks == 1 and len(open_tracks) == 1 and skipped[0] <= max_gap:
-            # One tone followed from frame to frame (two calls in three): the general case below
-            # for its single pair, without its lists, when the peak lies in the track's gate.
-            tr = open_tracks[0]
-            f = float(frequencies_hz[0])
-            fp = tr.predict(time_s)
-            if abs(f - fp) <= cfg.gate_hz + cfg.glide_rel_per_s * fp * (time_s - tr.times_s[-1]):
-                tr.add(frame, time_s, f, float(levels_db[0]), float(powers_pa2[0]), float(prominences_db[0]),
-                       True if strong is None else bool(strong[0]))
-                return []
+        skipped = [round((time_s - tr.times_s[-1]) / hop) - 1 for tr in self.open]
         # Few peaks and tracks per frame: plain floats are faster than numpy calls on tiny arrays.
         freqs = [float(f) for f in frequencies_hz]
         flags = [True] * len(freqs) if strong is None else [bool(v) for v in strong]
