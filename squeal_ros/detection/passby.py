@@ -42,7 +42,6 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from functools import lru_cache
 from typing import Any, Protocol
 
 import numpy as np
@@ -57,6 +56,7 @@ from squeal_ros.acoustics import (
 from squeal_ros.detection.gather import BlockGatherer
 from squeal_ros.detection.levels import TIME_CONSTANTS_S, weighting_design
 from squeal_ros.detection.recursion import first_order, sosfilt_inplace
+from squeal_ros.detection.spectrum import rfft_rows
 from squeal_ros.validation import SAMPLE_RATE_RANGE_HZ, ParameterError, check_real, check_sample_rate
 
 #: Frequency range of the band spectrum, Hz (nominal one-third-octave mid-band frequencies).
@@ -82,13 +82,6 @@ FRAME_BATCH = 4
 def _db(mean_square: float) -> float | None:
     """dB of a mean square (Pa^2), None for no energy (JSON has no -inf)."""
     return 10.0 * math.log10(mean_square) - _DB_P_REF if mean_square > 0.0 else None
-
-
-@lru_cache(maxsize=1)
-def _rfft() -> Any:
-    """scipy.fft.rfft, imported at first use (scipy.fft costs about 0.25 s at start-up)."""
-    from scipy import fft
-    return fft.rfft
 
 
 def a_from_c_sos(sample_rate_hz: float) -> NDArray[np.float64]:
@@ -395,7 +388,7 @@ class PassByMeter:
                                                                                buf.itemsize), writeable=False)
             edges = self._edge_floor
             for k in range(0, n_new, 8 * FRAME_BATCH):   # bounded temporary memory for long blocks
-                spec = _rfft()(frames[k:k + 8 * FRAME_BATCH] * self._window32, axis=1)[:, self._bins]
+                spec = rfft_rows()(frames[k:k + 8 * FRAME_BATCH] * self._window32)[:, self._bins]
                 power = (spec * spec.conj()).real   # |X|^2, single precision, summed in double
                 if self._halved_bins.size:
                     power[:, self._halved_bins] *= 0.5

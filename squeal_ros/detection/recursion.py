@@ -94,13 +94,7 @@ def sosfilt(sos: ArrayLike, x: ArrayLike, zi: ArrayLike) -> tuple[NDArray[np.flo
     z = np.array(zi, dtype=np.float64, order='C')
     if y.ndim != 1 or z.shape != (s.shape[0], 2):
         raise ValueError(f'x must be 1-D and zi of shape ({s.shape[0]}, 2), got {y.shape} and {z.shape}')
-    kernel = _kernel()
-    if kernel is None:
-        from scipy.signal import sosfilt as scipy_sosfilt  # the fallback: same results, slow import
-        out, zf = scipy_sosfilt(s, y, zi=z)
-        return np.asarray(out, dtype=np.float64), np.asarray(zf, dtype=np.float64)
-    y2, z3 = y.reshape(1, -1), z.reshape(1, s.shape[0], 2)
-    kernel(s, y2, z3)
+    _run(s, y, z)
     return y, z
 
 
@@ -118,9 +112,16 @@ def sosfilt_inplace(sos: NDArray[np.float64], y: NDArray[np.float64], zi: NDArra
     """
     if not (y.flags.c_contiguous and zi.flags.c_contiguous):   # reshape would copy: results lost
         raise ValueError('y and zi must be C-contiguous')
+    _run(sos, y, zi)
+
+
+def _run(sos: NDArray[np.float64], y: NDArray[np.float64], zi: NDArray[np.float64]) -> None:
+    """The recursion on C-contiguous writable float64 buffers, in place: scipy's kernel, or
+    scipy.signal.sosfilt where it cannot be loaded (the same results, the slow import)."""
     kernel = _kernel()
     if kernel is None:
-        out, zf = sosfilt(sos, y, zi)
+        from scipy.signal import sosfilt as scipy_sosfilt
+        out, zf = scipy_sosfilt(sos, y, zi=zi)
         y[...] = out
         zi[...] = zf
         return

@@ -49,7 +49,7 @@ from squeal_ros.validation import ParameterError, check_choice, check_int, check
 
 
 @lru_cache(maxsize=1)
-def _rfft_rows() -> Callable[[NDArray[np.floating]], NDArray[np.complexfloating]]:
+def rfft_rows() -> Callable[[NDArray[np.floating]], NDArray[np.complexfloating]]:
     """``scipy.fft.rfft(x, axis=1)`` of a 2-D aligned native float array, imported at first use
     (scipy.fft costs about 0.25 s at start-up).
 
@@ -568,9 +568,9 @@ class StreamingSpectrum:
                 if self._padded_used > m:
                     windowed[m:self._padded_used] = 0.0   # rows beyond stay zero from the start
                 self._padded_used = m
-                spec = _rfft_rows()(windowed)[:m]
+                spec = rfft_rows()(windowed)[:m]
             else:
-                spec = _rfft_rows()(view[c0:c1] * self._window)
+                spec = rfft_rows()(view[c0:c1] * self._window)
             power = np.abs(spec)
             power *= power
             power[:, ::power.shape[1] - 1] *= 0.5   # 0 Hz and Nyquist (n // 2 + 1 >= 2 bins)

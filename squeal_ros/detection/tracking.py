@@ -362,7 +362,8 @@ class ToneTracker:
         cfg = self.config
         max_gap = cfg.max_gap_frames
         hop = self.hop_s
-        # Frames each open track missed before this one (see _skipped), once per track.
+        # Frames each open track missed before this one, counted from the times so that a dropout
+        # (frames restarting later) counts as the frames it lost.
         skipped = [round((time_s - tr.times_s[-1]) / hop) - 1 for tr in self.open]
         # Few peaks and tracks per frame: plain floats are faster than numpy calls on tiny arrays.
         freqs = [float(f) for f in frequencies_hz]
@@ -405,11 +406,6 @@ class ToneTracker:
                 still.append(tr)
         self.open = still
         return closed
-
-    def _skipped(self, track: Track, time_s: float) -> int:
-        # Frames missing between the track's last detection and ``time_s``: counted from the
-        # times, so that a dropout (frames restarting later) counts as the frames it lost.
-        return round((time_s - track.times_s[-1]) / self.hop_s) - 1
 
     def confirmed(self, track: Track) -> bool:
         """Whether an (open or closed) track lasted the minimum duration (span plus one hop) and

@@ -382,10 +382,10 @@ def test_window_names_and_lengths_are_checked():
 def test_row_transform_is_scipy_rfft_bit_for_bit(dtype, rows):
     from scipy import fft
 
-    from squeal_ros.detection.spectrum import _rfft_rows
+    from squeal_ros.detection.spectrum import rfft_rows
     x = np.random.default_rng(rows).standard_normal((rows, 8192)).astype(dtype)
-    ours, scipys = _rfft_rows()(x), fft.rfft(x, axis=1)
+    ours, scipys = rfft_rows()(x), fft.rfft(x, axis=1)
     assert ours.dtype == scipys.dtype
     assert ours.tobytes() == scipys.tobytes()
     y = x[:, :6000]   # a fast length other than a power of two, strided rows
-    assert _rfft_rows()(y).tobytes() == fft.rfft(y, axis=1).tobytes()
+    assert rfft_rows()(y).tobytes() == fft.rfft(y, axis=1).tobytes()
