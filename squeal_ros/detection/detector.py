@@ -24,6 +24,7 @@ import math
 from bisect import bisect_left
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
+from functools import partial
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -55,6 +56,16 @@ _RATIOS_EVERY_FRAMES = 4
 #: Struck cycles that refuse a live track's match (two: a bell struck every 1.5 s is refused
 #: 1.8 s after its first strike, before the decision's 2 s); an event's match needs three.
 _LIVE_STRIKES = 2
+
+
+def _ruled(history: tuple) -> tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]]:
+    """The times, frequencies and levels of an event's history (:attr:`Event.history`) that passed
+    the tonal rules (not held: see :meth:`Track.ruled`)."""
+    t, f, lv, held = history[:4]
+    if not any(held):
+        return t, f, lv
+    keep = [i for i, h in enumerate(held) if not h]
+    return tuple(t[i] for i in keep), tuple(f[i] for i in keep), tuple(lv[i] for i in keep)
 
 
 def _squeal_detail(tr: Track, m: Match | None) -> dict[str, object]:
@@ -356,7 +367,7 @@ class Detector:
     def _close_all(self, events: list[Event]) -> None:
         for tr in self.tracker.reset():
             self.builder.add(tr)
-            self.strikes.add(tr.times_s, tr.frequencies_hz, tr.levels_db)
+            self.strikes.add(*tr.ruled())
         self._confirmed.clear()
         events += self.builder.settle(self._last_time, [], flush=True)
         events += self.flanging.finish()
@@ -404,7 +415,7 @@ class Detector:
             m = self._partner_match(event, resolved)
         if m is None:
             return event
-        struck = self.strikes.judge(*event.history[:3]) if len(event.history) >= 3 else None
+        struck = self.strikes.judge(*_ruled(event.history)) if len(event.history) >= 4 else None
         if struck is not None:
             # A struck resonator (a bell, a wheel ringing after impacts) is no squeal of the mode.
             return replace(event, source_note='; '.join(n for n in (event.source_note, struck.note) if n))
@@ -485,20 +496,28 @@ class Detector:
         track_update, flanging_update, observe = tracker.update, flanging.update, self.decision.observe
         counts, confirmed = self.decision.counts, self._confirmed
         delay_s = self.flanging_analyzer.delay_s
+        holding = cfg.tonal.continue_audibility_db is not None
+        continuations = self.tonal.continuations
         out = []
         for j, time_s in enumerate(frames.times_s.tolist()):
             t = time_base + time_s
             la = la_all[j]
             a, b = bounds[j], bounds[j + 1]
+            extend = partial(continuations, power[j]) if holding and tracker.open else None
             if a < b:
                 freqs, levels, proms = tuple(f_all[a:b]), tuple(l_all[a:b]), tuple(p_all[a:b])
-                closed = track_update(index0 + j, t, freqs, levels, w_all[a:b], proms, s_all[a:b])
+                closed = track_update(index0 + j, t, freqs, levels, w_all[a:b], proms, s_all[a:b], extend)
             else:
                 freqs = levels = proms = ()
-                closed = track_update(index0 + j, t, (), (), (), (), ()) if tracker.open else []
+                closed = track_update(index0 + j, t, (), (), (), (), (), extend) if tracker.open else []
+            if tracker.held:
+                # The frame's tones: its candidates and the peaks that continued confirmed tones.
+                tones = sorted(zip(freqs + tuple(h[0] for h in tracker.held), levels + tuple(h[1] for h in tracker.held),
+                                   proms + tuple(h[3] for h in tracker.held)))
+                freqs, levels, proms = (tuple(c) for c in zip(*tones))
             for tr in closed:
                 builder.add(tr)
-                strikes.add(tr.times_s, tr.frequencies_hz, tr.levels_db)
+                strikes.add(*tr.ruled())
                 confirmed.discard(tr.id)
             open_tracks = tracker.open   # as the update left them, for the rest of the frame
             if starts[j] or holds[j] or flanging.open:
@@ -613,7 +632,7 @@ class Detector:
 
     def _unstruck(self, tr: Track, m: Match | None) -> Match | None:
         """The match, unless the track (with the earlier strikes at its frequency) is a struck tone."""
-        if m is None or self.strikes.judge(*tr.arrays(), _LIVE_STRIKES) is None:
+        if m is None or self.strikes.judge(*tr.ruled(), _LIVE_STRIKES) is None:
             return m
         return None
 

@@ -193,13 +193,14 @@ class StrikeMemory:
         self.memory_s = float(memory_s)
         self._items: list[tuple[float, float, Sequence[float], Sequence[float]]] = []  # (f, end, times, levels)
 
-    def add(self, times_s: Sequence[float], frequencies_hz: Sequence[float], levels_db: Sequence[float]) -> None:
+    def add(self, times_s: _Values, frequencies_hz: _Values, levels_db: _Values) -> None:
         """Remember an ended track (s, Hz, dB); tracks ended more than ``memory_s`` before it are dropped."""
         if len(times_s) == 0:
             return
         end = float(times_s[-1])
         self._items = [it for it in self._items if it[1] >= end - self.memory_s]
-        self._items.append((float(np.median(frequencies_hz)), end, tuple(times_s), tuple(levels_db)))
+        self._items.append((float(np.median(frequencies_hz)), end, tuple(np.asarray(times_s, float).tolist()),
+                            tuple(np.asarray(levels_db, float).tolist())))
 
     def clear(self) -> None:
         """Forget every track."""

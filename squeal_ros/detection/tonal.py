@@ -22,10 +22,23 @@ by switchable rules:
 The rules are combined by ``any`` or ``all`` of the enabled rules; the level
 and the peak-excess gate always apply. The minimum duration of a continuous
 tone is judged by :mod:`squeal_ros.detection.tracking`.
+
+A tone already found is followed with a lower bar (:meth:`TonalAnalyzer.continuations`):
+through frames where it fails the rules above it continues as long as it stays
+audible, by the audibility of ISO/PAS 20065:2016 (DIN 45681:2005, ISO 1996-2:2017
+Annex J): ``dL = L_T - L_G - a_v > 0`` with the masking index
+``a_v = -2 - lg(1 + (f / 502 Hz)^2.5)`` dB (:func:`masking_index_db`) and the
+critical-band noise L_G from the band's lines without those more than 6 dB above
+their mean, iterated (the standard's mean narrow-band level, robust to the skirt
+of a tone that wanders within the frame).
 """
 from __future__ import annotations
 
+import math
+from bisect import bisect_right
+from collections.abc import Sequence
 from dataclasses import dataclass
+from itertools import accumulate
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -36,8 +49,8 @@ from squeal_ros.validation import ParameterError, check_choice, check_int, check
 
 __all__ = [
     'COMBINE', 'TonalAnalyzer', 'TonalConfig', 'ToneCandidates', 'critical_band_edges_hz',
-    'critical_bandwidth_hz', 'third_octave_criterion_db', 'third_octave_excess_db', 'tnr_criterion_db',
-    'tone_to_noise_ratio',
+    'critical_bandwidth_hz', 'masking_index_db', 'masked_noise_per_bin', 'third_octave_criterion_db',
+    'third_octave_excess_db', 'tnr_criterion_db', 'tone_to_noise_ratio',
 ]
 
 #: Ways of combining the enabled rules.
@@ -74,6 +87,68 @@ def tnr_criterion_db(frequency_hz: ArrayLike) -> NDArray[np.float64]:
     """
     f = np.asarray(frequency_hz, dtype=float)
     return np.where(f >= 1000.0, 8.0, 8.0 + 8.33 * np.log10(1000.0 / np.maximum(f, 1e-9)))
+
+
+def masking_index_db(frequency_hz: ArrayLike) -> NDArray[np.float64]:
+    """Masking index a_v, dB: ``-2 - lg(1 + (f / 502 Hz)^2.5)`` (ISO/PAS 20065:2016, DIN 45681:2005).
+
+    The level of a just audible tone over that of the masking noise in its critical band:
+    about -2 dB at low frequencies, -2.8 dB at 1 kHz, -4.1 dB at 3.3 kHz, -6 dB at 20 kHz.
+    """
+    f = np.asarray(frequency_hz, dtype=float)
+    return -2.0 - np.log10(1.0 + (f / 502.0) ** 2.5)
+
+
+#: The masking noise of ISO/PAS 20065: lines more than 6 dB over the running mean are left out,
+#: until the mean changes by at most 0.005 dB or fewer than 5 lines remain on a side of the tone.
+_MASKING_EXCLUDE = 10.0 ** 0.6
+_MASKING_TOLERANCE = 10.0 ** (0.005 / 10.0)
+_MASKING_MIN_SIDE = 5
+_MASKING_MAX_ITERATIONS = 50
+
+
+def masked_noise_per_bin(lines: ArrayLike, n_below: int) -> float:
+    """Mean noise power per line of a critical band, Pa^2, as ISO/PAS 20065:2016 takes it.
+
+    The energy mean of the band's lines; then again without the lines more than 6 dB over the
+    last mean, until it changes by at most 0.005 dB, or until fewer than 5 lines would remain on
+    one side of the tone (the last mean is kept); NaN without lines.
+
+    Args:
+        lines: the band's line powers without the tone's own lines, Pa^2 (1-D).
+        n_below: how many of them lie below the tone (the rest lie above).
+    """
+    x = np.asarray(lines, dtype=np.float64).tolist()
+    return _masked_noise(x[:n_below], x[n_below:])
+
+
+def _masked_noise(below: list[float], above: list[float]) -> float:
+    """:func:`masked_noise_per_bin` of the lines below and above the tone (Python floats)."""
+    n = len(below) + len(above)
+    if n == 0:
+        return math.nan
+    # Each side sorted, with its running sums: the mean of the lines under a threshold is then two
+    # bisections per iteration.
+    values, sums, need = [], [], []
+    for side in (below, above):
+        v = sorted(side)
+        values.append(v)
+        sums.append([0.0, *accumulate(v)])
+        need.append(min(_MASKING_MIN_SIDE, len(v)))
+    m = (sums[0][-1] + sums[1][-1]) / n
+    for _ in range(_MASKING_MAX_ITERATIONS):
+        thr = _MASKING_EXCLUDE * m
+        n_lo, n_hi = bisect_right(values[0], thr), bisect_right(values[1], thr)
+        if n_lo < need[0] or n_hi < need[1]:
+            break
+        new = (sums[0][n_lo] + sums[1][n_hi]) / (n_lo + n_hi)
+        if not new > 0.0:
+            break
+        done = m / _MASKING_TOLERANCE <= new <= m * _MASKING_TOLERANCE
+        m = new
+        if done:
+            break
+    return m
 
 
 def third_octave_criterion_db(centres_hz: ArrayLike,
@@ -208,6 +283,13 @@ class TonalConfig:
             cap the measured TNR near 30 dB).
         max_tones_per_frame: keep at most this many tonal peaks per frame
             (the loudest).
+        continue_audibility_db: an open tone that passed the rules for
+            ``tracking.min_strong_s`` continues through frames where its peak fails
+            them while its audibility (ISO/PAS 20065 dL, see
+            :meth:`TonalAnalyzer.continuations`) is at least this, dB; None: a tone
+            continues only on peaks that pass the rules. 0 is the standard's just
+            audible tone: a tone the ear still follows, masked by a louder pass-by or
+            wandering in frequency within the frame, is one squeal, not several.
     """
 
     f_min_hz: float = 400.0
@@ -221,6 +303,7 @@ class TonalConfig:
     min_peak_excess_db: float = 10.0
     tone_half_width_bins: int = 4
     max_tones_per_frame: int = 12
+    continue_audibility_db: float | None = 0.0
 
     def __post_init__(self) -> None:
         lo = check_real('tonal.f_min_hz', self.f_min_hz, 20.0, 20000.0, unit='Hz')
@@ -241,6 +324,8 @@ class TonalConfig:
         check_real('tonal.min_peak_excess_db', self.min_peak_excess_db, 0.0, 60.0, unit='dB')
         check_int('tonal.tone_half_width_bins', self.tone_half_width_bins, 1, 8)
         check_int('tonal.max_tones_per_frame', self.max_tones_per_frame, 1, 200)
+        if self.continue_audibility_db is not None:
+            check_real('tonal.continue_audibility_db', self.continue_audibility_db, -10.0, 40.0, unit='dB')
 
 
 @dataclass(frozen=True)
@@ -320,6 +405,11 @@ class TonalAnalyzer:
         self._excess_gate = 10.0 ** (config.min_peak_excess_db / 10.0)
         # The TNR criterion at each bin frequency (see analyse), dB.
         self._tnr_crit = tnr_criterion_db(f) + config.tnr_margin_db
+        self._masking = masking_index_db(f)
+        # For continuations(): per line, its critical band [lo, hi), width in lines and masking index
+        # as Python numbers (it judges a handful of lines at a time, in scalar arithmetic).
+        self._cb_rows = list(zip(self._cb_lo.tolist(), self._cb_hi.tolist(), self._cb_width.tolist(),
+                                 self._masking.tolist()))
         # For _band_rule_maxima: per searched bin, the column of its band among the bands with both
         # neighbours (band j is column j - 1), where it has one (not outside the bands, not the
         # first or last band). Those bins are one run of searched bins [c0, c1) (the bands are
@@ -381,6 +471,85 @@ class TonalAnalyzer:
         lobe = flat.take(self._lobe_offsets + (r * p.shape[1] + k)[None, :]).sum(axis=0, dtype=np.float64)
         keep = lobe >= (0.5 * P_REF_PA**2) * pw.reshape(-1).take(r * pw.shape[1] + self._band_of_bin.take(k))
         return r[keep], c[keep]
+
+    def continuations(self, power_pa2: ArrayLike, predicted_hz: Sequence[float], gates_hz: Sequence[float]
+                      ) -> list[tuple[float, float, float, float] | None]:
+        """Peaks of one spectrum that continue tones through a frame where they fail the rules.
+
+        For each gate (a tone's predicted frequency ``predicted_hz[i]`` +- ``gates_hz[i]``, Hz) the
+        largest line inside it continues the tone if it is the largest of its own +- h lines (not
+        the skirt of a peak beside the gate), lies in the searched band (its critical band inside
+        the grid), exceeds the masking noise line by ``min_peak_excess_db`` (the candidates' gate),
+        its tone level W_t is at least ``min_level_db``, and it is audible by
+        ``continue_audibility_db`` (None: no continuation):
+        dL = 10 lg(W_t / W_G) - a_v (ISO/PAS 20065:2016: L_T - L_G - a_v, :func:`masking_index_db`),
+        with W_G the masking noise per line (:func:`masked_noise_per_bin` over the critical band's
+        lines other than the +- h tone lines) times the critical bandwidth in lines, and W_t the
+        power of the +- h lines less that noise in them. Its frequency is the centroid, over the
+        noise, of the run of lines around the peak inside the gate that stand 6 dB over the masking
+        noise (the lines ISO/PAS 20065 gives the tone): a tone that wanders within the frame
+        spreads over many lines and its largest one lies anywhere in the spread, while the first
+        moment of the spectrum is its mean frequency over the frame.
+
+        Noise alone seldom passes (5.9 Hz lines, h = 4): W_t must reach 11.8, 14.5 and 36 times
+        the mean noise line at 500 Hz, 1 kHz and 3.3 kHz, which the sum of 9 lines of Gaussian
+        noise does with probabilities 1e-3, 2e-4 and 1e-11 per line (5e-3, 1e-3 and 5e-10 when the
+        masking noise reads 10 % low, as the 6 dB exclusion leaves it on pure noise, and more where
+        a narrow critical band leaves few lines to estimate it: 19 at 1 kHz); the peak-excess gate
+        (a line 10 times the masking noise: e^-9 = 1e-4 per line) keeps such maxima out; and a
+        track must find a line at least every ``max_gap_frames + 1`` frames to live on.
+
+        Args:
+            power_pa2: 1-D line powers, Pa^2 (a row of :meth:`analyse`'s input).
+            predicted_hz, gates_hz: per tone, its expected frequency and the gate half width, Hz.
+
+        Returns:
+            Per gate, (frequency Hz, level dB, power W_t Pa^2, W_t / W_G in dB) of its continuing
+            peak, or None; a line continues one gate at most (the first).
+        """
+        margin = self.config.continue_audibility_db
+        out: list[tuple[float, float, float, float] | None] = [None] * len(predicted_hz)
+        if margin is None:
+            return out
+        p = np.asarray(power_pa2)
+        f0, df, h = float(self.frequencies_hz[0]), self.df, self.config.tone_half_width_bins
+        lo_bin, hi_bin = max(self._b0, h + 1), min(self._b1, p.size - h - 1)
+        min_level, excess_gate = self.config.min_level_db, self._excess_gate
+        seen: set[int] = set()
+        for i, (fp, gate) in enumerate(zip(predicted_hz, gates_hz)):
+            a = max(lo_bin, math.ceil((fp - gate - f0) / df))
+            b = min(hi_bin, math.floor((fp + gate - f0) / df) + 1)
+            if b <= a:
+                continue
+            k = a + int(p[a:b].argmax())
+            lo, hi, cb_width, masking = self._cb_rows[k]
+            # The critical band as Python floats: a few dozen lines, judged with scalar arithmetic
+            # (numpy's cost per call would be most of the work on arrays this short).
+            band = p[lo:hi].tolist()
+            c = k - lo
+            pk = band[c]
+            lines = band[c - h:c + h + 1]
+            if k in seen or pk < max(lines):
+                continue   # the gate's largest line is the skirt of a peak beside it, or already taken
+            noise = _masked_noise(band[:c - h], band[c + h + 1:])
+            tone = sum(lines) - (2 * h + 1) * noise
+            if not (noise > 0.0 and tone > 0.0) or pk < excess_gate * noise:
+                continue   # the peak-excess gate of the candidates, against the masking noise
+            level = 10.0 * math.log10(tone / P_REF_PA**2)
+            tnr = 10.0 * math.log10(tone / (noise * cb_width))
+            if level < min_level or tnr - masking < margin:
+                continue
+            thr = _MASKING_EXCLUDE * noise
+            run_lo, run_hi = c, c + 1
+            while run_lo + lo > a and band[run_lo - 1] > thr:
+                run_lo -= 1
+            while run_hi + lo < b and band[run_hi] > thr:
+                run_hi += 1
+            weights = [v - noise for v in band[run_lo:run_hi]]
+            centre = sum(w * j for w, j in zip(weights, range(run_lo, run_hi))) / sum(weights)
+            seen.add(k)
+            out[i] = (f0 + df * (lo + centre), level, tone, tnr)
+        return out
 
     def analyse(self, power_pa2: ArrayLike, band_levels_db: ArrayLike) -> ToneCandidates:
         """Tonal peaks of a batch of spectra.

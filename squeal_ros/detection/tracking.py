@@ -28,7 +28,7 @@ their common time) are its ``harmonics_hz``, the other tones its
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import Any
@@ -39,7 +39,12 @@ from numpy.typing import NDArray
 from squeal_ros.detection.spectrum import get_window
 from squeal_ros.validation import check_int, check_real
 
-__all__ = ['Event', 'EventBuilder', 'Track', 'ToneTracker', 'TrackingConfig', 'edge_power_fraction']
+__all__ = ['Event', 'EventBuilder', 'Extend', 'Track', 'ToneTracker', 'TrackingConfig', 'edge_power_fraction']
+
+#: What :meth:`ToneTracker.update` asks for the confirmed tracks no peak continued: given their
+#: predicted frequencies and gate half widths (Hz), a (frequency Hz, level dB, power Pa^2,
+#: prominence dB) peak or None per track.
+Extend = Callable[[list[float], list[float]], Sequence['tuple[float, float, float, float] | None']]
 
 
 @lru_cache(maxsize=16)
@@ -163,7 +168,8 @@ class Event:
             how it was found, what limited it, and the speed its glide implies, m/s.
         matched_rank, frequency_error_percent, match_confidence: rank of the matched
             predicted tone, (source - predicted) / predicted in %, confidence [0, 1].
-        history: (times_s, frequencies_hz, levels_db) of the dominant tone's tracks (not serialised).
+        history: (times_s, frequencies_hz, levels_db, held) of the dominant tone's tracks, held: whether
+            a continuing peak made the detection (not serialised).
     """
 
     start_s: float
@@ -228,6 +234,9 @@ class Track:
         frames, times_s, frequencies_hz, levels_db, powers_pa2, prominences_db:
             one entry per frame with a detection.
         n_strong: detections that passed the narrowband criterion.
+        held: per detection, whether a peak that only continued the confirmed track made it (see
+            :meth:`ToneTracker.update`'s ``extend``); n_held: how many.
+        ruled_end_s: time of the last detection that passed the tonal rules (not held), s.
         missed: consecutive frames without a detection.
         match_cache: (frequency, match, epoch, frames, source) of the last matching of the open
             track, kept by the detector to avoid matching every frame anew.
@@ -245,6 +254,9 @@ class Track:
     powers_pa2: list[float] = field(default_factory=list)
     prominences_db: list[float] = field(default_factory=list)
     n_strong: int = 0
+    held: list[bool] = field(default_factory=list)
+    n_held: int = 0
+    ruled_end_s: float = -math.inf
     missed: int = 0
     match_cache: tuple | None = field(default=None, repr=False, compare=False)
     _arrays: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None = field(
@@ -275,8 +287,12 @@ class Track:
         return arrays
 
     def add(self, frame: int, time_s: float, f: float, level: float, power: float, prominence: float,
-            strong: bool = True) -> None:
+            strong: bool = True, held: bool = False) -> None:
         self.n_strong += bool(strong)
+        self.n_held += bool(held)
+        self.held.append(held)
+        if not held:
+            self.ruled_end_s = time_s
         self.frames.append(frame)
         self.times_s.append(time_s)
         self.frequencies_hz.append(f)
@@ -284,6 +300,16 @@ class Track:
         self.powers_pa2.append(power)
         self.prominences_db.append(prominence)
         self.missed = 0
+
+    def ruled(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """(times_s, frequencies_hz, levels_db) of the detections that passed the tonal rules (not
+        :attr:`held`): the level history a struck tone's straight free decays are judged on (the
+        levels of the continuing peaks near the audibility limit scatter by a dB or two)."""
+        arrays = self.arrays()
+        if not self.n_held:
+            return arrays
+        keep = ~np.asarray(self.held)
+        return arrays[0][keep], arrays[1][keep], arrays[2][keep]
 
     def predict(self, time_s: float) -> float:
         """Frequency expected at ``time_s``, Hz: last frequency plus the recent glide."""
@@ -339,6 +365,8 @@ class ToneTracker:
         self.hop_s = check_real('hop_s', hop_s, 0.0, 1.0, lo_open=True, unit='s')
         self._next_id = 0
         self.open: list[Track] = []
+        #: The peaks ``extend`` gave in the last :meth:`update` (frequency, level, power, prominence).
+        self.held: list[tuple[float, float, float, float]] = []
 
     def reset(self) -> list[Track]:
         """Close every open track and return them."""
@@ -347,7 +375,7 @@ class ToneTracker:
 
     def update(self, frame: int, time_s: float, frequencies_hz: Sequence[float], levels_db: Sequence[float],
                powers_pa2: Sequence[float], prominences_db: Sequence[float],
-               strong: Sequence[bool] | None = None) -> list[Track]:
+               strong: Sequence[bool] | None = None, extend: Extend | None = None) -> list[Track]:
         """Add the peaks of one frame; return the tracks that closed.
 
         Args:
@@ -356,7 +384,14 @@ class ToneTracker:
             frequencies_hz, levels_db, powers_pa2, prominences_db: the peaks
                 (Hz, dB, Pa^2, dB; sequences or arrays).
             strong: per peak, whether it passed the narrowband criterion (default: all).
+            extend: asked, with the predicted frequencies and gate half widths (Hz) of the
+                confirmed tracks that no peak continued, for a peak (frequency Hz, level dB, power
+                Pa^2, prominence dB) or None per track, found with a lower bar (see
+                :meth:`~squeal_ros.detection.tonal.TonalAnalyzer.continuations`): such a peak
+                continues its track as a weak detection. They are kept in :attr:`held`.
         """
+        if self.held:
+            self.held = []
         if not self.open and len(frequencies_hz) == 0:
             return []
         cfg = self.config
@@ -371,11 +406,13 @@ class ToneTracker:
         peaks = list(zip(freqs, map(float, levels_db), map(float, powers_pa2), map(float, prominences_db), flags))
         pairs = []
         gate_hz, glide = cfg.gate_hz, cfg.glide_rel_per_s
+        predicted: dict[int, tuple[float, float]] = {}
         for ti, tr in enumerate(self.open):
             if skipped[ti] > max_gap:
                 continue
             fp = tr.predict(time_s)
             gate = gate_hz + glide * fp * (time_s - tr.times_s[-1])
+            predicted[ti] = (fp, gate)
             for ci, f in enumerate(freqs):
                 d = abs(f - fp)
                 if d <= gate:
@@ -389,6 +426,15 @@ class ToneTracker:
                     continue
                 used_t[ti] = used_c[ci] = True
                 self.open[ti].add(frame, time_s, *peaks[ci])
+        if extend is not None:
+            idle = [ti for ti in predicted if not used_t[ti] and self.confirmed(self.open[ti])]
+            if idle:
+                found = extend([predicted[ti][0] for ti in idle], [predicted[ti][1] for ti in idle])
+                held = [(ti, hp) for ti, hp in zip(idle, found) if hp is not None]
+                for ti, hp in held:
+                    used_t[ti] = True
+                    self.open[ti].add(frame, time_s, *hp, False, True)
+                self.held = [hp for _, hp in held]
         closed = []
         still = []
         for ti, tr in enumerate(self.open):
@@ -410,8 +456,8 @@ class ToneTracker:
     def confirmed(self, track: Track) -> bool:
         """Whether an (open or closed) track lasted the minimum duration (span plus one hop) and
         passed the narrowband criterion for ``min_strong_s``."""
-        return (track.span_s() + self.hop_s >= self.config.min_duration_s - 1e-9 and len(track.frames) >= 2
-                and track.n_strong * self.hop_s >= self.config.min_strong_s - 1e-9)
+        return (track.n_strong * self.hop_s >= self.config.min_strong_s - 1e-9 and len(track.frames) >= 2
+                and track.span_s() + self.hop_s >= self.config.min_duration_s - 1e-9)
 
 
 @dataclass
@@ -496,7 +542,7 @@ class EventBuilder:
             episodes = _chain(strong, self.config.episode_gap_s, self.hop_s)
             # A dropout is the time between detections, less the hop: frames missing.
             ends = [max(p.end_s for p in ep) for ep in episodes]
-            lasts = [max(p.track.times_s[-1] for p in ep) + self.hop_s for ep in episodes]
+            lasts = [max(p.track.ruled_end_s for p in ep) + self.hop_s for ep in episodes]
             firsts = [min(p.track.times_s[0] for p in ep) for ep in episodes]
             overlapped = [any(p.start_s < w.end_s and p.end_s > w.start_s for p in strong) for w in weak]
             free_ends = [w.end_s for w, o in zip(weak, overlapped) if not o]
@@ -631,13 +677,15 @@ class EventBuilder:
                      n_frames=len(frames), track_id=tr.id, history=_history([members[j].track for j in dom]))
 
 
-def _history(tracks: list[Track]) -> tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]]:
-    """(times_s, frequencies_hz, levels_db) of a tone's fragments, in time order."""
+def _history(tracks: list[Track]) -> tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...], tuple[bool, ...]]:
+    """(times_s, frequencies_hz, levels_db, held) of a tone's fragments, in time order."""
     t = np.concatenate([tr.times_s for tr in tracks])
     f = np.concatenate([tr.frequencies_hz for tr in tracks])
     lv = np.concatenate([tr.levels_db for tr in tracks])
+    held = np.concatenate([np.asarray(tr.held, dtype=bool) for tr in tracks])
     order = np.argsort(t, kind='stable')
-    return tuple(t[order].tolist()), tuple(f[order].tolist()), tuple(lv[order].tolist())
+    return (tuple(t[order].tolist()), tuple(f[order].tolist()), tuple(lv[order].tolist()),
+            tuple(held[order].tolist()))
 
 
 def _overlap_ratio(fund: _Pending, other: _Pending, min_overlap: float) -> float | None:
@@ -661,15 +709,18 @@ def _chain(items: list[_Pending], gap_s: float, hop_s: float) -> list[list[_Pend
 
     The dropout is judged on the detections, not on the tracks' power-crossing edges: a tone that
     fades before a dropout has its edge where the fade began, but it was there until its last
-    detection.
+    detection. Its last detection that passed the tonal rules: the continuing peaks that follow a
+    tone down its audible decay (:attr:`Track.held`) extend its event, not the reach of the
+    episode to the next tone (a bell's decaying partials would otherwise chain with a squeal that
+    starts 0.15 s after them).
     """
     out: list[list[_Pending]] = []
     last = -math.inf
     for p in sorted(items, key=lambda q: q.track.times_s[0]):
         if out and p.track.times_s[0] - hop_s - last <= gap_s + 1e-9:
             out[-1].append(p)
-            last = max(last, p.track.times_s[-1])
+            last = max(last, p.track.ruled_end_s)
         else:
             out.append([p])
-            last = p.track.times_s[-1]
+            last = p.track.ruled_end_s
     return out

@@ -169,7 +169,9 @@ def test_results_do_not_depend_on_block_cutting():
     cfg = DetectorConfig(decision=DecisionConfig(min_duration_s=0.5, policy='any_tonal'))
     ref = run(x, block=48000, config=cfg)
     ref_events = [e.to_dict() for e in ref[0]]
-    assert len(ref_events) >= 3 and len(ref[1]) == 1
+    # the squeal with the passing tone as its partner (audible throughout, it overlaps it), the flanging
+    assert [e['kind'] for e in ref_events] == ['squeal', 'flanging'] and len(ref[1]) == 1
+    assert ref_events[0]['partner_tones_hz'] and ref[0][0].n_frames > 60
     for block in (256, 1000, 4800):
         got = run(x, block=block, config=cfg)
         assert [e.to_dict() for e in got[0]] == ref_events

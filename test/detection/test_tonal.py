@@ -215,3 +215,130 @@ def test_hann_offset_of_the_candidates_is_interpolate_peaks():
         freq, _ = sp.interpolate_peak(p, k)
         assert d[0] == pytest.approx((freq[0] - sp.frequencies_hz[0]) / sp.bin_spacing_hz - k[0], abs=1e-9)
         assert sp.frequencies_hz[k[0]] + d[0] * sp.bin_spacing_hz == pytest.approx(f0, abs=0.01 * sp.bin_spacing_hz)
+
+
+def test_masking_index_of_iso_pas_20065():
+    from squeal_ros.detection.tonal import masking_index_db
+    # a_v = -2 - lg(1 + (f / 502)^2.5): about -2 dB at low frequencies, -6 dB at 20 kHz (ISO/PAS 20065)
+    assert float(masking_index_db(50.0)) == pytest.approx(-2.0, abs=0.01)
+    assert float(masking_index_db(20000.0)) == pytest.approx(-6.0, abs=0.01)
+    assert float(masking_index_db(1000.0)) == pytest.approx(-2.0 - np.log10(1.0 + (1000.0 / 502.0) ** 2.5), abs=1e-12)
+    assert np.all(np.diff(masking_index_db(np.geomspace(50.0, 20000.0, 50))) < 0.0)
+
+
+def test_masked_noise_reads_the_noise_under_a_wandering_tone():
+    from scipy.optimize import brentq
+
+    from squeal_ros.detection.tonal import masked_noise_per_bin
+    rng = np.random.default_rng(7)
+    m = 2e-6
+    lines = m * rng.exponential(size=(400, 90))   # Gaussian noise: exponential line powers
+    got = np.array([masked_noise_per_bin(row, 45) for row in lines])
+    # On pure noise the 6 dB exclusion settles where the mean of the lines under 4 r equals r
+    # (mean of an exponential truncated at c: 1 - c e^-c / (1 - e^-c)): about 10 % low.
+    r = brentq(lambda r: r - (1.0 - 4.0 * r * np.exp(-4.0 * r) / (1.0 - np.exp(-4.0 * r))), 0.5, 1.0)
+    assert np.median(got) / m == pytest.approx(r, rel=0.03)
+    assert 0.85 < r < 0.95
+    # The skirt of a tone wandering over 20 of the lines, 20 dB over the noise: the plain mean is
+    # 8 dB high, the masked one reads the noise of the other 70 lines (their mean scatters by
+    # 0.5 dB from row to row).
+    skirt = lines.copy()
+    skirt[:, 35:55] += 100.0 * m
+    got_skirt = np.array([masked_noise_per_bin(row, 45) for row in skirt])
+    alone = np.array([masked_noise_per_bin(np.concatenate((row[:35], row[55:])), 35) for row in lines])
+    assert 10 * np.log10(np.mean(skirt) / m) > 8.0
+    assert np.max(np.abs(10 * np.log10(got_skirt / alone))) < 0.5
+    assert abs(10 * np.log10(np.median(got_skirt) / (r * m))) < 0.2
+    # fewer than 5 lines would remain on a side: the last mean is kept
+    few = np.array([1.0, 1.0, 1.0, 100.0, 1.0, 1.0])
+    assert masked_noise_per_bin(few, 3) == pytest.approx(np.mean(few))
+    assert np.isnan(masked_noise_per_bin(np.zeros(0), 0))
+
+
+def continuation_scene(f0, tnr_db, seed, fm_hz=0.0):
+    """A tone at ``f0`` with tone-to-noise ratio ``tnr_db`` in its critical band of white noise (its
+    frequency wandering +- fm_hz at 8 Hz), the analyser and the frames' powers."""
+    rng = np.random.default_rng(seed)
+    d = 2.0
+    x = wandering_tone(d, FS, f0, fm_hz, 8.0, 80.0) if fm_hz else syn.tone(d, FS, f0, 80.0)
+    w_t = syn.amplitude_from_level(80.0) ** 2 / 2
+    psd = w_t / 10 ** (tnr_db / 10) / float(critical_bandwidth_hz(f0))   # Pa^2 per Hz
+    x = x + np.sqrt(psd * FS / 2) * rng.standard_normal(x.size)
+    sp, p, b = spectra(x)
+    return TonalAnalyzer(TonalConfig(), sp.frequencies_hz, sp.band_centres_hz), p[2:-2], b[2:-2]
+
+
+@pytest.mark.parametrize('f0', [1000.0, 3300.0])
+def test_continuations_follow_an_audible_tone_below_the_criterion(f0):
+    from squeal_ros.detection.tonal import masking_index_db
+    a_v = float(masking_index_db(f0))
+    # dL = TNR - a_v: 3 dB over the just audible tone, still 4-6 dB under the 8 dB criterion
+    an, p, b = continuation_scene(f0, a_v + 3.0, 11)
+    assert len(an.analyse(p, b).select(np.abs(an.analyse(p, b).frequency_hz - f0) < 30.0)) == 0
+    held = [h for h in (an.continuations(row, [f0 + 7.0], [30.0])[0] for row in p) if h is not None]
+    assert len(held) >= 0.8 * p.shape[0]
+    f = np.array([h[0] for h in held])
+    # the centroid of the lines 6 dB over the noise: within half a line (2.9 Hz), a few noise lines
+    # in the run pull it
+    df = float(an.df)
+    assert np.max(np.abs(f - f0)) < 0.5 * df and np.sqrt(np.mean((f - f0) ** 2)) < 0.15 * df
+    # W_t and W_t / W_G on average (the 33 overlapping frames scatter by about 0.7 dB): the tone's
+    # 80 dB and the TNR set, 0.46 dB higher as the masked noise reads 10 % low
+    power_db = 10 * np.log10(np.mean([10 ** (h[1] / 10) for h in held]))
+    tnr_db = 10 * np.log10(np.mean([10 ** (h[3] / 10) for h in held]))
+    assert power_db == pytest.approx(80.0, abs=1.0)
+    assert tnr_db == pytest.approx(a_v + 3.0 + 0.46, abs=1.5)
+    # 6 dB further down (3 dB under the just audible tone) few frames continue it: at 1 kHz the
+    # critical band holds 19 noise lines besides the tone's, so a frame's masked noise scatters by
+    # about 25 %; at 3.3 kHz 82 lines
+    an, p, b = continuation_scene(f0, a_v - 3.0, 12)
+    n_held = sum(an.continuations(row, [f0], [30.0])[0] is not None for row in p)
+    assert n_held <= {1000.0: 0.25, 3300.0: 0.2}[f0] * p.shape[0]
+    an, p, b = continuation_scene(f0, a_v - 6.0, 12)
+    n_held = sum(an.continuations(row, [f0], [30.0])[0] is not None for row in p)
+    assert n_held <= {1000.0: 0.1, 3300.0: 0.0}[f0] * p.shape[0]
+    # the gate bounds the search; the gate's largest line must be a maximum of its own
+    an, p, b = continuation_scene(f0, a_v + 10.0, 13)
+    assert all(an.continuations(row, [f0 + 60.0], [30.0]) == [None] for row in p)
+    off = TonalAnalyzer(TonalConfig(continue_audibility_db=None), an.frequencies_hz, an.band_centres_hz)
+    assert all(off.continuations(row, [f0], [30.0]) == [None] for row in p)
+
+
+def test_continuations_of_noise_alone_are_rare():
+    rng = np.random.default_rng(5)
+    x = 0.05 * rng.standard_normal(int(20 * FS))
+    sp, p, b = spectra(x)
+    an = TonalAnalyzer(TonalConfig(), sp.frequencies_hz, sp.band_centres_hz)
+    gates = [1000.0, 2000.0, 3300.0, 6000.0]
+    hits = np.array([[h is not None for h in an.continuations(row, gates, [30.0] * 4)] for row in p])
+    # per line and frame 1e-3 at 1 kHz, 1e-5 at 2 kHz (with the masked noise 10 % low; see
+    # TonalAnalyzer.continuations), over the gate's 11 lines
+    assert hits[:, 0].mean() < 0.03 and hits[:, 1:].sum() <= 1, hits.mean(axis=0)
+
+
+def test_continuation_frequency_of_a_wandering_tone_is_its_mean_frequency():
+    # +-40 Hz at 8 Hz around 3.3 kHz, TNR 10 dB: within a frame the largest line lies anywhere in
+    # the sweep. The first moment of a power spectrum is the mean instantaneous frequency weighted
+    # by the squared window (for a constant amplitude), computed here from the sweep itself.
+    rng = np.random.default_rng(17)
+    x = wandering_tone(2.0, FS, 3300.0, 40.0, 8.0, 80.0)
+    w_t = syn.amplitude_from_level(80.0) ** 2 / 2
+    psd = w_t / 10 ** (10.0 / 10) / float(critical_bandwidth_hz(3300.0))
+    x = x + np.sqrt(psd * FS / 2) * rng.standard_normal(x.size)
+    sp = StreamingSpectrum(SpectrumConfig(FS))
+    an = TonalAnalyzer(TonalConfig(), sp.frequencies_hz, sp.band_centres_hz)
+    n = sp.nfft
+    w2 = (0.5 - 0.5 * np.cos(2 * np.pi * np.arange(n) / n)) ** 2
+    err, peak_err = [], []
+    for fr in sp.push(x):
+        t = (round(fr.time_s * FS) - n // 2 + np.arange(n)) / FS
+        if t[0] < 0.0 or t[-1] > 2.0:
+            continue
+        mean_hz = float(np.sum(w2 * (3300.0 + 40.0 * np.sin(2 * np.pi * 8.0 * t))) / np.sum(w2))
+        held = an.continuations(fr.power_pa2, [3300.0], [45.0])[0]
+        assert held is not None
+        err.append(held[0] - mean_hz)
+        gate = np.abs(sp.frequencies_hz - 3300.0) <= 45.0
+        peak_err.append(sp.frequencies_hz[np.argmax(np.where(gate, fr.power_pa2, 0.0))] - mean_hz)
+    rms, peak_rms = np.sqrt(np.mean(np.square(err))), np.sqrt(np.mean(np.square(peak_err)))
+    assert len(err) >= 30 and rms < 4.0 and peak_rms > 12.0, (rms, peak_rms)   # measured 2.8 and 18 Hz
