@@ -134,3 +134,46 @@ def test_gliding_tone_cut_by_a_dropout_is_one_tone_with_its_harmonic():
     assert e.partner_tones_hz == ()
     assert len(e.harmonics_hz) == 1 and 6000.0 < e.harmonics_hz[0] < 6600.0
     assert e.frequency_min_hz == pytest.approx(3000.0, abs=15.0) and e.frequency_max_hz == pytest.approx(3300.0, abs=15.0)
+
+
+def masking_burst(d, f_lo, f_hi, level_pa2_per_hz, start_s, end_s, seed):
+    """Gaussian noise of ``level_pa2_per_hz`` (Pa^2/Hz) in [f_lo, f_hi] Hz from start_s to end_s,
+    with 20 ms raised-cosine ramps, Pa."""
+    rng = np.random.default_rng(seed)
+    n = int(d * FS)
+    spec = np.fft.rfft(rng.standard_normal(n))
+    f = np.fft.rfftfreq(n, 1.0 / FS)
+    spec[(f < f_lo) | (f > f_hi)] = 0.0
+    x = np.fft.irfft(spec, n)
+    x *= np.sqrt(level_pa2_per_hz * (f_hi - f_lo) / np.mean(x * x))
+    t = np.arange(n) / FS
+    ramp = np.clip(np.minimum(t - start_s, end_s - t) / 0.02, 0.0, 1.0)
+    return x * 0.5 * (1.0 - np.cos(np.pi * ramp))
+
+
+@pytest.mark.parametrize('tnr_db, audible', [(2.0, True), (-9.0, False)])
+def test_a_squeal_masked_by_louder_noise_stays_one_event_while_audible(tnr_db, audible):
+    # A 2470 Hz squeal (82 dB, 1-5 s) under a 1-6 kHz noise burst at 2.5-3.5 s (wide: its band does
+    # not stand out of its neighbours for Annex K either) that sets its TNR in the critical band
+    # (380 Hz) to +2 dB, 6 dB under the ECMA-418-1 criterion, but audible by
+    # ISO/PAS 20065 (dL = TNR - a_v = 2 + 3.7 = 5.7 dB): the ear follows it, and so does the
+    # detector: one event. At -9 dB (dL = -5.3 dB) the burst masks it: two events, as before.
+    from squeal_ros.detection.tonal import TonalConfig, critical_bandwidth_hz, masking_index_db
+    d, f0 = 6.0, 2470.0
+    w_t = syn.amplitude_from_level(82.0) ** 2 / 2
+    density = w_t / 10 ** (tnr_db / 10) / float(critical_bandwidth_hz(f0))
+    assert (tnr_db - float(masking_index_db(f0)) > 0) == audible
+    x = (syn.tone(d, FS, f0, 82.0, start_s=1.0, end_s=5.0) + syn.rolling_noise(d, FS, 70.0, 3)
+         + masking_burst(d, 1000.0, 6000.0, density, 2.5, 3.5, 4))
+    ev, _ = squeal_events(x)
+    off, _ = squeal_events(x, DetectorConfig(tonal=TonalConfig(continue_audibility_db=None)))
+    assert len(off) == 2                                  # the rules alone lose it under the burst
+    assert len(ev) == (1 if audible else 2)
+    assert ev[0].start_s == pytest.approx(1.0, abs=2 * HOP) and ev[-1].end_s == pytest.approx(5.0, abs=2 * HOP)
+    assert all(e.frequency_hz == pytest.approx(f0, rel=2e-3) for e in ev)   # the target: 1 %
+    if not audible:
+        # cut where the burst has risen over it (the frames still hold it for about half a window)
+        assert 2.5 < ev[0].end_s < 3.0 and 3.4 < ev[1].start_s < 3.6
+    # the same at other block sizes: the continuation is judged frame by frame
+    for block in (48000, 7777):
+        assert [e.to_dict() for e in squeal_events(x, block=block)[0]] == [e.to_dict() for e in ev]
