@@ -153,7 +153,9 @@ class FrameResult:
         time_s: frame centre, s of stream time.
         la_db: A-weighted frame level, dB re 20 uPa.
         tone_frequencies_hz, tone_levels_db, tone_prominences_db: the tonal
-            peaks that passed the rules (Hz, dB re 20 uPa, dB).
+            peaks that passed the rules and those that continued a confirmed tone while it stayed
+            audible (:meth:`~squeal_ros.detection.tonal.TonalAnalyzer.continuations`), in frequency
+            order (Hz, dB re 20 uPa, dB).
         flanging: the frame is flanging.
         flanging_ratio_db: broadband-floor high/low band-power ratio, dB.
         squeal: a confirmed tone track is present.

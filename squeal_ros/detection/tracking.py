@@ -371,6 +371,7 @@ class ToneTracker:
     def reset(self) -> list[Track]:
         """Close every open track and return them."""
         closed, self.open = self.open, []
+        self.held = []
         return closed
 
     def update(self, frame: int, time_s: float, frequencies_hz: Sequence[float], levels_db: Sequence[float],

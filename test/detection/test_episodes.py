@@ -174,6 +174,13 @@ def test_a_squeal_masked_by_louder_noise_stays_one_event_while_audible(tnr_db, a
     if not audible:
         # cut where the burst has risen over it (the frames still hold it for about half a window)
         assert 2.5 < ev[0].end_s < 3.0 and 3.4 < ev[1].start_s < 3.6
+    # live, the frames under the burst still say squeal (the friction-modifier decision counts them)
+    # and list the tone among their peaks, as the ear follows it
+    det = Detector(DetectorConfig())
+    frames = det.push(x).frames + det.finish().frames
+    under = [fr for fr in frames if 2.7 <= fr.time_s <= 3.3]
+    assert all(fr.squeal for fr in under) == audible
+    assert all(any(abs(f - f0) < 10.0 for f in fr.tone_frequencies_hz) for fr in under) == audible
     # the same at other block sizes: the continuation is judged frame by frame
     for block in (48000, 7777):
         assert [e.to_dict() for e in squeal_events(x, block=block)[0]] == [e.to_dict() for e in ev]

@@ -235,3 +235,62 @@ def test_a_partner_tone_rising_holds_its_episode_and_a_faint_steady_tone_does_no
     assert first.start_s == pytest.approx(1.0, abs=HOP) and first.end_s == pytest.approx(3.5, abs=HOP)
     assert 1480.0 in first.partner_tones_hz or first.frequency_hz == 1480.0
     assert t1 < 4.0 and second.start_s == pytest.approx(5.0, abs=HOP) and t2 < 6.5
+
+
+def test_extend_continues_only_confirmed_tracks_and_marks_the_peaks_held():
+    # min_strong_s 0.2 s: four strong detections confirm a track. Then 6 frames without a peak.
+    tracker = ToneTracker(TrackingConfig(max_gap_frames=2), HOP)
+    asked = []
+
+    def extend(fps, gates):
+        asked.append((list(fps), list(gates)))
+        return [(fp + 0.5, 70.0, 0.5, 2.0) for fp in fps]
+
+    for i in range(3):   # three strong detections: not confirmed, never extended
+        tracker.update(i, i * HOP, [1000.0], [80.0], [1.0], [20.0], [True], extend)
+    closed = []
+    for i in range(3, 6):
+        closed += tracker.update(i, i * HOP, [], [], [], [], [], extend)
+    assert asked == [] and len(closed) == 1 and closed[0].n_held == 0
+    for i in range(6, 10):   # four strong detections: confirmed from the fourth on
+        tracker.update(i, i * HOP, [2000.0], [80.0], [1.0], [20.0], [True], extend)
+    for i in range(10, 16):
+        assert tracker.update(i, i * HOP, [], [], [], [], [], extend) == []
+        assert tracker.held == [(asked[-1][0][0] + 0.5, 70.0, 0.5, 2.0)]   # the peak extend gave
+    tr = tracker.open[0]
+    # asked with the track's prediction and the update's gate (12 Hz + 0.15 f dt, one hop since the last)
+    assert asked[0] == ([2000.0], [pytest.approx(12.0 + 0.15 * 2000.0 * HOP)])
+    assert tr.n_strong == 4 and tr.n_held == 6 and tr.held == [False] * 4 + [True] * 6
+    assert tr.ruled_end_s == pytest.approx(9 * HOP) and tr.times_s[-1] == pytest.approx(15 * HOP)
+    t, f, lv = tr.ruled()
+    assert t.tolist() == pytest.approx([i * HOP for i in range(6, 10)]) and set(f.tolist()) == {2000.0}
+    # None: the track misses the frame, and closes after max_gap_frames as without extend
+    closed = []
+    for i in range(16, 20):
+        closed += tracker.update(i, i * HOP, [], [], [], [], [], lambda fps, gates: [None] * len(fps))
+        assert tracker.held == []
+    assert closed == [tr] and tracker.open == []
+
+
+def test_held_tails_do_not_chain_an_episode_to_the_next_tone():
+    # A tone whose last 4 detections are held (followed down its audible decay) and a tone of another
+    # frequency starting 0.2 s after them: 0.35 s without a rule-passing detection (the time between
+    # two detections less the hop), more than the 0.3 s episode gap: two episodes (one, if the held
+    # tail counted: 0.15 s).
+    def track(tid, t0, n, f, n_held=0):
+        tr = Track(tid)
+        for i in range(n):
+            tr.add(i, t0 + i * HOP, f, 80.0, 1.0, 20.0, True, i >= n - n_held)
+        return tr
+
+    def events(first):
+        builder = EventBuilder(TrackingConfig(), HOP, 0.47)
+        builder.add(first)
+        builder.add(track(2, 1.0 + 10 * HOP + 0.2, 10, 3000.0))
+        return builder.settle(10.0, [], flush=True)
+
+    assert len(events(track(1, 1.0, 11, 1500.0, n_held=4))) == 2
+    assert len(events(track(1, 1.0, 11, 1500.0))) == 1
+    # the held tail still belongs to its own event
+    ev = events(track(1, 1.0, 11, 1500.0, n_held=4))[0]
+    assert ev.end_s >= 1.0 + 10 * HOP
