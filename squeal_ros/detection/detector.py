@@ -597,6 +597,8 @@ class Detector:
         far away glides only once it comes near); before that, within the Doppler window
         (re-computed when the frequency moved by 0.1 %).
         """
+        if not self._predicted.tones:
+            return None   # nothing to match: no glide fit for it (the events' source comes from _sourced)
         f = tr.frequencies_hz[-1]
         cfg = self.config.matching
         n = len(tr.frames)
