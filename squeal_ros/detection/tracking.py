@@ -39,12 +39,20 @@ from numpy.typing import NDArray
 from squeal_ros.detection.spectrum import get_window
 from squeal_ros.validation import check_int, check_real
 
-__all__ = ['Event', 'EventBuilder', 'Extend', 'Track', 'ToneTracker', 'TrackingConfig', 'edge_power_fraction']
+__all__ = ['Event', 'EventBuilder', 'Extend', 'Track', 'ToneTracker', 'TrackingConfig', 'edge_power_fraction',
+           'strong_frames']
 
 #: What :meth:`ToneTracker.update` asks for the confirmed tracks no peak continued: given their
 #: predicted frequencies and gate half widths (Hz), a (frequency Hz, level dB, power Pa^2,
 #: prominence dB) peak or None per track.
 Extend = Callable[[list[float], list[float]], Sequence['tuple[float, float, float, float] | None']]
+
+
+def strong_frames(min_strong_s: float, hop_s: float) -> int:
+    """Frames that passing the narrowband criterion for ``min_strong_s`` takes at ``hop_s``: the nearest
+    whole number (the 50 ms hop is rounded to whole samples, 49.977 ms at 11.025 and 22.05 kHz and
+    49.988 ms at 32768 Hz: 0.2 s is four frames at every rate, not five at these)."""
+    return math.floor(min_strong_s / hop_s + 0.5)
 
 
 @lru_cache(maxsize=16)
@@ -98,7 +106,8 @@ class TrackingConfig:
         min_strong_s: time, s, for which a squeal episode (and a track, for
             the frame-by-frame squeal flag) must pass the narrowband criterion
             (the ECMA-418-1 tone-to-noise ratio; the band rule when that is
-            switched off), counted in hops of its detections that pass. Squeal
+            switched off), counted in hops of its detections that pass (the nearest whole
+            number of hops, :func:`strong_frames`). Squeal
             is a sustained self-excited oscillation, prominent for a good part
             of its life; a faint steady tone near the criterion crosses it in
             a frame or two now and then. Weaker detections continue a tone but
@@ -363,6 +372,7 @@ class ToneTracker:
     def __init__(self, config: TrackingConfig, hop_s: float) -> None:
         self.config = config
         self.hop_s = check_real('hop_s', hop_s, 0.0, 1.0, lo_open=True, unit='s')
+        self._strong_frames = strong_frames(config.min_strong_s, self.hop_s)
         self._next_id = 0
         self.open: list[Track] = []
         #: The peaks ``extend`` gave in the last :meth:`update` (frequency, level, power, prominence).
@@ -457,7 +467,7 @@ class ToneTracker:
     def confirmed(self, track: Track) -> bool:
         """Whether an (open or closed) track lasted the minimum duration (span plus one hop) and
         passed the narrowband criterion for ``min_strong_s``."""
-        return (track.n_strong * self.hop_s >= self.config.min_strong_s - 1e-9 and len(track.frames) >= 2
+        return (track.n_strong >= self._strong_frames and len(track.frames) >= 2
                 and track.span_s() + self.hop_s >= self.config.min_duration_s - 1e-9)
 
 
@@ -524,6 +534,7 @@ class EventBuilder:
         self.config = config
         self.hop_s = hop_s
         self.edge_fraction = edge_fraction
+        self._strong_frames = strong_frames(config.min_strong_s, hop_s)
         self._pending: list[_Pending] = []
         # What settle() derives from the pending tracks alone (closed tracks do not change), kept
         # until the pending list changes: settle() runs every frame, the list changes seldom.
@@ -592,7 +603,7 @@ class EventBuilder:
             start = min(p.start_s for p in ep)
             members = ep + [w for w in plan.weak if w.start_s < end and w.end_s > start]
             done.update(id(p) for p in members)
-            if sum(p.track.n_strong for p in ep) * self.hop_s >= cfg.min_strong_s - 1e-9:
+            if sum(p.track.n_strong for p in ep) >= self._strong_frames:
                 out.append(self._event(ep, members))
         # A weak track that no strong tone overlaps, pending or open, is no squeal.
         for w, overlapped in zip(plan.weak, plan.weak_overlapped):

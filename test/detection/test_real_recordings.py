@@ -78,7 +78,11 @@ def test_zischen_flanging_found():
 def test_pass_bys_without_squeal_have_no_false_squeal(name):
     s = score(name)
     assert s.false_squeal <= 0.02, s
-    assert s.n_squeal_events == 0, s
+    # no squeal event outside the time the labels leave unscored (zug's 7.8-8.7 s holds a 746 Hz tone
+    # prominent for four frames: an event since 0.2 s is four frames at its 49.988 ms hop too)
+    unscored = load_labels(FOLDER / 'labels.json')[name]['unscored']
+    squeal = [e for e in result(name)['events'] if e['kind'] == 'squeal']
+    assert all(any(a <= e['start_s'] and e['end_s'] <= b for a, b in unscored) for e in squeal), squeal
 
 
 def test_real_recording_at_32768_hz_does_not_depend_on_the_block_size():

@@ -294,3 +294,21 @@ def test_held_tails_do_not_chain_an_episode_to_the_next_tone():
     # the held tail still belongs to its own event
     ev = events(track(1, 1.0, 11, 1500.0, n_held=4))[0]
     assert ev.end_s >= 1.0 + 10 * HOP
+
+
+@pytest.mark.parametrize('fs', [8000, 11025, 22050, 32768, 44100, 48000])
+def test_strong_time_is_four_frames_at_every_sample_rate(fs):
+    # The 50 ms hop rounded to whole samples is 49.977 ms at 11.025 and 22.05 kHz and 49.988 ms at
+    # 32768 Hz: four frames of it fall short of 0.2 s by 0.05-0.09 ms, and took five before.
+    from squeal_ros.detection.tracking import strong_frames
+    hop = round(0.05 * fs) / fs
+    assert strong_frames(0.2, hop) == 4 and strong_frames(0.0, hop) == 0
+    tracker = ToneTracker(TrackingConfig(), hop)
+    for n, expected in ((3, False), (4, True)):
+        tr = Track(n)
+        for i in range(n):
+            tr.add(i, i * hop, 1000.0, 80.0, 1.0, 20.0, True)
+        assert tracker.confirmed(tr) == expected
+        builder = EventBuilder(TrackingConfig(), hop, 0.47)
+        builder.add(tr)
+        assert len(builder.settle(10.0, [], flush=True)) == int(expected)
