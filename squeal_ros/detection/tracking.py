@@ -6,7 +6,11 @@ frequency (last frequency plus the recent glide rate times the elapsed time)
 is nearest, within a gate of ``gate_hz + glide_rel_per_s * f * dt`` (the
 second term follows Doppler glides of a pass-by, whose rate peaks at
 ``f0 V^2 / (c d)``). A track survives up to ``max_gap_frames`` frames
-without a peak.
+without a peak. A confirmed track that no peak continues asks ``extend``
+for one found with a lower bar (the tone still audible:
+:meth:`~squeal_ros.detection.tonal.TonalAnalyzer.continuations`); such
+held detections extend the track and its event, but an episode's dropouts
+are counted from the last detection that passed the rules.
 
 A closed track becomes a :class:`Event` when it lasted ``min_duration_s``.
 Start and end are read where the tone power crosses ``edge_fraction`` of the
