@@ -44,7 +44,15 @@ from squeal_ros.detection.matching import (
 from squeal_ros.detection.spectrum import FrameBatch, SpectrumConfig, StreamingSpectrum
 from squeal_ros.detection.struck import StrikeMemory
 from squeal_ros.detection.tonal import TonalAnalyzer, TonalConfig
-from squeal_ros.detection.tracking import Event, EventBuilder, ToneTracker, Track, TrackingConfig, edge_power_fraction
+from squeal_ros.detection.tracking import (
+    Event,
+    EventBuilder,
+    ToneTracker,
+    Track,
+    TrackingConfig,
+    edge_power_fraction,
+    ruled_detections,
+)
 from squeal_ros.validation import SAMPLE_RATE_RANGE_HZ, ParameterError, check_real, check_speed
 
 __all__ = ['Detector', 'DetectorConfig', 'DetectorUpdate', 'FrameResult', 'TrackState']
@@ -56,16 +64,6 @@ _RATIOS_EVERY_FRAMES = 4
 #: Struck cycles that refuse a live track's match (two: a bell struck every 1.5 s is refused
 #: 1.8 s after its first strike, before the decision's 2 s); an event's match needs three.
 _LIVE_STRIKES = 2
-
-
-def _ruled(history: tuple) -> tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]]:
-    """The times, frequencies and levels of an event's history (:attr:`Event.history`) that passed
-    the tonal rules (not held: see :meth:`Track.ruled`)."""
-    t, f, lv, held = history[:4]
-    if not any(held):
-        return t, f, lv
-    keep = [i for i, h in enumerate(held) if not h]
-    return tuple(t[i] for i in keep), tuple(f[i] for i in keep), tuple(lv[i] for i in keep)
 
 
 def _squeal_detail(tr: Track, m: Match | None) -> dict[str, object]:
@@ -417,7 +415,7 @@ class Detector:
             m = self._partner_match(event, resolved)
         if m is None:
             return event
-        struck = self.strikes.judge(*_ruled(event.history)) if len(event.history) >= 4 else None
+        struck = self.strikes.judge(*ruled_detections(*event.history[:4])) if len(event.history) >= 4 else None
         if struck is not None:
             # A struck resonator (a bell, a wheel ringing after impacts) is no squeal of the mode.
             return replace(event, source_note='; '.join(n for n in (event.source_note, struck.note) if n))

@@ -527,6 +527,8 @@ class TonalAnalyzer:
             # (numpy's cost per call would be most of the work on arrays this short).
             band = p[lo:hi].tolist()
             c = k - lo
+            if c < h or c + h >= len(band):
+                continue   # a critical band narrower than the tone's lines (a coarse grid): not judged
             pk = band[c]
             lines = band[c - h:c + h + 1]
             if k in seen or pk < max(lines):

@@ -44,12 +44,24 @@ from squeal_ros.detection.spectrum import get_window
 from squeal_ros.validation import check_int, check_real
 
 __all__ = ['Event', 'EventBuilder', 'Extend', 'Track', 'ToneTracker', 'TrackingConfig', 'edge_power_fraction',
-           'strong_frames']
+           'ruled_detections', 'strong_frames']
 
 #: What :meth:`ToneTracker.update` asks for the confirmed tracks no peak continued: given their
 #: predicted frequencies and gate half widths (Hz), a (frequency Hz, level dB, power Pa^2,
 #: prominence dB) peak or None per track.
 Extend = Callable[[list[float], list[float]], Sequence['tuple[float, float, float, float] | None']]
+
+
+def ruled_detections(times_s: Sequence[float] | NDArray[np.float64], frequencies_hz: Sequence[float] | NDArray[np.float64],
+                     levels_db: Sequence[float] | NDArray[np.float64], held: Sequence[bool]
+                     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """The times (s), frequencies (Hz) and levels (dB) of the detections that passed the tonal rules,
+    not ``held`` (:attr:`Track.held`, the held flags of :attr:`Event.history`): the level history a
+    struck tone's straight free decays are judged on (the levels of the continuing peaks near the
+    audibility limit scatter by a dB or two)."""
+    keep = ~np.asarray(held, dtype=bool)
+    return (np.asarray(times_s, dtype=np.float64)[keep], np.asarray(frequencies_hz, dtype=np.float64)[keep],
+            np.asarray(levels_db, dtype=np.float64)[keep])
 
 
 def strong_frames(min_strong_s: float, hop_s: float) -> int:
@@ -315,14 +327,10 @@ class Track:
         self.missed = 0
 
     def ruled(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """(times_s, frequencies_hz, levels_db) of the detections that passed the tonal rules (not
-        :attr:`held`): the level history a struck tone's straight free decays are judged on (the
-        levels of the continuing peaks near the audibility limit scatter by a dB or two)."""
+        """(times_s, frequencies_hz, levels_db) of the detections that passed the tonal rules
+        (:func:`ruled_detections`)."""
         arrays = self.arrays()
-        if not self.n_held:
-            return arrays
-        keep = ~np.asarray(self.held)
-        return arrays[0][keep], arrays[1][keep], arrays[2][keep]
+        return arrays if not self.n_held else ruled_detections(*arrays, self.held)
 
     def predict(self, time_s: float) -> float:
         """Frequency expected at ``time_s``, Hz: last frequency plus the recent glide."""
