@@ -57,12 +57,17 @@ def rfft_rows() -> Callable[[NDArray[np.floating]], NDArray[np.complexfloating]]
     and one worker (``r2c(x, (1,), True, 0, None, 1)``: forward, no normalisation): the same
     kernel on the same array, so the same bits (tested), without the 2-4 us per call of the
     backend dispatch and the argument checks (3 to 7 % of a 100 ms block's FFT). scipy is pinned
-    in requirements.txt; should its private module move, scipy.fft.rfft is used.
+    in requirements.txt; should its private module move, or the call fail or differ from
+    scipy.fft.rfft on a probe (both precisions), scipy.fft.rfft is used.
     """
     from scipy import fft
     try:
         from scipy.fft._pocketfft.pypocketfft import r2c
-    except ImportError:
+        for dtype in (np.float32, np.float64):
+            probe = np.arange(16, dtype=dtype).reshape(2, 8) ** 2
+            if r2c(probe, (1,), True, 0, None, 1).tobytes() != fft.rfft(probe, axis=1).tobytes():
+                raise ValueError('pocketfft r2c differs from scipy.fft.rfft')
+    except (ImportError, AttributeError, TypeError, ValueError):
         return partial(fft.rfft, axis=1)
 
     def rows(x: NDArray[np.floating]) -> NDArray[np.complexfloating]:

@@ -389,3 +389,37 @@ def test_row_transform_is_scipy_rfft_bit_for_bit(dtype, rows):
     assert ours.tobytes() == scipys.tobytes()
     y = x[:, :6000]   # a fast length other than a power of two, strided rows
     assert rfft_rows()(y).tobytes() == fft.rfft(y, axis=1).tobytes()
+
+
+def test_rfft_rows_falls_back_to_scipy_when_the_private_kernel_changes(monkeypatch):
+    # A scipy whose private r2c takes other arguments, gives other bits or is gone must not break
+    # the detector: rfft_rows then is scipy.fft.rfft itself. (scipy's own rfft keeps its reference
+    # to the real module: only the import that rfft_rows makes sees the stand-in.)
+    import sys
+    import types
+
+    from scipy import fft
+
+    from squeal_ros.detection import spectrum
+
+    def changed(x, axes, forward, inorm, out=None, workers=1, extra=None):
+        raise TypeError('r2c() got an unexpected signature')
+
+    def other_bits(x, *args):
+        return np.zeros((x.shape[0], x.shape[1] // 2 + 1), np.complex64)
+
+    x = np.random.default_rng(2).standard_normal((3, 64)).astype(np.float32)
+    name = 'scipy.fft._pocketfft.pypocketfft'
+    for stand_in in (changed, other_bits, None):
+        module = types.ModuleType(name)
+        if stand_in is not None:
+            module.r2c = stand_in   # type: ignore[attr-defined]
+        monkeypatch.setitem(sys.modules, name, module)
+        spectrum.rfft_rows.cache_clear()
+        try:
+            rows = spectrum.rfft_rows()
+            assert rows.func is fft.rfft and rows(x).tobytes() == fft.rfft(x, axis=1).tobytes()
+        finally:
+            spectrum.rfft_rows.cache_clear()
+    monkeypatch.undo()
+    assert not hasattr(spectrum.rfft_rows(), 'func')   # the real kernel again
