@@ -10,11 +10,16 @@ References:
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 #: Reference sound pressure, Pa (ISO 1683). Levels in dB re 20 uPa.
 P_REF_PA = 20e-6
+#: 10 lg(P_REF_PA^2 / Pa^2), dB: a level in dB re 20 uPa is 10 lg(p^2 / Pa^2) minus this (the
+#: streaming levels subtract it from their logarithms in place).
+DB_P_REF = 10.0 * math.log10(P_REF_PA**2)
 #: Reference sound power, W (ISO 1683). Levels in dB re 1 pW.
 W_REF_W = 1e-12
 #: Speed of sound in air at 20 degC, m/s.

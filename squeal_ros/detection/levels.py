@@ -52,7 +52,7 @@ from functools import lru_cache
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from squeal_ros.acoustics import P_REF_PA, a_weighting_db, c_weighting_db
+from squeal_ros.acoustics import DB_P_REF, a_weighting_db, c_weighting_db
 from squeal_ros.detection.recursion import first_order, sosfilt
 from squeal_ros.validation import ParameterError, check_choice, check_real, check_sample_rate
 
@@ -72,7 +72,6 @@ _LP_FREE_HALF_DEGREE = 2
 _LP_FREE_MIN_SEPARATION = 0.01
 #: Highest frequency of the fits, as a fraction of the sample rate.
 FIT_TOP_FRACTION = 0.46
-_DB_P_REF = 10.0 * math.log10(P_REF_PA**2)
 
 
 def _check_fs(fs: float) -> float:
@@ -545,9 +544,9 @@ def _as_pressure(pressure_pa: ArrayLike) -> NDArray[np.float64]:
 
 
 def _level(mean_square: float) -> float:
-    return 10.0 * math.log10(mean_square) - _DB_P_REF if mean_square > 0.0 else -math.inf
+    return 10.0 * math.log10(mean_square) - DB_P_REF if mean_square > 0.0 else -math.inf
 
 
 def _levels(mean_square: NDArray[np.float64]) -> NDArray[np.float64]:
     with np.errstate(divide='ignore'):
-        return 10.0 * np.log10(mean_square) - _DB_P_REF
+        return 10.0 * np.log10(mean_square) - DB_P_REF

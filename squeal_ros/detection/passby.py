@@ -48,7 +48,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from squeal_ros.acoustics import (
-    P_REF_PA,
+    DB_P_REF,
     nominal_third_octave_hz,
     third_octave_centres_hz,
     third_octave_edges_hz,
@@ -68,7 +68,6 @@ SLOT_S = 0.01
 #: fragments of one steady tone, not the two Doppler plateaus).
 TONE_GROUP_FRACTION = 0.02
 
-_DB_P_REF = 10.0 * math.log10(P_REF_PA**2)
 #: Lowest sample rate at which A is taken from the C cascade (all rates the meter takes), Hz.
 SHARED_CASCADE_MIN_FS_HZ = SAMPLE_RATE_RANGE_HZ[0]
 #: Longest sub-block at whose end the F-weighted mean square is evaluated, s (see PassByMeter).
@@ -81,7 +80,7 @@ FRAME_BATCH = 4
 
 def _db(mean_square: float) -> float | None:
     """dB of a mean square (Pa^2), None for no energy (JSON has no -inf)."""
-    return 10.0 * math.log10(mean_square) - _DB_P_REF if mean_square > 0.0 else None
+    return 10.0 * math.log10(mean_square) - DB_P_REF if mean_square > 0.0 else None
 
 
 def a_from_c_sos(sample_rate_hz: float) -> NDArray[np.float64]:

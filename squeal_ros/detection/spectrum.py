@@ -40,7 +40,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from squeal_ros.acoustics import (
-    P_REF_PA,
+    DB_P_REF,
     a_weighting_db,
     third_octave_centres_hz,
     third_octave_edges_hz,
@@ -115,9 +115,6 @@ _MAX_CHUNK_SAMPLES = 1 << 20
 # Rows of float32 that pocketfft transforms together in one SIMD vector: 128-bit vectors (SSE2,
 # the x86-64 baseline scipy's wheels are built for, and NEON) hold four.
 _SIMD_ROWS = 4
-
-# 10 lg(p_ref^2): levels in dB re 20 uPa are 10 lg(p^2) minus this.
-_DB_P_REF = 10.0 * math.log10(P_REF_PA**2)
 
 # Fine grid of the window kernel for peak-power correction, points per bin.
 _KERNEL_OVERSAMPLING = 64
@@ -589,7 +586,7 @@ class StreamingSpectrum:
         with np.errstate(divide='ignore'):
             np.log10(levels, out=levels)
         levels *= 10.0
-        levels -= _DB_P_REF
+        levels -= DB_P_REF
         kept.flags.writeable = False
         bands.flags.writeable = False
         # Integer sample indices of the frame starts (exact), plus half a frame, over the rate: as
