@@ -49,7 +49,7 @@ from squeal_ros.validation import ParameterError, check_choice, check_int, check
 
 __all__ = [
     'COMBINE', 'TonalAnalyzer', 'TonalConfig', 'ToneCandidates', 'critical_band_edges_hz',
-    'critical_bandwidth_hz', 'masking_index_db', 'masked_noise_per_bin', 'third_octave_criterion_db',
+    'critical_bandwidth_hz', 'harmonic_comb', 'masking_index_db', 'masked_noise_per_bin', 'third_octave_criterion_db',
     'third_octave_excess_db', 'tnr_criterion_db', 'tone_to_noise_ratio',
 ]
 
@@ -290,6 +290,11 @@ class TonalConfig:
             continues only on peaks that pass the rules. 0 is the standard's just
             audible tone: a tone the ear still follows, masked by a louder pass-by or
             wandering in frequency within the frame, is one squeal, not several.
+        comb_min_members, comb_tolerance: tones on a harmonic comb, at least this many
+            consecutive multiples of a fundamental below ``f_min_hz`` (from its first
+            harmonics in the band on) within this fraction of it, are the harmonics of a
+            low-pitched source (a voice, a horn, an engine), not squeal: they are no
+            candidates (:func:`harmonic_comb`); None: no such rule.
     """
 
     f_min_hz: float = 400.0
@@ -304,6 +309,8 @@ class TonalConfig:
     tone_half_width_bins: int = 4
     max_tones_per_frame: int = 12
     continue_audibility_db: float | None = 0.0
+    comb_min_members: int | None = 3
+    comb_tolerance: float = 0.03
 
     def __post_init__(self) -> None:
         lo = check_real('tonal.f_min_hz', self.f_min_hz, 20.0, 20000.0, unit='Hz')
@@ -326,6 +333,9 @@ class TonalConfig:
         check_int('tonal.max_tones_per_frame', self.max_tones_per_frame, 1, 200)
         if self.continue_audibility_db is not None:
             check_real('tonal.continue_audibility_db', self.continue_audibility_db, -10.0, 40.0, unit='dB')
+        if self.comb_min_members is not None:
+            check_int('tonal.comb_min_members', self.comb_min_members, 2, 50)
+        check_real('tonal.comb_tolerance', self.comb_tolerance, 0.0, 0.25)
 
 
 @dataclass(frozen=True)
@@ -691,7 +701,79 @@ class TonalAnalyzer:
         tnr, excess = tnr[idx], excess[idx]
         out = ToneCandidates(rows, freq, level[idx], tone[idx], tnr, tnr_crit[idx], excess, band_crit[idx],
                              tnr if cfg.use_tnr else excess)
+        if cfg.comb_min_members is not None:
+            out = self._without_combs(out)
         return _limit_per_frame(out, cfg.max_tones_per_frame)
+
+    def _without_combs(self, c: ToneCandidates) -> ToneCandidates:
+        """The candidates less those on a harmonic comb of a fundamental below the search band
+        (:func:`harmonic_comb`), frame by frame (only frames with enough candidates are looked at)."""
+        cfg = self.config
+        n_min = cfg.comb_min_members
+        assert n_min is not None
+        counts = np.bincount(c.row)
+        rows = np.flatnonzero(counts >= n_min)
+        if rows.size == 0:
+            return c
+        keep = np.ones(len(c), bool)
+        starts = np.searchsorted(c.row, rows)
+        freqs = c.frequency_hz.tolist()
+        for r0, n in zip(starts.tolist(), counts[rows].tolist()):
+            flags = harmonic_comb(freqs[r0:r0 + n], cfg.f_min_hz, n_min, cfg.comb_tolerance)
+            if any(flags):
+                keep[r0:r0 + n] &= ~np.asarray(flags)
+        return c if keep.all() else c.select(keep)
+
+
+def harmonic_comb(frequencies_hz: Sequence[float], max_fundamental_hz: float, min_members: int = 3,
+                  tolerance: float = 0.03) -> list[bool]:
+    """Which of one frame's tones (Hz, ascending) lie on the harmonic series of a low-pitched source.
+
+    A comb is a run of at least ``min_members`` consecutive multiples k f0, (k + 1) f0, ... of one
+    fundamental f0 < ``max_fundamental_hz``, each tone within ``tolerance`` f0 of its multiple,
+    that starts within the first three multiples at or above ``max_fundamental_hz`` (a source's
+    harmonic series is strongest at its low harmonics; three tones spaced by any d at high k, the
+    sidebands of an amplitude-modulated tone, fit multiples of some f0 near d to within f0 / k).
+    Candidate fundamentals come from the spacings of the tones, each taken as exact on its lower
+    tone (f0 = f_i / round(f_i / (f_j - f_i))), so that the error of a spacing does not grow with k.
+
+    A squealing wheel sounds at its modes, which lie in the squeal band (400 Hz-10 kHz; Thompson
+    et al. 2016): its tones are inharmonic to one another, and the harmonics of a squeal tone are
+    spaced by its own frequency, at least the band's lower edge. A dense series of harmonics of a
+    fundamental below the band (a voice at 85-255 Hz, a horn's lower note, an engine) is another
+    source, even where each of its harmonics passes the tonal rules.
+    """
+    f = list(frequencies_hz)
+    n = len(f)
+    out = [False] * n
+    if n < min_members:
+        return out
+    for i in range(n - 1):
+        for j in range(i + 1, n):
+            d = f[j] - f[i]
+            if d >= max_fundamental_hz:
+                break
+            if d <= 0.0 or (out[i] and out[j]):
+                continue
+            f0 = f[i] / max(1, round(f[i] / d))
+            if f0 >= max_fundamental_hz:
+                continue
+            on: dict[int, int] = {}
+            for m in range(n):
+                k = round(f[m] / f0)
+                if k >= 1 and abs(f[m] - k * f0) <= tolerance * f0:
+                    on.setdefault(k, m)
+            lowest = math.ceil(max_fundamental_hz / f0) + 2   # the latest harmonic a comb may start at
+            run: list[int] = []
+            for k in sorted(on) + [-1]:
+                if run and k == run[-1] + 1:
+                    run.append(k)
+                    continue
+                if len(run) >= min_members and run[0] <= lowest:
+                    for r in run:
+                        out[on[r]] = True
+                run = [k]
+    return out
 
 
 def _hann_offset_bins(left: NDArray[np.floating], centre: NDArray[np.floating], right: NDArray[np.floating]

@@ -342,3 +342,65 @@ def test_continuation_frequency_of_a_wandering_tone_is_its_mean_frequency():
         peak_err.append(sp.frequencies_hz[np.argmax(np.where(gate, fr.power_pa2, 0.0))] - mean_hz)
     rms, peak_rms = np.sqrt(np.mean(np.square(err))), np.sqrt(np.mean(np.square(peak_err)))
     assert len(err) >= 30 and rms < 4.0 and peak_rms > 12.0, (rms, peak_rms)   # measured 2.8 and 18 Hz
+
+
+def test_harmonic_comb_of_a_low_fundamental():
+    from squeal_ros.detection.tonal import harmonic_comb
+    rng = np.random.default_rng(4)
+    # a voice at 150 Hz: harmonics 3-7 with 1 Hz estimation errors, and 3-14
+    for ks in (range(3, 8), range(3, 15)):
+        f = [k * 150.0 + rng.uniform(-1.0, 1.0) for k in ks]
+        assert harmonic_comb(f, 400.0) == [True] * len(f)
+    # a horn's lower note at 370 Hz: its harmonics 2-5 (740-1850 Hz)
+    assert harmonic_comb([740.0, 1110.0, 1480.0, 1850.0], 400.0) == [True] * 4
+    # a squeal at 470 Hz with its harmonics: spaced by its own frequency, in the band
+    assert harmonic_comb([470.0, 940.0, 1410.0, 1880.0], 400.0) == [False] * 4
+    # the tones of a real squeal (kreischen.wav): wheel modes, inharmonic
+    assert harmonic_comb([1605.0, 2590.0, 3308.0, 5290.0, 6616.0], 400.0) == [False] * 5
+    # three tones equally spaced high in the series (a tone with amplitude-modulation sidebands 50 Hz
+    # away fits the multiples 65-67 of 50.0 Hz to 0.8 Hz; 2000/2300/2600 those of 287.5 Hz to 4 %):
+    # no comb, it does not start at the fundamental's first harmonics in the band
+    assert harmonic_comb([3250.0, 3300.0, 3350.0], 400.0) == [False] * 3
+    assert harmonic_comb([2000.0, 2300.0, 2600.0], 400.0) == [False] * 3
+    # a gap leaves runs of two: no comb of three; a squeal tone beside a comb keeps its place
+    assert harmonic_comb([450.0, 600.0, 900.0, 1050.0], 400.0) == [False] * 4
+    assert harmonic_comb([450.0, 600.0, 750.0, 3307.0], 400.0) == [True, True, True, False]
+    # too few tones, and the tolerance (3 % of 150 Hz: 4.5 Hz)
+    assert harmonic_comb([450.0, 600.0], 400.0) == [False, False]
+    assert harmonic_comb([450.0, 600.0, 756.0], 400.0) == [False] * 3
+    assert harmonic_comb([450.0, 600.0, 753.0], 400.0) == [True] * 3
+
+
+def test_a_voice_is_no_squeal():
+    # Syllables of a voice at 110-230 Hz gliding +-15 %, 24 harmonics, 80 dB, in 65 dB rolling noise:
+    # its harmonics pass the tonal rules in most frames and made squeal for most of 30 s.
+    from squeal_ros.detection.detector import Detector, DetectorConfig
+    rng = np.random.default_rng(0)
+    d = 30.0
+    n = int(d * FS)
+    t = np.arange(n) / FS
+    x = np.zeros(n)
+    s = 0.5
+    while s < d - 0.5:
+        dur, f0, glide = rng.uniform(0.15, 0.45), rng.uniform(110.0, 230.0), rng.uniform(-0.15, 0.15)
+        m = (t >= s) & (t < s + dur)
+        tt = t[m] - s
+        phase = 2 * np.pi * np.cumsum(f0 * (1 + glide * tt / dur)) / FS
+        x[m] += np.sin(np.pi * tt / dur) ** 2 * sum(np.sin(k * phase) / k for k in range(1, 25))
+        s += dur + rng.uniform(0.02, 0.15) + (rng.uniform(0.3, 0.8) if rng.random() < 0.15 else 0.0)
+    x = x * syn.amplitude_from_level(80.0) / np.sqrt(np.mean(x * x)) + syn.rolling_noise(d, FS, 65.0, 0)
+
+    def squeal_s(config):
+        det = Detector(config)
+        events = det.push(x).events + det.finish().events
+        return sum(e.end_s - e.start_s for e in events if e.kind == 'squeal')
+
+    assert squeal_s(DetectorConfig(tonal=TonalConfig(comb_min_members=None))) > 15.0
+    assert squeal_s(DetectorConfig()) < 1.0   # a syllable or two, 0.5 s, of 30 s
+
+
+def test_comb_config_errors():
+    with pytest.raises(ParameterError, match='tonal.comb_min_members'):
+        TonalConfig(comb_min_members=1)
+    with pytest.raises(ParameterError, match='tonal.comb_tolerance'):
+        TonalConfig(comb_tolerance=0.5)
