@@ -260,9 +260,6 @@ class Detector:
         self.strikes = StrikeMemory(self.hop_s)
         self._clipped: list[tuple[int, int]] = []
         self._rebased = False
-        # Ids of open tracks found confirmed: a track's span, detections and strong detections only
-        # grow while it is open, so once confirmed it stays so (ToneTracker.confirmed is not re-run).
-        self._confirmed: set[int] = set()
 
     def set_predicted(self, tones: Sequence[PredictedTone]) -> None:
         """Replace the predicted tones used for matching."""
@@ -368,7 +365,6 @@ class Detector:
         for tr in self.tracker.reset():
             self.builder.add(tr)
             self.strikes.add(*tr.ruled())
-        self._confirmed.clear()
         events += self.builder.settle(self._last_time, [], flush=True)
         events += self.flanging.finish()
         events[:] = self._matched_all(events)
@@ -494,7 +490,7 @@ class Detector:
         # Bound methods once per block: the loop runs 20 times per second of audio.
         tracker, builder, strikes, flanging = self.tracker, self.builder, self.strikes, self.flanging
         track_update, flanging_update, observe = tracker.update, flanging.update, self.decision.observe
-        counts, confirmed = self.decision.counts, self._confirmed
+        counts = self.decision.counts
         delay_s = self.flanging_analyzer.delay_s
         holding = cfg.tonal.continue_audibility_db is not None
         continuations = self.tonal.continuations
@@ -518,7 +514,6 @@ class Detector:
             for tr in closed:
                 builder.add(tr)
                 strikes.add(*tr.ruled())
-                confirmed.discard(tr.id)
             open_tracks = tracker.open   # as the update left them, for the rest of the frame
             if starts[j] or holds[j] or flanging.open:
                 new, flag = flanging_update(t - delay_s, starts[j], ratios[j], highs[j], centroids[j], holds[j])
@@ -551,8 +546,8 @@ class Detector:
         """Whether a confirmed track of the open ones is present now, whether one matches, the track that
         describes the squeal (the loudest matched one, else the loudest; None without squeal) and its
         match, the best match confidence."""
-        known = self._confirmed
-        live = [tr for tr in open_tracks if tr.missed == 0 and (tr.id in known or self._confirm(tr))]
+        confirmed = self.tracker.confirmed
+        live = [tr for tr in open_tracks if tr.missed == 0 and confirmed(tr)]
         if not live:
             return False, False, None, None, 0.0
         if len(live) == 1:
@@ -575,13 +570,6 @@ class Detector:
                 best = (key, tr, m)
         assert best is not None
         return True, matched_any, best[1], best[2], confidence
-
-    def _confirm(self, tr: Track) -> bool:
-        """Whether an open track is confirmed (remembered once it is)."""
-        if self.tracker.confirmed(tr):
-            self._confirmed.add(tr.id)
-            return True
-        return False
 
     def _track_match(self, tr: Track, simultaneous_hz: Sequence[float] = ()) -> Match | None:
         """Match of an open track's latest frequency.
@@ -671,7 +659,7 @@ class Detector:
             m = self._track_match(tr)
             tr.match_cache = kept
             out.append(TrackState(tr.id, tr.times_s[0], tr.times_s[-1], tr.frequencies_hz[-1], tr.levels_db[-1],
-                                  tr.id in self._confirmed or self._confirm(tr),
+                                  self.tracker.confirmed(tr),
                                   None if m is None else m.predicted_frequency_hz))
         return tuple(out)
 
