@@ -50,13 +50,13 @@ def test_a_trace_given_once_is_held_to_the_end():
 
 
 def test_tone_lines_draw_the_pixels_of_one_line_each():
-    """The line collections of the report against one Line2D per predicted tone and event (ax.plot,
-    as the report drew them before): fundamentals, harmonics, and events of the three colours, two of
-    them overlapping."""
+    """The line collections of the report against one Line2D per predicted tone and event run
+    (ax.plot, as the report drew them before): fundamentals, harmonics, and events of the three
+    colours, two of them overlapping, one squeal along its gliding tone's detections with a dropout."""
     import math
-    from types import SimpleNamespace
 
     from squeal_ros.cli.report import _draw_tone_lines
+    from squeal_ros.detection.tracking import Event
     from squeal_ros.wire import PREDICTED_COLUMNS
 
     def table(freqs, harmonic_of):
@@ -68,9 +68,13 @@ def test_tone_lines_draw_the_pixels_of_one_line_each():
     nan = math.nan
     predictions = [(0.0, table([500.0, 1000.0, 2000.0], [nan, nan, 1000.0])), (12.0, table([520.0, 1040.0], [nan, 520.0])),
                    (20.0, table([], []))]
-    events = [SimpleNamespace(kind='squeal', start_s=2.0, end_s=9.0, frequency_hz=1000.0, matched_frequency_hz=1000.0),
-              SimpleNamespace(kind='squeal', start_s=6.0, end_s=14.0, frequency_hz=1000.0, matched_frequency_hz=None),
-              SimpleNamespace(kind='flanging', start_s=15.0, end_s=28.0, frequency_hz=5000.0, matched_frequency_hz=None)]
+    t = [16.0 + 0.05 * k for k in range(60) if not 40 <= k < 50]   # 16-19 s, no detection in 18-18.5 s
+    glide = [3000.0 - 30.0 * (v - 16.0) for v in t]
+    events = [Event(2.0, 9.0, 'squeal', 1000.0, 80.0, 20.0, matched_frequency_hz=1000.0),
+              Event(6.0, 14.0, 'squeal', 1000.0, 80.0, 20.0),
+              Event(15.0, 28.0, 'flanging', 5000.0, 80.0, 5.0),
+              Event(15.5, 19.5, 'squeal', 2950.0, 80.0, 20.0, history=(tuple(t), tuple(glide), (80.0,) * len(t),
+                                                                        (False,) * len(t)))]
 
     def one_line_each(ax):
         for k, (t, rows) in enumerate(predictions):
@@ -81,8 +85,10 @@ def test_tone_lines_draw_the_pixels_of_one_line_each():
                         ls=':' if harmonic else '--', alpha=0.8)
         for e in events:
             color = 'tab:orange' if e.kind == 'flanging' else ('tab:red' if e.matched_frequency_hz else 'tab:purple')
-            ax.plot([e.start_s, e.end_s], [e.frequency_hz, e.frequency_hz], color=color, lw=3, alpha=0.8)
+            for t_run, f_run in e.tone_path(0.35, 0.025):
+                ax.plot(t_run, f_run, color=color, lw=3, alpha=0.8)
 
+    assert len(events[3].tone_path(0.35, 0.025)) == 2   # the dropout splits the glide
     lines = _render(one_line_each)
     assert (lines != 255).any(axis=2).sum() > 2000   # the lines are drawn at all
     np.testing.assert_array_equal(_render(lambda ax: _draw_tone_lines(ax, predictions, events, 30.0)), lines)

@@ -179,7 +179,7 @@ def analyse(args: argparse.Namespace) -> dict[str, Any]:
         'predicted': [{'frequency_hz': t.frequency_hz, 'spl_db': t.spl_db, 'label': t.label,
                        'harmonic_of_hz': t.harmonic_of_hz, 'growth_rate_per_s': growth.get(t.frequency_hz)}
                       for t in tones],
-        '_frames': frames, '_summary': summary, '_config': cfg,
+        '_frames': frames, '_summary': summary, '_config': cfg, '_events': events,
         '_picture': None if picture is None else picture.result(),
     }
 
@@ -271,11 +271,16 @@ def plot(result: dict[str, Any], path: Path) -> None:
     if tf:
         t_, f_ = zip(*tf)
         ax.plot(t_, f_, '.', color='limegreen', ms=2.5, alpha=0.7)
-    for e in result['events']:
-        if e['kind'] == 'squeal':
-            ax.plot([e['start_s'], e['end_s']], [e['frequency_hz']] * 2, color='green', lw=2.2)
-            for h in e['harmonics_hz']:
-                ax.plot([e['start_s'], e['end_s']], [h] * 2, color='green', lw=1.0, ls=':')
+    # A squeal event's dominant tone and its harmonics along the tone's detections: the event spans
+    # its whole episode (partner tones included), the tone may sound in part of it only.
+    cfg = result.get('_config')
+    hop = cfg.hop_s if cfg is not None else 0.05
+    gap = (cfg.tracking.episode_gap_s if cfg is not None else 0.3) + hop
+    for e in result.get('_events', ()):
+        if e.kind == 'squeal':
+            for ratio, lw, ls in ((1.0, 2.2, '-'), *((h / e.frequency_hz, 1.0, ':') for h in e.harmonics_hz)):
+                for t, f in e.tone_path(gap, 0.5 * hop, ratio):
+                    ax.plot(t, f, color='green', lw=lw, ls=ls)
     predicted = [t for t in result['predicted'] if t['frequency_hz'] <= f_top]
     # The tones that matter: fundamentals with the largest growth rate (the instabilities that win the
     # limit cycle), then the loudest where no growth rate is given.

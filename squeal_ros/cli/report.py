@@ -267,7 +267,8 @@ def _plot_report(result: AnalysisResult, path: Path, title: str) -> Path:
         shade = ScalarMappable(Normalize(vmax - 60.0, vmax), colormaps['Greys'])
         fig.colorbar(shade, ax=ax, pad=0.01, fraction=0.03, label=f'narrowband level (FFT bin) [{ref}]')
         spectrogram = (times, result.spectrogram_freqs_hz, db, shade)
-    _draw_tone_lines(ax, result.predictions, result.events, dur)
+    _draw_tone_lines(ax, result.predictions, result.events, dur, result.episode_gap_s + result.hop_s,
+                     0.5 * result.hop_s)
     for r in result.requests:
         ax.axvline(r.time_s, color='tab:green', lw=2)
     if spectrogram is not None:
@@ -313,9 +314,11 @@ def _plot_report(result: AnalysisResult, path: Path, title: str) -> Path:
 
 
 def _draw_tone_lines(ax: Any, predictions: Sequence[tuple[float, NDArray]], events: Sequence[Any],
-                     end_s: float) -> None:
+                     end_s: float, gap_s: float = 0.35, half_frame_s: float = 0.025) -> None:
     """Predicted tones (dashed; harmonics dotted) from each prediction to the next (the last to
-    ``end_s``), then the events at their frequency (red matched, purple unmatched, orange flanging).
+    ``end_s``), then the events: a squeal event along its dominant tone's detections
+    (:meth:`~squeal_ros.detection.tracking.Event.tone_path` with ``gap_s`` and ``half_frame_s``, s;
+    red matched, purple unmatched), a flanging event over its span at its centroid (orange).
 
     Drawn as line collections: a Line2D costs 0.3 ms to make, thousands of them for an onboard run
     whose predictions change with the speed; the collections draw the same pixels (the caps and
@@ -335,11 +338,16 @@ def _draw_tone_lines(ax: Any, predictions: Sequence[tuple[float, NDArray]], even
             ax.add_collection(LineCollection(segments, colors='tab:blue', linewidths=lw, linestyles=ls, alpha=0.8,
                                              capstyle='butt', zorder=2), autolim=False)
     if events:
-        colors = ['tab:orange' if e.kind == 'flanging' else ('tab:red' if e.matched_frequency_hz else 'tab:purple')
-                  for e in events]
-        ax.add_collection(LineCollection([[(e.start_s, e.frequency_hz), (e.end_s, e.frequency_hz)] for e in events],
-                                         colors=colors, linewidths=3, alpha=0.8, capstyle='projecting', zorder=2),
-                          autolim=False)
+        paths, colors = [], []
+        for e in events:
+            color = 'tab:orange' if e.kind == 'flanging' else ('tab:red' if e.matched_frequency_hz else 'tab:purple')
+            runs = (e.tone_path(gap_s, half_frame_s) if e.kind == 'squeal'
+                    else [((e.start_s, e.end_s), (e.frequency_hz, e.frequency_hz))])
+            for run_t, run_f in runs:
+                paths.append(list(zip(run_t, run_f)))
+                colors.append(color)
+        ax.add_collection(LineCollection(paths, colors=colors, linewidths=3, alpha=0.8, capstyle='projecting',
+                                         zorder=2), autolim=False)
 
 
 def _draw_spectrogram(ax: Any, times: NDArray, freqs: NDArray, db: NDArray, shade: Any) -> None:

@@ -228,6 +228,37 @@ class Event:
         """end_s - start_s, s."""
         return self.end_s - self.start_s
 
+    def tone_path(self, max_gap_s: float, half_frame_s: float = 0.0, ratio: float = 1.0
+                  ) -> list[tuple[tuple[float, ...], tuple[float, ...]]]:
+        """The course of the dominant tone for a picture: runs of (times_s, frequencies_hz).
+
+        A squeal event spans its episode, partner tones included, while its dominant tone may sound
+        in part of it only (kreischen.wav: the event from 1.96 s, its 3.3 kHz tone from 5.1 s); a
+        line at the dominant frequency over the whole span would show a tone where there is none.
+        The runs follow the dominant tone's detections (:attr:`history`), a new run where more
+        than ``max_gap_s`` pass between two, each widened by ``half_frame_s`` at both ends (a
+        detection stands for its frame, +- half a hop: a single one stays visible). Without a
+        history (flanging, an event made elsewhere) the one run is the span at ``frequency_hz``.
+
+        Args:
+            max_gap_s: longest time between two detections drawn as one run, s.
+            half_frame_s: widening of each run's ends, s.
+            ratio: the frequencies are multiplied by it (a harmonic h: h / frequency_hz).
+        """
+        times = self.history[0] if self.history else ()
+        if not times:
+            at = self.frequency_hz * ratio
+            return [((self.start_s, self.end_s), (at, at))]
+        freqs = [v * ratio for v in self.history[1]]
+        runs: list[tuple[tuple[float, ...], tuple[float, ...]]] = []
+        a = 0
+        for i in range(1, len(times) + 1):
+            if i == len(times) or times[i] - times[i - 1] > max_gap_s:
+                runs.append(((times[a] - half_frame_s, *times[a:i], times[i - 1] + half_frame_s),
+                             (freqs[a], *freqs[a:i], freqs[i - 1])))
+                a = i
+        return runs
+
     def to_dict(self) -> dict[str, Any]:
         """JSON form, with the keys of :data:`squeal_ros.wire.EVENT_KEYS` in that order."""
         def num(v: float | None, nd: int = 4) -> float | None:

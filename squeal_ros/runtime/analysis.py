@@ -106,6 +106,8 @@ class AnalysisResult:
     problems: list = field(default_factory=list)
     summaries: list = field(default_factory=list)     # PassBySummary: the whole recording, then each train
     event_levels: list = field(default_factory=list)  # per event: LAFmax, band, band Leq (or None)
+    hop_s: float = 0.05          # the detector's frame hop and episode gap, s: the tones' courses
+    episode_gap_s: float = 0.3   # in the picture are drawn with them (Event.tone_path)
 
     def events_json(self) -> dict[str, Any]:
         """The JSON of ``squeal-detect`` plus the predicted tones used."""
@@ -228,16 +230,17 @@ class _Pipeline:
         predictor = SquealPredictor(scenario, receiver=receiver)
         self.core = PredictorCore(lambda v, r, fm: predictor.compute(v, r, fm).rows())
         base = cfg.detector or DetectorConfig()
-        self.detector = DetectorCore(detector_config(sample_rate_hz, cal, cfg.min_level_db,
-                                                     replace(base, matching=replace(base.matching,
-                                                                                    mounting=cfg.mounting))))
+        dcfg = detector_config(sample_rate_hz, cal, cfg.min_level_db,
+                               replace(base, matching=replace(base.matching, mounting=cfg.mounting)))
+        self.detector = DetectorCore(dcfg)
         self.cal = cal
         self.meter = PassByMeter(sample_rate_hz)
         self.cfg = cfg
         self.speed = cfg.speed_m_s if cfg.speed_m_s is not None else 0.0
         self.radius = cfg.radius_m if cfg.radius_m is not None else math.inf
         self.fm = False
-        self.result = AnalysisResult(source, sample_rate_hz, 0.0, cal.level_reference)
+        self.result = AnalysisResult(source, sample_rate_hz, 0.0, cal.level_reference, hop_s=dcfg.hop_s,
+                                     episode_gap_s=dcfg.tracking.episode_gap_s)
         # A file of known length gets about 1200 picture columns (a short one would show a few otherwise).
         pool = SPECTROGRAM_POOL_S if duration_s is None else min(SPECTROGRAM_POOL_S, max(0.02, duration_s / 1200.0))
         self.report_spectrogram = ReportSpectrogram(sample_rate_hz, pool_s=pool)

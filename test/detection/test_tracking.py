@@ -312,3 +312,49 @@ def test_strong_time_is_four_frames_at_every_sample_rate(fs):
         builder = EventBuilder(TrackingConfig(), hop, 0.47)
         builder.add(tr)
         assert len(builder.settle(10.0, [], flush=True)) == int(expected)
+
+
+def test_tone_path_follows_the_dominant_tone_not_the_episode():
+    # A partner tone at 2500 Hz squeals 1-3 s; the louder dominant tone at 3300 Hz from 2 s to 6 s,
+    # gliding down 1 % per second, with a 0.5 s dropout at 4-4.5 s (its two tracks chain: the
+    # episode's gap is 0.3 s, so a 0.5 s dropout makes two episodes, a 0.25 s one does not).
+    cfg = TrackingConfig()
+    tracker, builder = ToneTracker(cfg, HOP), EventBuilder(cfg, HOP, 0.5)
+    for i in range(140):
+        t = i * HOP
+        peaks = [(2500.0, 70.0, 1.0 <= t < 3.0), (3300.0 * (1.0 - 0.01 * (t - 2.0)), 85.0,
+                                                    2.0 <= t < 6.0 and not 4.0 <= t < 4.25)]
+        f = [p[0] for p in peaks if p[2]]
+        lv = [p[1] for p in peaks if p[2]]
+        for tr in tracker.update(i, t, f, lv, [10.0 ** (v / 10.0) for v in lv], [20.0] * len(f)):
+            builder.add(tr)
+    for tr in tracker.reset():
+        builder.add(tr)
+    events = builder.settle(140 * HOP, [], flush=True)
+    assert len(events) == 1
+    e = events[0]
+    assert e.start_s == pytest.approx(1.0, abs=HOP) and e.frequency_hz == pytest.approx(3300.0 * 0.98, rel=0.01)
+    runs = e.tone_path(cfg.episode_gap_s + HOP, 0.5 * HOP)
+    # One run over the 0.25 s dropout (shorter than the episode's gap), from the dominant tone's first
+    # detection less half a frame, not from the event's start; it follows the glide.
+    assert len(runs) == 1
+    t, f = runs[0]
+    assert t[0] == pytest.approx(2.0 - 0.5 * HOP) and t[-1] == pytest.approx(6.0 - HOP + 0.5 * HOP)
+    assert f[1] == pytest.approx(3300.0) and f[-1] == pytest.approx(3300.0 * (1.0 - 0.01 * (6.0 - HOP - 2.0)))
+    # A shorter gap splits the run at the dropout; a harmonic's course is the tone's times its ratio.
+    split = e.tone_path(0.2, 0.5 * HOP)
+    assert len(split) == 2 and split[0][0][-1] == pytest.approx(4.0 - HOP + 0.5 * HOP)
+    assert split[1][0][0] == pytest.approx(4.25 - 0.5 * HOP)
+    doubled = e.tone_path(0.2, 0.5 * HOP, 2.0)
+    assert [r[0] for r in doubled] == [r[0] for r in split]
+    assert all(b == pytest.approx(2.0 * a) for r, d in zip(split, doubled) for a, b in zip(r[1], d[1]))
+
+
+def test_tone_path_without_history_is_the_span_at_the_frequency():
+    from squeal_ros.detection.tracking import Event
+    e = Event(1.0, 3.0, 'flanging', 5200.0, 70.0, 3.0)
+    assert e.tone_path(0.35, 0.025) == [((1.0, 3.0), (5200.0, 5200.0))]
+    assert e.tone_path(0.35, 0.025, 0.5) == [((1.0, 3.0), (2600.0, 2600.0))]
+    one = Event(1.0, 1.05, 'squeal', 800.0, 70.0, 10.0, history=((1.025,), (800.0,), (70.0,), (False,)))
+    (t, f), = one.tone_path(0.35, 0.025)   # one detection: a visible line over its frame
+    assert t == pytest.approx((1.0, 1.025, 1.05)) and f == (800.0, 800.0, 800.0)
