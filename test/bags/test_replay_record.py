@@ -391,7 +391,18 @@ def test_killed_recorder_keeps_checkpointed_messages(tmp_path, probe, storage):
         pub.publish(Float64(data=float(i)))
         time.sleep(0.01)
     assert pub.wait_for_all_acked(Duration(seconds=10))
-    time.sleep(1.0)  # several checkpoints after the last message
+    # Several checkpoints after the last message (0.2 s apart; a loaded host may delay them: the
+    # bag is read until it holds them all, at most 10 s, before the kill).
+    time.sleep(1.0)
+    deadline = time.monotonic() + 10.0
+    while time.monotonic() < deadline:
+        try:
+            with BagReader(tmp_path / 'k') as bag:
+                if len(list(bag.messages())) >= 20:
+                    break
+        except Exception:   # noqa: BLE001  (a bag read while it is written: the assertions below judge it)
+            pass
+        time.sleep(0.2)
     rec.kill()  # SIGKILL: no handler, no close
     finish(rec)
     with BagReader(tmp_path / 'k') as bag:
