@@ -73,6 +73,29 @@ def test_same_wav_same_numbers_in_both_tools(capsys, recording, tmp_path, calibr
     assert ref in text   # the printout names the reference
 
 
+@pytest.mark.parametrize('fmt,subtype,suffix', [('OGG', 'VORBIS', '.ogg'), ('MP3', 'MPEG_LAYER_III', '.mp3')])
+def test_a_lossy_file_gives_the_same_numbers_in_both_tools(capsys, recording, tmp_path, fmt, subtype, suffix):
+    """squeal-analyze takes an Ogg or MP3 file as an audio file (by its suffix; the reader checks its
+    content) and gives squeal-detect's numbers; the coder keeps the 2010 Hz squeal and its level."""
+    import soundfile
+    _, x, _, _, _ = recording
+    path = tmp_path / f'passby{suffix}'
+    soundfile.write(path, x / (4.0 * np.max(np.abs(x))), int(FS), format=fmt, subtype=subtype)
+    det = detect_json(capsys, [str(path)])
+    ana, _ = analyze_json(capsys, [str(path)], tmp_path / 'out')
+    assert det['level_reference'] == ana['level_reference'] == 'dBFS'
+    for key in ('laeq_db', 'lafmax_db', 'lcpeak_db', 'third_octave_leq_db', 'squeal_duration_s', 'tones'):
+        assert det['summary'][key] == ana['summary'][key], key
+    ref = detect_json(capsys, [str(recording[3])])   # the 24-bit original, dBFS
+    # The file was written 20 lg(4 max|x| / (20 Pa)) dB away from the original's full scale
+    shift = 20 * math.log10(20.0 / (4.0 * np.max(np.abs(x))))
+    assert det['summary']['laeq_db'] == pytest.approx(ref['summary']['laeq_db'] + shift, abs=0.2)
+    tone = next(e for e in det['events'] if e['kind'] == 'squeal')
+    ref_tone = next(e for e in ref['events'] if e['kind'] == 'squeal')
+    assert tone['frequency_hz'] == pytest.approx(ref_tone['frequency_hz'], abs=1.0)
+    assert tone['level_db'] == pytest.approx(ref_tone['level_db'] + shift, abs=0.3)
+
+
 def test_csv_outputs_carry_the_reference(capsys, recording, tmp_path):
     _, _, sens, wav, _ = recording
     out_csv = tmp_path / 'sum.csv'

@@ -6,7 +6,7 @@ Usage::
                    [--sample-rate HZ] [--sensitivity PA_PER_UNIT] [--full-scale UNITS] [--channel N]
                    [--csv FILE.csv] [--wav OUT.wav] [--calibration SITE.yaml]
 
-INPUT is a rosbag2 bag directory (or its .mcap/.db3 file) or a WAV, RF64 or FLAC file (read in
+INPUT is a rosbag2 bag directory (or its .mcap/.db3 file) or a WAV, RF64, FLAC, Ogg or MP3 file (read in
 blocks). Levels: a bag's audio is Pa (dB re 20 uPa); a WAV file is dB re 20 uPa with
 ``--sensitivity`` and dBFS without, as in ``squeal-detect`` (the same file gives the same numbers in
 both). OUTDIR receives:
@@ -51,12 +51,12 @@ from squeal_ros.runtime.analysis import AnalysisConfig, analyze_bag, analyze_wav
 from squeal_ros.validation import ParameterError
 
 #: Input file suffixes read as audio files (anything else is a bag).
-AUDIO_SUFFIXES = ('.wav', '.wave', '.rf64', '.flac')
+AUDIO_SUFFIXES = ('.wav', '.wave', '.rf64', '.flac', '.ogg', '.oga', '.opus', '.mp3')
 
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog='squeal-analyze', description=__doc__.split('\n\n')[0])
-    p.add_argument('input', type=Path, help='bag directory, .mcap/.db3 file, or WAV file')
+    p.add_argument('input', type=Path, help='bag directory, .mcap/.db3 file, or audio file (WAV, RF64, FLAC, Ogg, MP3)')
     p.add_argument('-o', '--output', type=Path, help='output directory (required unless only --wav)')
     p.add_argument('--scenario', default='metro_wheel', help='scenario preset or YAML file')
     p.add_argument('--speed', type=float, metavar='M_PER_S', help='train speed (WAV input, or overrides the bag)')
@@ -107,7 +107,7 @@ def _main(argv: Sequence[str] | None) -> int:
                              sensitivity_pa_per_unit=args.sensitivity, full_scale=args.full_scale)
         inp: Path = args.input
         if not inp.exists():
-            raise ParameterError('input', str(inp), 'an existing bag directory, bag file or WAV file')
+            raise ParameterError('input', str(inp), 'an existing bag directory, bag file or audio file')
         is_audio_file = inp.suffix.lower() in AUDIO_SUFFIXES
         if args.wav is not None and is_audio_file:
             raise ParameterError('--wav', str(args.wav), 'a bag as INPUT (the input is already an audio file)')

@@ -6,8 +6,9 @@ Usage::
                   [--predicted TONES.json] [--speed M_PER_S] [--mounting wayside|onboard]
                   [--json] [--csv FILE.csv] [--plot FILE.png]
 
-AUDIO is a WAV (integer or float), RF64 or FLAC file, read in blocks (memory
-does not grow with its length). Without ``--sensitivity`` levels are in dBFS
+AUDIO is a WAV (integer or float), RF64, FLAC, Ogg (Vorbis, Opus) or MP3
+file, read in blocks (memory does not grow with its length); a lossy file is
+decoded to float, full scale 1. Without ``--sensitivity`` levels are in dBFS
 (0 dBFS: a full-scale sine, AES17); with it the samples are converted to Pa
 and levels are in dB re 20 uPa. Full scale (the clipping threshold) is the
 format's for integer files; a float file is read as it is (values beyond 1,
@@ -59,7 +60,8 @@ BLOCK_S = 1.0
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog='squeal-detect', description=__doc__.split('\n\n')[0])
-    p.add_argument('audio', type=Path, help='WAV file (16/24/32-bit integer or 32/64-bit float, any channels)')
+    p.add_argument('audio', type=Path, help='audio file: WAV (16/24/32-bit integer or 32/64-bit float, any channels), '
+                   'RF64, FLAC, Ogg (Vorbis, Opus) or MP3')
     p.add_argument('--sensitivity', type=float, metavar='PA_PER_UNIT',
                    help='Pa per sample unit (file units: integers for PCM, floats for float WAV); '
                         'without it levels are dBFS')

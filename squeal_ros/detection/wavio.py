@@ -1,4 +1,4 @@
-"""Reading and writing WAV files (RIFF WAVE; RF64 and FLAC read through soundfile).
+"""Reading and writing WAV files (RIFF WAVE; RF64, FLAC, Ogg and MP3 read through soundfile).
 
 Files are read in blocks (:class:`AudioStream`), so memory does not grow with
 the length of the recording. Supported: integer PCM of 8 (unsigned), 16, 24 and 32 bits, IEEE float of
@@ -11,6 +11,12 @@ only) so that every malformed file gets an error naming what is wrong:
 Samples come back as float64 *in the file's units*: integer files keep their
 integer values (e.g. -32768..32767 for 16 bit) so that a sensitivity in Pa
 per unit applies directly, float files their values (usually full scale 1).
+
+Lossy files (Ogg Vorbis or Opus, MP3: recordings from phones and public archives) are decoded by
+libsndfile to float, full scale 1, and read as float files are (format 'float', 32 bits): the
+coder keeps the loud tones of squeal but removes what its psychoacoustic model finds masked and
+low-passes the high band at low bit rates (an MP3 at 128 kbit/s typically above 16 kHz), so a
+lossy file is a weaker basis for the flanging rule and for levels than the original.
 
 No ROS imports.
 """
@@ -35,10 +41,31 @@ _EXTENSIBLE = 0xFFFE
 _GUID_TAIL = b'\x00\x00\x00\x00\x10\x00\x80\x00\x00\xaa\x00\x38\x9b\x71'
 
 
+#: What :class:`AudioStream` reads, as the errors name it.
+READABLE = 'a WAV (RIFF WAVE or RF64), FLAC, Ogg (Vorbis, Opus, FLAC) or MP3 file'
+
+
+def container_of(head: bytes) -> str | None:
+    """The container a file's first 12 bytes announce: 'wav', 'rf64', 'flac', 'ogg', 'mp3' or None.
+
+    An MP3 file starts with an ID3v2 tag or directly with an MPEG audio frame (11 sync bits set)."""
+    if head[:4] == b'RIFF' and head[8:12] == b'WAVE':
+        return 'wav'
+    if head[:4] == b'RF64' and head[8:12] == b'WAVE':
+        return 'rf64'
+    if head[:4] == b'fLaC':
+        return 'flac'
+    if head[:4] == b'OggS':
+        return 'ogg'
+    if head[:3] == b'ID3' or (len(head) >= 2 and head[0] == 0xFF and head[1] & 0xE0 == 0xE0):
+        return 'mp3'
+    return None
+
+
 class WavError(ParameterError):
     """A WAV file is empty, truncated, malformed or of an unsupported format."""
 
-    def __init__(self, path: str | os.PathLike, problem: str, allowed: str = 'a RIFF WAVE file') -> None:
+    def __init__(self, path: str | os.PathLike, problem: str, allowed: str = READABLE) -> None:
         super().__init__('wav', os.fspath(path), allowed, problem)
         self.problem = problem
 
@@ -77,7 +104,7 @@ class WavInfo:
     """Format of an audio file (what :class:`AudioStream` reads).
 
     Attributes: as :class:`WavAudio`, plus ``n_frames`` (frames in the file)
-    and ``container`` ('wav', 'rf64' or 'flac').
+    and ``container`` ('wav', 'rf64', 'flac', 'ogg' or 'mp3').
     """
 
     sample_rate_hz: float
@@ -95,12 +122,14 @@ class WavInfo:
 
 
 class AudioStream:
-    """A WAV, RF64 or FLAC file read block by block (bounded memory).
+    """A WAV, RF64, FLAC, Ogg or MP3 file read block by block (bounded memory).
 
     RIFF WAVE files are parsed here (every malformed header gets an error
-    naming the problem); RF64 (WAV beyond 4 GB, written by sound level meters)
-    and FLAC go through ``soundfile`` (libsndfile). Values are float64 in
-    file units for every container (integer formats keep their integer values).
+    naming the problem); RF64 (WAV beyond 4 GB, written by sound level meters),
+    FLAC, Ogg (Vorbis, Opus or FLAC) and MP3 go through ``soundfile`` (libsndfile),
+    recognised by their first bytes, not their names. Values are float64 in
+    file units for every container (integer formats keep their integer values;
+    lossy ones are decoded to float, full scale 1: see the module notes).
 
     Args:
         path: file to read.
@@ -123,12 +152,13 @@ class AudioStream:
         try:
             if size == 0:
                 raise WavError(path, 'the file is empty (0 bytes)')
-            if head[:4] == b'fLaC' or (head[:4] == b'RF64' and head[8:12] == b'WAVE'):
-                self.info = self._open_soundfile(head[:4] == b'fLaC')
-            elif len(head) < 12 or head[:4] != b'RIFF' or head[8:12] != b'WAVE':
-                raise WavError(path, f'no RIFF/WAVE header (first bytes {head!r})')
-            else:
+            container = container_of(head)
+            if container is None:
+                raise WavError(path, f'no RIFF/WAVE, RF64, FLAC, Ogg or MP3 header (first bytes {head!r})')
+            if container == 'wav':
                 self.info = self._parse_riff(size)
+            else:
+                self.info = self._open_soundfile(container)
             n_ch = self.info.n_channels
             if channel is not None:
                 ch = check_int('channel', channel, 0)
@@ -156,21 +186,24 @@ class AudioStream:
             self._fh.close()
             self._fh = None
 
-    def _open_soundfile(self, flac: bool) -> WavInfo:
-        import soundfile  # libsndfile: loaded only for RF64 and FLAC
+    def _open_soundfile(self, container: str) -> WavInfo:
+        import soundfile  # libsndfile: loaded only for the containers it reads
 
-        kind = 'FLAC' if flac else 'RF64'
+        kind = {'rf64': 'RF64', 'flac': 'FLAC', 'ogg': 'Ogg', 'mp3': 'MP3'}[container]
         try:
             sf = soundfile.SoundFile(self._fh.name)
         except (RuntimeError, soundfile.LibsndfileError) as exc:
             raise WavError(self.path, f'{kind} file that libsndfile cannot read: {exc}',
-                           'a readable WAV, RF64 or FLAC file') from exc
+                           'a readable ' + READABLE.removeprefix('a ')) from exc
+        # The lossy coders decode to float, full scale 1 (libsndfile's float reading of them).
         subtypes = {'PCM_S8': (8, 'int'), 'PCM_U8': (8, 'int'), 'PCM_16': (16, 'int'), 'PCM_24': (24, 'int'),
-                    'PCM_32': (32, 'int'), 'FLOAT': (32, 'float'), 'DOUBLE': (64, 'float')}
+                    'PCM_32': (32, 'int'), 'FLOAT': (32, 'float'), 'DOUBLE': (64, 'float'),
+                    'VORBIS': (32, 'float'), 'OPUS': (32, 'float'), 'MPEG_LAYER_I': (32, 'float'),
+                    'MPEG_LAYER_II': (32, 'float'), 'MPEG_LAYER_III': (32, 'float')}
         if sf.subtype not in subtypes:
             sf.close()
             raise WavError(self.path, f'{kind} sub-format {sf.subtype} is not supported',
-                           '8/16/24/32-bit integer PCM or 32/64-bit float')
+                           '8/16/24/32-bit integer PCM, 32/64-bit float, Vorbis, Opus or MPEG audio')
         if sf.frames == 0:
             sf.close()
             raise WavError(self.path, 'the data chunk holds no samples')
@@ -179,7 +212,7 @@ class AudioStream:
         # libsndfile scales integers by 2^-(bits-1) when reading floats: multiply back to file units.
         self._sf_scale = float(2 ** (bits - 1)) if fmt == 'int' else 1.0
         full = float(2 ** (bits - 1) - 1) if fmt == 'int' else 1.0
-        return WavInfo(float(sf.samplerate), bits, fmt, full, sf.channels, sf.frames, 'flac' if flac else 'rf64')
+        return WavInfo(float(sf.samplerate), bits, fmt, full, sf.channels, sf.frames, container)
 
     def _parse_riff(self, size: int) -> WavInfo:
         path, fh = self.path, self._fh
@@ -282,7 +315,7 @@ class AudioStream:
 
 
 def read_wav(path: str | os.PathLike, channel: int | None = 0) -> WavAudio:
-    """Read a whole WAV (or RF64, FLAC) file; see :class:`AudioStream` for long files.
+    """Read a whole WAV (or RF64, FLAC, Ogg, MP3) file; see :class:`AudioStream` for long files.
 
     Args:
         path: file to read.

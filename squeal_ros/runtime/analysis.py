@@ -504,7 +504,7 @@ def analyze_bag(path: str | Path, cfg: AnalysisConfig | None = None,
 
 def analyze_wav(path: str | Path, cfg: AnalysisConfig | None = None, channel: int = 0,
                 block_s: float = 1.0) -> AnalysisResult:
-    """Run the predictor (fixed speed and radius) and the detector over a WAV, RF64 or FLAC file, in blocks.
+    """Run the predictor (fixed speed and radius) and the detector over a WAV, RF64, FLAC, Ogg or MP3 file, in blocks.
 
     Calibration as squeal-detect (:func:`squeal_ros.detection.wavio.level_calibration`).
     """

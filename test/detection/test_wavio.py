@@ -125,7 +125,7 @@ def _good_file(tmp_path, n=100):
     (lambda raw: raw[:-1], 'truncated'),
     (lambda raw: raw[:36], 'no data chunk'),
     (lambda raw: raw[:20], 'too short or truncated'),
-    (lambda raw: b'hello world, not a wav file', 'no RIFF/WAVE header'),
+    (lambda raw: b'hello world, not a wav file', 'no RIFF/WAVE, RF64, FLAC, Ogg or MP3 header'),
     (lambda raw: raw[:20] + struct.pack('<H', 7) + raw[22:], 'format code 0x0007'),          # mu-law
     (lambda raw: raw[:34] + struct.pack('<H', 12) + raw[36:], 'integer PCM with 12 bits'),
     (lambda raw: raw[:22] + struct.pack('<H', 0) + raw[24:], '0 channels'),
@@ -133,6 +133,8 @@ def _good_file(tmp_path, n=100):
     (lambda raw: raw[:40] + struct.pack('<I', 0), 'holds no samples'),
     (lambda raw: b'RF64' + raw[4:30], 'RF64 file that libsndfile cannot read'),
     (lambda raw: b'fLaC' + raw[4:30], 'FLAC file that libsndfile cannot read'),
+    (lambda raw: b'OggS' + raw[4:30], 'Ogg file that libsndfile cannot read'),
+    (lambda raw: b'ID3' + raw[3:30], 'MP3 file that libsndfile cannot read'),
 ])
 def test_bad_files_give_clear_errors(tmp_path, make, fragment):
     _, raw = _good_file(tmp_path)
@@ -238,3 +240,41 @@ def test_level_calibration_rule():
         np.sqrt(2) * 20e-6 / 1000.0)
     with pytest.raises(ParameterError, match='--full-scale'):
         level_calibration('int', 16, full_scale=0.0)
+
+
+@pytest.mark.parametrize('fmt,subtype,suffix', [('OGG', 'VORBIS', 'ogg'), ('OGG', 'OPUS', 'opus'),
+                                                ('MP3', 'MPEG_LAYER_III', 'mp3')])
+def test_lossy_files_decode_to_float_full_scale_one(tmp_path, fmt, subtype, suffix):
+    """Ogg Vorbis and Opus and MP3, written by libsndfile's encoders and read here by content (the
+    name says nothing: the files are called .dat): the decoded float stays in time with the
+    original (no coder delay left), a 3 kHz tone at -20 dBFS keeps its amplitude within 0.3 dB and
+    its frequency, and squeal-detect's analysis finds it as one squeal event."""
+    import soundfile
+
+    from squeal_ros.cli import detect as detect_cli
+    fs, f0 = 48000, 3000.0
+    rng = np.random.default_rng(3)
+    n = 3 * fs
+    t = np.arange(n) / fs
+    tone = np.where((t >= 0.5) & (t < 2.5), 0.1 * np.sin(2 * np.pi * f0 * t), 0.0)
+    x = tone + 0.003 * rng.standard_normal(n)
+    path = tmp_path / 'rec.dat'
+    soundfile.write(path, x, fs, format=fmt, subtype=subtype)
+    wav = read_wav(path)
+    assert (wav.format, wav.bits, wav.full_scale, wav.sample_rate_hz) == ('float', 32, 1.0, fs)
+    with AudioStream(path) as st:
+        assert st.info.container == ('mp3' if fmt == 'MP3' else 'ogg')
+    y = wav.samples
+    assert abs(y.size - n) <= 0.01 * n
+    seg = slice(fs, 2 * fs)   # inside the tone: lag and amplitude against the original
+    lags = np.arange(-200, 201)
+    lag = lags[np.argmax([np.dot(x[seg], y[seg.start + k:seg.stop + k]) for k in lags])]
+    assert lag == 0
+    amp = np.sqrt(2.0 * np.mean(y[seg] ** 2))
+    assert 20.0 * np.log10(amp / 0.1) == pytest.approx(0.0, abs=0.3)
+    result = detect_cli.analyse(detect_cli.build_parser().parse_args([str(path)]))
+    squeal = [e for e in result['events'] if e['kind'] == 'squeal']
+    assert len(squeal) == 1 and squeal[0]['frequency_hz'] == pytest.approx(f0, abs=2.0)
+    assert squeal[0]['start_s'] == pytest.approx(0.5, abs=0.1) and squeal[0]['end_s'] == pytest.approx(2.5, abs=0.1)
+    # -20 dBFS peak: a sine of amplitude 0.1 is -20 dB re full scale (AES17, as the WAV files)
+    assert squeal[0]['level_db'] == pytest.approx(-20.0, abs=0.5)
