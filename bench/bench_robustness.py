@@ -24,7 +24,15 @@ the transformation):
 - ``@16k``, ``@44.1k``: the squeal mixes at -10 dB and the flanging mixes resampled (scipy
   ``resample_poly``);
 - ``reversed``: zischen.wav played backwards (its noise statistics, the spectrum and its
-  fluctuations, are unchanged: flanging must still be found).
+  fluctuations, are unchanged: flanging must still be found);
+- ``mp3``, ``ogg``: each recording through a lossy coder (libsndfile's MP3 and Vorbis encoders at
+  their default quality, about 80 and 70 kbit/s; MP3 cannot hold zug's 32768 Hz), as phones and
+  public sound archives keep recordings;
+- ``cut at``: zischen.wav (also behind a -3 dB per octave tilt and 25 m more air) and
+  kreischen.wav from the start of their labelled sound on, a recording without lead-in: the
+  flanging rule's relative bounds then have no rolling noise to measure their baseline from
+  (:mod:`squeal_ros.detection.flanging`), so only its absolute bounds judge the flanging, and a
+  tilted or distant microphone's flanging is missed (known limit, shown here).
 
 Columns as in bench_real_recordings, plus ``f ok``: the share of the squeal found whose event's
 dominant frequency lies within 1 % of a tonal peak that the detector found, during the event, in the
@@ -137,6 +145,36 @@ def resample(x: np.ndarray, fs: int, rate: int) -> np.ndarray:
     from scipy.signal import resample_poly  # where used: scipy.signal costs about 1 s at import
     r = Fraction(rate, fs).limit_denominator(1000)
     return np.asarray(resample_poly(x, r.numerator, r.denominator))
+
+
+#: Lossy coders of the ``mp3`` and ``ogg`` cases: libsndfile's encoders (through soundfile) at their
+#: default quality (MP3 about 80 kbit/s VBR, Vorbis about 70 kbit/s here).
+CODECS = {'mp3': ('MP3', 'MPEG_LAYER_III'), 'ogg': ('OGG', 'VORBIS')}
+#: Sample rates an MPEG audio stream can carry (MP3 holds no 32768 Hz file: that case is left out).
+MP3_RATES = (8000, 11025, 12000, 16000, 22050, 24000, 32000, 44100, 48000)
+
+
+def coded(x: np.ndarray, fs: int, codec: str, tmp: _Path) -> np.ndarray:
+    """x through a lossy coder and back, as squeal-detect reads the coded file (full scale 1)."""
+    import soundfile
+    fmt, subtype = CODECS[codec]
+    path = tmp / f'coded.{codec}'
+    peak = float(np.max(np.abs(x)))
+    scale = 0.9 / peak if peak > 0.9 else 1.0   # a coded file is full scale 1: no clipping in the coder
+    soundfile.write(path, x * scale, fs, format=fmt, subtype=subtype)
+    try:
+        return read_wav(path).samples[:x.size] / scale
+    finally:
+        path.unlink()
+
+
+def cut(c: Clip, start_s: float) -> Clip:
+    """The clip from ``start_s`` on (a recording that starts later: without its lead-in), labels and
+    reference tones shifted."""
+    i = int(round(start_s * c.fs))
+    shift = lambda ivs: tuple((max(0.0, a - start_s), b - start_s) for a, b in ivs if b > start_s)  # noqa: E731
+    tones = None if c.tones is None else (c.tones[0] - start_s, c.tones[1])
+    return Clip(c.x[i:].copy(), c.fs, {k: shift(v) for k, v in c.labels.items()}, tones)
 
 
 def _subtract(intervals: tuple[tuple[float, float], ...], a: float, b: float) -> tuple[tuple[float, float], ...]:
@@ -256,8 +294,8 @@ def score_line(name: str, c: Clip, result: dict, seconds: float, pure_squeal: bo
 
 
 # --- the cases ------------------------------------------------------------------------------------
-def cases(clips: dict[str, Clip], quick: bool) -> list[tuple[str, Callable[[], Clip]]]:
-    """(name, builder) of every case."""
+def cases(clips: dict[str, Clip], quick: bool, tmp: _Path) -> list[tuple[str, Callable[[], Clip]]]:
+    """(name, builder) of every case; ``tmp``: a directory for the coded files."""
     out: list[tuple[str, Callable[[], Clip]]] = []
 
     def per_file(tag: str, fn: Callable[[Clip], np.ndarray]) -> None:
@@ -302,6 +340,25 @@ def cases(clips: dict[str, Clip], quick: bool) -> list[tuple[str, Callable[[], C
             out.append((f'{name} @{rate / 1000:g}k', lambda b=build, r=rate: resampled(b(), r)))
     if fl is not None:
         out.append((f'{FLANGING_FILE[:14]} reversed', lambda: reverse(fl)))
+    # Recordings as phones and public archives hold them: through a lossy coder.
+    for codec in CODECS:
+        for name, c in clips.items():
+            if codec == 'mp3' and c.fs not in MP3_RATES:
+                continue
+            out.append((f'{name[:14]} {codec}', lambda c=c, k=codec: Clip(coded(c.x, c.fs, k, tmp), c.fs, c.labels,
+                                                                            c.tones)))
+    # Recordings cut where the sound starts (no rolling noise before it: the flanging rule's relative
+    # bounds have no baseline, its absolute bounds judge alone; see squeal_ros.detection.flanging).
+    if fl is not None:
+        start = min(a for a, _ in fl.labels['flanging'])
+        out.append((f'{FLANGING_FILE[:14]} cut at {start:g} s', lambda: cut(fl, start)))
+        if not quick:
+            for tag, fn in (('tilt-3', tilt(-3.0)), ('air +25 m', air(25.0))):
+                out.append((f'{FLANGING_FILE[:14]} cut at {start:g} s {tag}',
+                            lambda fn=fn: (lambda c: Clip(spectral(c.x, c.fs, fn), c.fs, c.labels))(cut(fl, start))))
+    if sq is not None:
+        start = min(a for a, _ in sq.labels['squeal'])
+        out.append((f'{SQUEAL_FILE[:14]} cut at {start:g} s', lambda: cut(sq, start)))
     return out
 
 
@@ -325,7 +382,7 @@ def report(folder: _Path, quick: bool, only: str | None) -> None:
         tmp = _Path(tmp_name)
         if SQUEAL_FILE in clips:
             clips[SQUEAL_FILE].tones = frame_tones(analyse(clips[SQUEAL_FILE], tmp))
-        for name, build in cases(clips, quick):
+        for name, build in cases(clips, quick, tmp):
             if only is not None and only not in name:
                 continue
             c = build()
