@@ -86,7 +86,13 @@ def detect(x, tones, speed=V):
         events += u.events
         requests += u.requests
     u = det.finish()
-    return [e for e in events + list(u.events) if e.kind == 'squeal'], requests + list(u.requests)
+    # Tonal events: squeal and struck tones (a struck tone is a tonal event that is no squeal).
+    return [e for e in events + list(u.events) if e.kind in ('squeal', 'struck')], requests + list(u.requests)
+
+
+def kinds(ev) -> str:
+    """'N squeal, M struck' of tonal events."""
+    return f"{sum(e.kind == 'squeal' for e in ev)} squeal, {sum(e.kind == 'struck' for e in ev)} struck"
 
 
 def fleet_calibration(sc, preset_tones, scatter, seed=2026):
@@ -247,17 +253,18 @@ def main() -> int:
     # 4. the bell
     x = syn.warning_bell(8.0, FS, 85.0, start_s=0.5, end_s=7.5) + syn.rolling_noise(8.0, FS, 70.0, 8)
     ev, req = detect(x, tones)
-    print(f'\n4. level-crossing bell during a pass-by: {len(ev)} tonal events, '
+    print(f'\n4. level-crossing bell during a pass-by: {len(ev)} tonal events ({kinds(ev)}), '
           f'{sum(e.matched_frequency_hz is not None for e in ev)} matched, {len(req)} requests '
           f'({", ".join(sorted({e.source_method for e in ev}))})')
     ev, req = detect(x, tones, speed=0.0)
     hits = sorted({f'{e.matched_label} at {e.matched_frequency_hz:.0f} Hz' for e in ev if e.matched_frequency_hz})
-    print(f'  same, train speed unknown: {len(ev)} tonal events, {len(hits)} matched ({", ".join(hits) or "none"}), '
+    print(f'  same, train speed unknown: {len(ev)} tonal events ({kinds(ev)}), {len(hits)} matched '
+          f'({", ".join(hits) or "none"}), '
           f'{len(req)} requests (target: never matched)')
     # Bells of other strike intervals, decay times and partials, the predicted tones at their own
     # partials and no speed: only the struck-tone test (detection/struck.py) tells them from squeal.
     grid = [(iv, tau) for iv in (0.3, 0.5, 1.0, 1.5) for tau in (0.1, 0.35, 1.0)]
-    n_ev = n_hit = n_req = n_early = 0
+    n_ev = n_hit = n_req = n_early = n_struck = 0
     for partials in ((1520.0, 2470.0, 3190.0, 4060.0), (880.0, 1990.0, 2730.0, 5120.0)):
         own = [PredictedTone(p, None, label=f'{p:.0f}') for p in partials]
         for iv, tau in grid:
@@ -266,11 +273,13 @@ def main() -> int:
             ev, req = detect(x, own, speed=0.0)
             hit = [e for e in ev if e.matched_frequency_hz is not None]
             n_ev += len(ev)
+            n_struck += sum(e.kind == 'struck' for e in ev)
             n_hit += len(hit)
             n_early += sum(e.start_s < 0.5 + 3 * iv - 0.1 for e in hit)
             n_req += len(req)
     print(f'  bells struck every 0.3-1.5 s, decay 0.1-1.0 s, two partial sets, tones predicted at their own partials, '
-          f'speed unknown: {n_ev} events, {n_hit} matched ({n_early} of them among the first three strikes of bells '
+          f'speed unknown: {n_ev} tonal events ({n_struck} struck), {n_hit} matched ({n_early} of them among the '
+          f'first three strikes of bells '
           f'whose strikes are separate events), {n_req} requests (target 0)')
 
     # 5. ghost tones (test/detection/test_ghost_tones.py)
@@ -280,7 +289,8 @@ def main() -> int:
         x = syn.doppler_passby(8.0, FS, k * f[mode], 85.0, V, D, 4.0) + syn.rolling_noise(8.0, FS, 72.0, 1)
         ev, req = detect(x, tones)
         got = sorted({f'{e.matched_label} k={e.matched_harmonic}' for e in ev if e.matched_frequency_hz})
-        print(f'  (a) {k} f of {mode} = {k * f[mode]:.0f} Hz without its fundamental: {len(ev)} events, matched '
+        print(f'  (a) {k} f of {mode} = {k * f[mode]:.0f} Hz without its fundamental: {len(ev)} events ({kinds(ev)}), '
+              f'matched '
               f'{", ".join(got) or "none"}, {len(req)} requests (never as harmonic {k} of {mode})')
     unstable = set(f)
     t = np.arange(int(8.0 * FS)) / FS
@@ -295,7 +305,8 @@ def main() -> int:
         x = syn.doppler_passby(8.0, FS, m.frequency_hz, 82.0, V, D, 4.0) * env + syn.rolling_noise(8.0, FS, 72.0, 2)
         ev, req = detect(x, tones)
         near = min(abs(m.frequency_hz / g - 1) for g in f.values())
-        print(f'  (b) stable mode {m.label} {m.frequency_hz:.0f} Hz struck every revolution: {len(ev)} events, '
+        print(f'  (b) stable mode {m.label} {m.frequency_hz:.0f} Hz struck every revolution: {len(ev)} events '
+              f'({kinds(ev)}), '
               f'{sum(e.matched_frequency_hz is not None for e in ev)} matched, {len(req)} requests '
               f'(nearest unstable line {near:.1%} away)')
     for length in (4.0, 9.0):

@@ -111,7 +111,7 @@ def column_label(columns: tuple[str, ...]) -> str:
 
 # --- events ------------------------------------------------------------------------------------
 #: Keys of one event in the JSON of squeal-detect and squeal-analyze and in the CSV, in this order:
-#: s, s, 'squeal' or 'flanging', Hz, dB, dB, [Hz], [Hz], Hz or null, label or null, harmonic number or null,
+#: s, s, 'squeal', 'flanging' or 'struck', Hz, dB, dB, [Hz], [Hz], Hz or null, label or null, harmonic number or null,
 #: Hz or null, dB or null, s, Hz, Hz, frames; the source frequency and the match: Hz or null,
 #: 'glide' / 'onboard' / 'doppler_window' / 'stationary' or null, note or null, m/s or null, rank or null,
 #: % or null, confidence [0, 1] or null; then :data:`EVENT_LEVEL_KEYS`.

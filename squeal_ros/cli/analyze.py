@@ -137,8 +137,9 @@ def _main(argv: Sequence[str] | None) -> int:
     for problem in result.problems[:20]:
         print(f'squeal-analyze: warning: {problem}', file=sys.stderr)
     squeal = [e for e in result.events if e.kind == 'squeal']
-    print(f'{inp}: {result.duration_s:.1f} s analysed, {len(squeal)} tonal events '
+    print(f'{inp}: {result.duration_s:.1f} s analysed, {len(squeal)} squeal events '
           f'({sum(1 for e in squeal if e.matched_frequency_hz is not None)} matched), '
+          f'{sum(1 for e in result.events if e.kind == "struck")} struck tones, '
           f'{sum(1 for e in result.events if e.kind == "flanging")} flanging, {len(result.requests)} requests')
     for s in result.summaries:
         print(format_summary(s))

@@ -264,11 +264,12 @@ def plot(result: dict[str, Any], path: Path) -> None:
         mesh = ax.pcolormesh(times, freqs, db.T, shading='nearest', cmap='Greys', vmin=top - 60.0, vmax=top)
         fig.colorbar(mesh, ax=ax, pad=0.01, label=f'narrowband level (4096-point FFT bin) [{ref}]')
     # Spans as shaded strips along the bottom (squeal) and top (flanging) edges: full-height shading
-    # would hide the spectrogram where they overlap.
+    # would hide the spectrogram where they overlap. A struck tone has its line only (no squeal time).
+    strips = {'squeal': (0.0, 0.045, 'tab:green'), 'flanging': (0.955, 1.0, 'tab:orange')}
     for e in result['events']:
-        lo, hi = (0.0, 0.045) if e['kind'] == 'squeal' else (0.955, 1.0)
-        ax.axvspan(e['start_s'], e['end_s'], ymin=lo, ymax=hi, color='tab:green' if e['kind'] == 'squeal'
-                   else 'tab:orange', alpha=0.75, lw=0)
+        if e['kind'] in strips:
+            lo, hi, color = strips[e['kind']]
+            ax.axvspan(e['start_s'], e['end_s'], ymin=lo, ymax=hi, color=color, alpha=0.75, lw=0)
     tf = [(fr.time_s, f) for fr in result['_frames'] for f in fr.tone_frequencies_hz]
     if tf:
         t_, f_ = zip(*tf)
@@ -279,10 +280,11 @@ def plot(result: dict[str, Any], path: Path) -> None:
     hop = cfg.hop_s if cfg is not None else 0.05
     gap = (cfg.tracking.episode_gap_s if cfg is not None else 0.3) + hop
     for e in result.get('_events', ()):
-        if e.kind == 'squeal':
+        if e.kind in ('squeal', 'struck'):
+            color = 'green' if e.kind == 'squeal' else 'tab:brown'
             for ratio, lw, ls in ((1.0, 2.2, '-'), *((h / e.frequency_hz, 1.0, ':') for h in e.harmonics_hz)):
                 for t, f in e.tone_path(gap, 0.5 * hop, ratio):
-                    ax.plot(t, f, color='green', lw=lw, ls=ls)
+                    ax.plot(t, f, color=color, lw=lw, ls=ls)
     predicted = [t for t in result['predicted'] if t['frequency_hz'] <= f_top]
     # The tones that matter: fundamentals with the largest growth rate (the instabilities that win the
     # limit cycle), then the loudest where no growth rate is given.
@@ -307,11 +309,12 @@ def plot(result: dict[str, Any], path: Path) -> None:
     ax.set_ylabel('frequency [Hz]')
     handles = [Line2D([], [], color='limegreen', marker='.', ls='', label='detected tone peaks'),
                Line2D([], [], color='green', lw=2.2, label='squeal event (dotted: harmonics)'),
+               Line2D([], [], color='tab:brown', lw=2.2, label='struck tone (bell)'),
                Line2D([], [], color='magenta', ls='--', label='predicted tone'),
                Patch(color='tab:green', alpha=0.75, label='squeal span (bottom strip)'),
                Patch(color='tab:orange', alpha=0.75, label='flanging span (top strip)'),
                Line2D([], [], color='red', label='friction-modifier request')]
-    ax.legend(handles=handles, loc='upper center', bbox_to_anchor=(0.5, -0.09), fontsize=8, ncol=6,
+    ax.legend(handles=handles, loc='upper center', bbox_to_anchor=(0.5, -0.09), fontsize=8, ncol=4,
               frameon=False)
     sm = result.get('_summary')
     if sm is not None:

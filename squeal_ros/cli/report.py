@@ -112,6 +112,7 @@ def compare_with_truth(result: AnalysisResult) -> list[dict[str, Any]]:
         a, b = t['start_s'], t['end_s']
         overlapping = [e for e in result.events if e.end_s >= a and e.start_s <= b]
         squeal = [e for e in overlapping if e.kind == 'squeal']
+        tonal = squeal + [e for e in overlapping if e.kind == 'struck']   # what was heard, bells included
         emitted = t.get('frequencies_hz', []) + t.get('harmonics_hz', [])
         near = [e for e in squeal if any(abs(e.frequency_hz - f) <= 0.05 * f for f in emitted)]
         requests = [r for r in result.requests if a <= r.time_s <= b + 5.0]
@@ -124,7 +125,7 @@ def compare_with_truth(result: AnalysisResult) -> list[dict[str, Any]]:
             'friction_modifier': t.get('friction_modifier', False),
             'emitted_hz': t.get('frequencies_hz', []),
             'predicted_fundamentals': len(fund),
-            'detected_hz': sorted({round(e.frequency_hz, 1) for e in near or squeal}),
+            'detected_hz': sorted({round(e.frequency_hz, 1) for e in near or tonal}),
             'found': bool(near) if t['kind'] == 'squeal_train' else None,
             'matched': any(e.matched_frequency_hz is not None for e in near) if t['kind'] == 'squeal_train'
             else any(e.matched_frequency_hz is not None for e in squeal),
@@ -277,10 +278,11 @@ def _plot_report(result: AnalysisResult, path: Path, title: str) -> Path:
     ax.set_xlabel('time [s]')
     ax.legend(handles=[Line2D([], [], color='tab:blue', ls='--', label='predicted tone (dotted: harmonic)'),
                        Line2D([], [], color='tab:red', lw=3, label='matched squeal'),
-                       Line2D([], [], color='tab:purple', lw=3, label='unmatched tone'),
+                       Line2D([], [], color='tab:purple', lw=3, label='unmatched squeal'),
+                       Line2D([], [], color='tab:brown', lw=3, label='struck tone (bell)'),
                        Line2D([], [], color='tab:orange', lw=3, label='flanging'),
                        Line2D([], [], color='tab:green', lw=2, label='friction-modifier request')],
-              loc='upper center', bbox_to_anchor=(0.5, 1.075), ncol=5, fontsize=8, frameon=False)
+              loc='upper center', bbox_to_anchor=(0.5, 1.075), ncol=6, fontsize=8, frameon=False)
     ax.set_title(title or result.source, fontsize=10, loc='left', pad=22, y=1.0)
     row = 1
     if has_traces:
@@ -318,7 +320,8 @@ def _draw_tone_lines(ax: Any, predictions: Sequence[tuple[float, NDArray]], even
     """Predicted tones (dashed; harmonics dotted) from each prediction to the next (the last to
     ``end_s``), then the events: a squeal event along its dominant tone's detections
     (:meth:`~squeal_ros.detection.tracking.Event.tone_path` with ``gap_s`` and ``half_frame_s``, s;
-    red matched, purple unmatched), a flanging event over its span at its centroid (orange).
+    red matched, purple unmatched; a struck tone likewise, brown), a flanging event over its span at
+    its centroid (orange).
 
     Drawn as line collections: a Line2D costs 0.3 ms to make, thousands of them for an onboard run
     whose predictions change with the speed; the collections draw the same pixels (the caps and
@@ -340,8 +343,9 @@ def _draw_tone_lines(ax: Any, predictions: Sequence[tuple[float, NDArray]], even
     if events:
         paths, colors = [], []
         for e in events:
-            color = 'tab:orange' if e.kind == 'flanging' else ('tab:red' if e.matched_frequency_hz else 'tab:purple')
-            runs = (e.tone_path(gap_s, half_frame_s) if e.kind == 'squeal'
+            color = ('tab:orange' if e.kind == 'flanging' else 'tab:brown' if e.kind == 'struck'
+                     else 'tab:red' if e.matched_frequency_hz else 'tab:purple')
+            runs = (e.tone_path(gap_s, half_frame_s) if e.kind in ('squeal', 'struck')
                     else [((e.start_s, e.end_s), (e.frequency_hz, e.frequency_hz))])
             for run_t, run_f in runs:
                 paths.append(list(zip(run_t, run_f)))

@@ -381,7 +381,15 @@ class Detector:
                 # (one Doppler factor for all the tones of a wheel).
                 scale = e.source_frequency_hz / float(np.median(e.history[1]))
                 others += [scale * f for f in e.partner_tones_hz]
-            out.append(self._matched(e, others))
+            struck = (self.strikes.judge(*ruled_detections(*e.history[:4]))
+                      if e.kind == 'squeal' and len(e.history) >= 4 else None)
+            if struck is not None:
+                # A struck resonator (a bell, a wheel ringing after impacts) is no squeal: not matched,
+                # and its time is not squeal time (squeal durations and shares count kind 'squeal').
+                out.append(replace(e, kind='struck',
+                                   source_note='; '.join(n for n in (e.source_note, struck.note) if n)))
+            else:
+                out.append(self._matched(e, others))
         return out
 
     def _sourced(self, event: Event) -> Event:
@@ -411,10 +419,6 @@ class Detector:
             m = self._partner_match(event, resolved)
         if m is None:
             return event
-        struck = self.strikes.judge(*ruled_detections(*event.history[:4])) if len(event.history) >= 4 else None
-        if struck is not None:
-            # A struck resonator (a bell, a wheel ringing after impacts) is no squeal of the mode.
-            return replace(event, source_note='; '.join(n for n in (event.source_note, struck.note) if n))
         return replace(event, matched_frequency_hz=m.predicted_frequency_hz, matched_label=m.tone.label,
                        matched_harmonic=m.harmonic, frequency_error_hz=m.frequency_error_hz,
                        level_difference_db=m.level_difference_db, matched_rank=m.rank,

@@ -97,15 +97,23 @@ def struck_tone(times_s: ArrayLike, levels_db: ArrayLike, hop_s: float,
     """The struck-tone pattern of a track's level history (module docstring), or None.
 
     Args:
-        times_s: frame times, s (increasing).
+        times_s: frame times, s (increasing; where several levels share a frame time, as when the
+            tracks of one tone that were heard at once are joined, the largest is the tone's).
         levels_db: tone level per frame, dB (any reference).
         hop_s: frame hop, s (frames further apart are a gap).
         min_strikes: struck cycles required.
     """
     t = np.asarray(times_s, float)
     lv = np.asarray(levels_db, float)
+    if lv.size != t.size:
+        return None
+    if t.size > 1 and not bool(np.all(np.diff(t) > 0.0)):
+        # One level per frame: a decay's straight-line fit over repeated times has no slope.
+        order = np.argsort(t, kind='stable')
+        t, first = np.unique(t[order], return_index=True)
+        lv = np.maximum.reduceat(lv[order], first)
     n = t.size
-    if n < min_strikes * (MIN_DECAY_FRAMES + 1) or lv.size != n:
+    if n < min_strikes * (MIN_DECAY_FRAMES + 1):
         return None
     cycles: list[tuple[float, float, float]] = []    # (onset time, decay rate dB/s, covered s)
     breaks = np.flatnonzero(np.diff(t) > 1.5 * hop_s) + 1

@@ -168,7 +168,9 @@ class Event:
 
     Attributes:
         start_s, end_s: start and end, s of stream time.
-        kind: ``'squeal'`` or ``'flanging'``.
+        kind: ``'squeal'`` or ``'flanging'``; ``'struck'``: a tonal event whose dominant tone is a
+            struck resonator (a bell, a wheel ringing after impacts; see
+            :mod:`squeal_ros.detection.struck`), which is no squeal (set by the detector).
         frequency_hz: dominant frequency (at the peak level) for squeal; the
             spectral centroid above the split frequency for flanging, Hz.
         level_db: peak level of the tone (flanging: of the high band), dB re

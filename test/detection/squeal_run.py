@@ -13,7 +13,9 @@ from squeal_ros.detection.tracking import Event
 
 def run_squeal(x: np.ndarray, tones: Sequence[PredictedTone], speed: float,
                mounting: str = 'wayside') -> tuple[list[Event], list[Request]]:
-    """(squeal events, requests) of a Detector fed ``x`` (Pa, 48 kHz) in 100 ms blocks; ``speed`` in m/s."""
+    """(tonal events, requests) of a Detector fed ``x`` (Pa, 48 kHz) in 100 ms blocks; ``speed`` in m/s.
+
+    Tonal events: those of kind 'squeal' and 'struck' (a struck tone is a tonal event that is no squeal)."""
     det = Detector(DetectorConfig(matching=MatchingConfig(mounting=mounting)))
     det.set_predicted(tones)
     det.set_speed(speed)
@@ -23,4 +25,4 @@ def run_squeal(x: np.ndarray, tones: Sequence[PredictedTone], speed: float,
         events += u.events
         requests += u.requests
     u = det.finish()
-    return [e for e in events + list(u.events) if e.kind == 'squeal'], requests + list(u.requests)
+    return [e for e in events + list(u.events) if e.kind in ('squeal', 'struck')], requests + list(u.requests)

@@ -145,9 +145,11 @@ def test_bell_is_never_matched_and_requests_nothing():
     cfg = DetectorConfig(decision=DecisionConfig(min_duration_s=1.0))
     x = syn.warning_bell(5.0, FS, 85.0, start_s=0.5, end_s=4.5) + syn.rolling_noise(5.0, FS, 70.0, 8)
     events, requests, suppressed, _ = run(x, config=cfg, tones=predicted, speed=10.0)
-    ev = squeal(events)
+    ev = [e for e in events if e.kind in ('squeal', 'struck')]
     assert ev, 'the bell partials are tonal'
     assert all(e.matched_frequency_hz is None for e in ev)
+    # Struck every 0.5 s with one free decay: a struck tone, no squeal time (detection/struck.py).
+    assert squeal(events) == [] and all('struck' in (e.source_note or '') for e in ev)
     assert requests == [] and suppressed == []
 
 

@@ -66,6 +66,25 @@ def test_separate_strikes_are_judged_together_by_the_memory():
     assert memory.judge(t, np.full(t.size, 2060.0), 80.0 - DB_PER_NEPER * (t - t[0]) / 0.1) is None
 
 
+def test_levels_at_one_frame_time_count_as_the_largest():
+    # The tracks of one tone heard at once (two peaks within 1 %) are joined into one history with
+    # repeated frame times: judged as the history of the louder peak per frame, never a division
+    # by a zero spread of times (the voice of test_tonal.py raised ZeroDivisionError here).
+    rng = np.random.default_rng(4)
+    t = 1.0 + np.arange(0.0, 3.0, HOP)
+    interval, tau = 0.5, 0.15
+    lv = 80.0 - DB_PER_NEPER * ((t - 1.0) % interval) / tau
+    quiet = lv - 6.0 - rng.uniform(0.0, 3.0, t.size)   # the weaker twin, at the same frames
+    tt, ll = np.concatenate((t, t)), np.concatenate((quiet, lv))
+    order = np.argsort(tt, kind='stable')
+    joined = struck_tone(tt[order], ll[order], HOP)
+    alone = struck_tone(t, lv, HOP)
+    assert alone is not None and joined is not None and joined == alone
+    assert joined.decay_db_per_s == pytest.approx(DB_PER_NEPER / tau, rel=0.02)
+    # a steady tone twice at each frame: no pattern, and no error
+    assert struck_tone(np.repeat(t, 2), np.full(2 * t.size, 70.0), HOP) is None
+
+
 PARTIALS = ((1520.0, 2470.0, 3190.0, 4060.0), (880.0, 1990.0, 2730.0, 5120.0))
 
 
@@ -86,8 +105,10 @@ def test_bell_with_unknown_speed_is_never_requested_and_not_matched_once_struck(
     for e in ev:
         if e.matched_frequency_hz is not None:
             assert e.start_s < 0.5 + 3 * interval - 0.1, (e.start_s, e.frequency_hz)
+            assert e.kind == 'squeal'
         else:
-            assert 'struck tone' in (e.source_note or '')
+            # judged struck: an event of its own kind, no squeal time
+            assert 'struck tone' in (e.source_note or '') and e.kind == 'struck'
     late = [e for e in ev if e.start_s > 0.5 + 3 * interval]
     assert all(e.matched_frequency_hz is None for e in late)
 
@@ -102,7 +123,8 @@ def test_metro_bell_with_unknown_speed_is_never_matched():
     tones = tones_from_rows(PREDICTED_COLUMNS, pred.rows())
     x = syn.warning_bell(8.0, FS, 85.0, start_s=0.5, end_s=7.5) + syn.rolling_noise(8.0, FS, 70.0, 8)
     ev, req = run(x, tones)
-    assert ev and all(e.matched_frequency_hz is None and 'struck tone' in e.source_note for e in ev)
+    assert ev and all(e.matched_frequency_hz is None and 'struck tone' in e.source_note and e.kind == 'struck'
+                      for e in ev)
     assert req == []
 
 
