@@ -91,7 +91,8 @@ def test_tone_lines_draw_the_pixels_of_one_line_each():
     assert len(events[3].tone_path(0.35, 0.025)) == 2   # the dropout splits the glide
     lines = _render(one_line_each)
     assert (lines != 255).any(axis=2).sum() > 2000   # the lines are drawn at all
-    np.testing.assert_array_equal(_render(lambda ax: _draw_tone_lines(ax, predictions, events, 30.0)), lines)
+    np.testing.assert_array_equal(_render(lambda ax: _draw_tone_lines(ax, predictions, events, 30.0, 0.35, 0.025)),
+                                  lines)
 
 
 def test_report_loads_matplotlib_without_pyplot_and_keeps_its_property_lists():

@@ -276,14 +276,13 @@ def plot(result: dict[str, Any], path: Path) -> None:
         ax.plot(t_, f_, '.', color='limegreen', ms=2.5, alpha=0.7)
     # A squeal event's dominant tone and its harmonics along the tone's detections: the event spans
     # its whole episode (partner tones included), the tone may sound in part of it only.
-    cfg = result.get('_config')
-    hop = cfg.hop_s if cfg is not None else 0.05
-    gap = (cfg.tracking.episode_gap_s if cfg is not None else 0.3) + hop
-    for e in result.get('_events', ()):
+    cfg = result['_config']
+    gap = cfg.tracking.episode_gap_s + cfg.hop_s
+    for e in result['_events']:
         if e.kind in ('squeal', 'struck'):
             color = 'green' if e.kind == 'squeal' else 'tab:brown'
             for ratio, lw, ls in ((1.0, 2.2, '-'), *((h / e.frequency_hz, 1.0, ':') for h in e.harmonics_hz)):
-                for t, f in e.tone_path(gap, 0.5 * hop, ratio):
+                for t, f in e.tone_path(gap, 0.5 * cfg.hop_s, ratio):
                     ax.plot(t, f, color=color, lw=lw, ls=ls)
     predicted = [t for t in result['predicted'] if t['frequency_hz'] <= f_top]
     # The tones that matter: fundamentals with the largest growth rate (the instabilities that win the

@@ -316,7 +316,7 @@ def _plot_report(result: AnalysisResult, path: Path, title: str) -> Path:
 
 
 def _draw_tone_lines(ax: Any, predictions: Sequence[tuple[float, NDArray]], events: Sequence[Any],
-                     end_s: float, gap_s: float = 0.35, half_frame_s: float = 0.025) -> None:
+                     end_s: float, gap_s: float, half_frame_s: float) -> None:
     """Predicted tones (dashed; harmonics dotted) from each prediction to the next (the last to
     ``end_s``), then the events: a squeal event along its dominant tone's detections
     (:meth:`~squeal_ros.detection.tracking.Event.tone_path` with ``gap_s`` and ``half_frame_s``, s;
