@@ -251,11 +251,14 @@ def test_transient_local_reaches_late_joiner(tmp_path, probe):
         w.add_topic('/latched', 'std_msgs/msg/Bool', qos=[make_qos(transient_local=True, depth=1)])
         w.write_message('/latched', T0, M.boolean(True))
         w.write_message('/vol', T0, M.boolean(True))
-        for i in range(25):
+        # 10 s of ticks and 3 s of delay: on a loaded host DDS discovery took more than the 1 s
+        # delay and the 2.5 s of ticks this test had (no tick heard); /latched must still be joined
+        # while the bag plays.
+        for i in range(100):
             w.write_message('/tick', T0 + i * 10**8, M.float64(float(i)))
     p = probe(154)
     p.listen('/tick', Float64)
-    proc = start('squeal_ros.cli.replay', [tmp_path / 'bag', '--delay', 1.0], 154)
+    proc = start('squeal_ros.cli.replay', [tmp_path / 'bag', '--delay', 3.0], 154)
     try:
         assert p.wait(lambda: len(p.heard['/tick']) >= 3)
         p.listen('/latched', Bool, LATCHED)
@@ -269,7 +272,7 @@ def test_transient_local_reaches_late_joiner(tmp_path, probe):
         rc, err = finish(proc)
     # SIGTERM stops playback at once (the bag had more than a second left) and cleanly.
     assert rc == 0 and 'interrupted' in err, err
-    assert time.monotonic() - t_term < 5.0 and len(p.heard['/tick']) < 25
+    assert time.monotonic() - t_term < 5.0 and len(p.heard['/tick']) < 100
 
 
 def test_record_replay_record_round_trip(tmp_path, probe):
