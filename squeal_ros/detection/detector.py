@@ -64,6 +64,9 @@ _RATIOS_EVERY_FRAMES = 4
 #: Struck cycles that refuse a live track's match (two: a bell struck every 1.5 s is refused
 #: 1.8 s after its first strike, before the decision's 2 s); an event's match needs three.
 _LIVE_STRIKES = 2
+#: Under policy any_tonal a live track's struck-tone verdict is renewed after this many more
+#: detections (0.5 s; a judgement costs about 150 us on a 5 s track).
+_STRUCK_EVERY_FRAMES = 10
 
 
 def _squeal_detail(tr: Track, m: Match | None) -> dict[str, object]:
@@ -552,6 +555,10 @@ class Detector:
         match, the best match confidence."""
         confirmed = self.tracker.confirmed
         live = [tr for tr in open_tracks if tr.missed == 0 and confirmed(tr)]
+        if live and self.decision.config.policy == 'any_tonal':
+            # Any tone counts there: a struck one (a bell) is refused here, as its match is under
+            # policy matched (where this judgement would change nothing and is not made).
+            live = [tr for tr in live if not self._struck_live(tr)]
         if not live:
             return False, False, None, None, 0.0
         if len(live) == 1:
@@ -629,6 +636,18 @@ class Detector:
         if m is None or self.strikes.judge(*tr.ruled(), _LIVE_STRIKES) is None:
             return m
         return None
+
+    def _struck_live(self, tr: Track) -> bool:
+        """Whether an open track, with the strikes remembered at its frequency, is a struck tone
+        (:data:`_LIVE_STRIKES` struck cycles), judged again once it has :data:`_STRUCK_EVERY_FRAMES`
+        more detections (the verdict is kept on the track: a judgement reads its whole level history)."""
+        n = len(tr.frames)
+        c = tr.struck_cache
+        if c is not None and n - c[0] < _STRUCK_EVERY_FRAMES:
+            return c[1]
+        verdict = self.strikes.judge(*tr.ruled(), _LIVE_STRIKES) is not None
+        tr.struck_cache = (n, verdict)
+        return verdict
 
     def _window_match(self, f: float, level_db: float | None, simultaneous_hz: Sequence[float], history: tuple,
                       moments: Sequence[float] = (1.0,), was_matched: bool = False) -> Match | None:

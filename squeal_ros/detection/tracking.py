@@ -298,6 +298,8 @@ class Track:
         missed: consecutive frames without a detection.
         match_cache: (frequency, match, epoch, frames, source) of the last matching of the open
             track, kept by the detector to avoid matching every frame anew.
+        struck_cache: (detections, verdict) of the detector's last struck-tone judgement of the
+            open track.
 
     :meth:`arrays` gives the times, frequencies and levels as float64 arrays, converted from the
     lists once per new detection (the glide fit and the struck-tone test of a long open track read
@@ -317,6 +319,7 @@ class Track:
     ruled_end_s: float = -math.inf
     missed: int = 0
     match_cache: tuple | None = field(default=None, repr=False, compare=False)
+    struck_cache: tuple[int, bool] | None = field(default=None, repr=False, compare=False)
     _arrays: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None = field(
         default=None, init=False, repr=False, compare=False)
 

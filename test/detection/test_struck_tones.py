@@ -156,3 +156,34 @@ def test_squeal_bursts_that_grow_hold_and_fade_still_match(hold):
     ev, _ = run(x, [PredictedTone(2000.0, None, label='m')])
     assert len(ev) >= 3
     assert all(e.matched_frequency_hz == 2000.0 and 'struck' not in (e.source_note or '') for e in ev)
+
+
+def _any_tonal(x, block=4800):
+    """(requests, times of the frames flagged squeal) of a Detector with policy any_tonal, no prediction."""
+    from squeal_ros.detection.decision import DecisionConfig
+    from squeal_ros.detection.detector import Detector, DetectorConfig
+    det = Detector(DetectorConfig(decision=DecisionConfig(policy='any_tonal', min_duration_s=1.0)))
+    req, squeal_t = [], []
+    for i in range(0, x.size, block):
+        u = det.push(x[i:i + block])
+        req += u.requests
+        squeal_t += [f.time_s for f in u.frames if f.squeal]
+    u = det.finish()
+    return req + list(u.requests), squeal_t + [f.time_s for f in u.frames if f.squeal]
+
+
+def test_policy_any_tonal_refuses_a_bell_and_keeps_modulated_squeal():
+    # Policy any_tonal counts any tone, so the struck-tone test must refuse a bell in the squeal
+    # state itself (under policy matched its match is refused): struck every 0.5 s with a 0.1 s
+    # decay, its frames stop counting once two strikes are seen and the verdict is renewed
+    # (every 10 detections), well before the 1 s of squeal a request needs; at 100 ms and 1 s
+    # blocks alike. A squeal modulated by 6 dB at 3 Hz still asks for friction modifier.
+    x = syn.warning_bell(8.0, FS, 85.0, strike_interval_s=0.5, decay_s=0.1, start_s=0.5,
+                         end_s=7.5) + syn.rolling_noise(8.0, FS, 70.0, 8)
+    for block in (4800, 48000):
+        req, squeal_t = _any_tonal(x, block)
+        assert req == [] and squeal_t and max(squeal_t) < 0.5 + 3 * 0.5 + 10 * HOP
+    t = np.arange(int(8.0 * FS)) / FS
+    am = syn.tone(8.0, FS, 2470.0, 85.0, start_s=1.0, end_s=7.0) * 10.0 ** (3.0 * np.sin(2 * np.pi * 3.0 * t) / 20.0)
+    req, squeal_t = _any_tonal(am + syn.rolling_noise(8.0, FS, 72.0, 3))
+    assert len(req) == 1 and req[0].time_s - 1.0 <= 1.3 and max(squeal_t) > 6.5
