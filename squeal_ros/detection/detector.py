@@ -373,7 +373,9 @@ class Detector:
         events[:] = self._matched_all(events)
 
     def _matched_all(self, events: list[Event]) -> list[Event]:
-        """Events with their source frequency and match; simultaneous events can be each other's fundamental."""
+        """Events with their source frequency and match; simultaneous events can be each other's fundamental.
+        A squeal event whose dominant tone is a struck tone (:mod:`squeal_ros.detection.struck`) becomes
+        kind ``'struck'``, unmatched."""
         sourced = [self._sourced(e) for e in events]
         out = []
         for e in sourced:
