@@ -353,9 +353,10 @@ def cases(clips: dict[str, Clip], quick: bool, tmp: _Path) -> list[tuple[str, Ca
         start = min(a for a, _ in fl.labels['flanging'])
         out.append((f'{FLANGING_FILE[:14]} cut at {start:g} s', lambda: cut(fl, start)))
         if not quick:
-            for tag, fn in (('tilt-3', tilt(-3.0)), ('air +25 m', air(25.0))):
+            # the response applied to the whole recording, then cut (as the uncut tilt and air cases)
+            for tag, gain in (('tilt-3', tilt(-3.0)), ('air +25 m', air(25.0))):
                 out.append((f'{FLANGING_FILE[:14]} cut at {start:g} s {tag}',
-                            lambda fn=fn: (lambda c: Clip(spectral(c.x, c.fs, fn), c.fs, c.labels))(cut(fl, start))))
+                            lambda g=gain: cut(Clip(spectral(fl.x, fl.fs, g), fl.fs, fl.labels), start)))
     if sq is not None:
         start = min(a for a, _ in sq.labels['squeal'])
         out.append((f'{SQUEAL_FILE[:14]} cut at {start:g} s', lambda: cut(sq, start)))
