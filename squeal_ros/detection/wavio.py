@@ -26,7 +26,7 @@ import math
 import os
 import struct
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -62,11 +62,16 @@ def container_of(head: bytes) -> str | None:
     return None
 
 
+#: Names of the containers in messages, by :func:`container_of`'s answer.
+CONTAINER_NAMES = {'wav': 'WAV', 'rf64': 'RF64', 'flac': 'FLAC', 'ogg': 'Ogg', 'mp3': 'MP3'}
+
+
 class WavError(ParameterError):
-    """A WAV file is empty, truncated, malformed or of an unsupported format."""
+    """An audio file (WAV, RF64, FLAC, Ogg or MP3) is empty, truncated, malformed or of an unsupported
+    format; its field is ``audio`` whatever the container (the name is the WAV reader's, kept)."""
 
     def __init__(self, path: str | os.PathLike, problem: str, allowed: str = READABLE) -> None:
-        super().__init__('wav', os.fspath(path), allowed, problem)
+        super().__init__('audio', os.fspath(path), allowed, problem)
         self.problem = problem
 
 
@@ -84,6 +89,8 @@ class WavAudio:
             (2^(bits-1) - 1 for int, 1.0 for float): the dBFS reference; a
             clipping threshold for integer files only (see :func:`level_calibration`).
         n_channels: channels in the file.
+        damage: what was wrong with a file read all the same (cut off: its whole frames present
+            were read), None for a sound file; see :attr:`WavInfo.damage`.
     """
 
     samples: NDArray[np.float64]
@@ -92,6 +99,7 @@ class WavAudio:
     format: str
     full_scale: float
     n_channels: int
+    damage: str | None = None
 
     @property
     def duration_s(self) -> float:
@@ -105,6 +113,10 @@ class WavInfo:
 
     Attributes: as :class:`WavAudio`, plus ``n_frames`` (frames in the file)
     and ``container`` ('wav', 'rf64', 'flac', 'ogg' or 'mp3').
+    ``damage``: a file cut off (a recorder losing power, a copy interrupted, a streamed WAV whose
+    header sizes were never written) is read up to its last whole frame, and this says what was
+    wrong; None for a sound file. A FLAC file's header declares its length, so its damage shows
+    only where decoding fails: :attr:`AudioStream.info` then holds the frames read.
     """
 
     sample_rate_hz: float
@@ -114,6 +126,7 @@ class WavInfo:
     n_channels: int
     n_frames: int
     container: str
+    damage: str | None = None
 
     @property
     def duration_s(self) -> float:
@@ -189,7 +202,7 @@ class AudioStream:
     def _open_soundfile(self, container: str) -> WavInfo:
         import soundfile  # libsndfile: loaded only for the containers it reads
 
-        kind = {'rf64': 'RF64', 'flac': 'FLAC', 'ogg': 'Ogg', 'mp3': 'MP3'}[container]
+        kind = CONTAINER_NAMES[container]
         try:
             sf = soundfile.SoundFile(self._fh.name)
         except (RuntimeError, soundfile.LibsndfileError) as exc:
@@ -206,7 +219,8 @@ class AudioStream:
                            '8/16/24/32-bit integer PCM, 32/64-bit float, Vorbis, Opus or MPEG audio')
         if sf.frames == 0:
             sf.close()
-            raise WavError(self.path, 'the data chunk holds no samples')
+            raise WavError(self.path, f'libsndfile finds no samples in the {kind} stream (empty, or cut off: '
+                                      'a truncated Ogg file loses the end page that gives its length)')
         self._sf = sf
         bits, fmt = subtypes[sf.subtype]
         # libsndfile scales integers by 2^-(bits-1) when reading floats: multiply back to file units.
@@ -219,6 +233,7 @@ class AudioStream:
         fmt = None
         pos = 12
         data_start = data_size = None
+        damage: str | None = None
         while pos + 8 <= size:
             fh.seek(pos)
             cid, csize = struct.unpack('<4sI', fh.read(8))
@@ -232,8 +247,14 @@ class AudioStream:
                     raise WavError(path, 'data chunk before the fmt chunk')
                 available = size - start
                 if csize > available:
-                    raise WavError(path, f'truncated: data chunk declares {csize} bytes, '
-                                         f'the file holds {available}')
+                    # Cut off, or streamed (a pipe cannot go back to write the sizes: 0xFFFFFFFF):
+                    # the bytes present are the recording's start, read as far as they go.
+                    damage = f'cut off: the data chunk declares {csize} bytes, the file holds {available}'
+                    csize = available
+                elif csize == 0 and available > 0:
+                    # A recorder stopped before it wrote the size (it writes 0 first).
+                    damage = f'the data chunk declares 0 bytes (a header never finished) and {available} follow'
+                    csize = available
                 data_start, data_size = start, csize
                 break
             pos = start + csize + (csize & 1)  # chunks are padded to even length
@@ -265,17 +286,20 @@ class AudioStream:
         if block_align != width * n_ch:
             raise WavError(path, f'block align {block_align} bytes does not match {n_ch} channels '
                                  f'of {bits} bits ({width * n_ch} bytes)')
-        if data_size == 0:
-            raise WavError(path, 'the data chunk holds no samples')
         n_frames = data_size // block_align
+        if n_frames == 0:
+            raise WavError(path, 'the data chunk holds no samples' if data_size == 0 and damage is None else
+                           f'the data chunk holds no whole {block_align}-byte frame ({data_size} bytes)')
         if n_frames * block_align != data_size:
-            raise WavError(path, f'truncated: data chunk of {data_size} bytes is not a whole '
-                                 f'number of {block_align}-byte frames')
+            part = f'the last frame is cut off ({data_size % block_align} of {block_align} bytes)'
+            damage = part if damage is None else f'{damage}, and {part}'
+        if damage is not None:
+            damage += f': the {n_frames} whole frames present ({n_frames / rate:.3f} s) are read'
         self._code, self._width, self._block_align = code, width, block_align
         self._data_start = data_start
         fmt_name = 'float' if code == _FLOAT else 'int'
         full_scale = 1.0 if code == _FLOAT else float(2 ** (bits - 1) - 1)
-        return WavInfo(float(rate), bits, fmt_name, full_scale, n_ch, n_frames, 'wav')
+        return WavInfo(float(rate), bits, fmt_name, full_scale, n_ch, n_frames, 'wav', damage)
 
     def _decode(self, payload: bytes) -> NDArray[np.float64]:
         bits = self.info.bits
@@ -296,11 +320,35 @@ class AudioStream:
         if n <= 0:
             return np.zeros(0) if self.channel is not None else np.zeros((0, n_ch))
         if self._sf is not None:
-            frames = self._sf.read(n, dtype='float64', always_2d=True) * self._sf_scale
+            import soundfile
+            try:
+                frames = self._sf.read(n, dtype='float64', always_2d=True) * self._sf_scale
+            except (RuntimeError, soundfile.LibsndfileError) as exc:
+                # The header (FLAC's STREAMINFO) declares the length; a file cut off or damaged
+                # after it fails only here, in the middle of the stream.
+                kind = CONTAINER_NAMES[self.info.container]
+                problem = (f'{kind} data cannot be decoded after frame {self._done} of '
+                           f'{self.info.n_frames} (libsndfile: {exc}): the file is truncated or damaged')
+                if self._done == 0:
+                    raise WavError(self.path, problem) from exc
+                # What was decoded stands (a recording's start): the stream ends here, and says why.
+                self.info = replace(self.info, n_frames=self._done,
+                                    damage=f'{problem}; the first {self._done} frames '
+                                           f'({self._done / self.info.sample_rate_hz:.3f} s) are read')
+                return np.zeros(0) if self.channel is not None else np.zeros((0, n_ch))
+            if frames.shape[0] < n:
+                # libsndfile stops early where a stream ends before its declared length. An MP3
+                # stream declares none (without a Xing header its length is libsndfile's estimate
+                # from the bit rate): there it is no damage.
+                end = self._done + frames.shape[0]
+                damage = None if self.info.container == 'mp3' else (
+                    f'{CONTAINER_NAMES[self.info.container]} stream ends after frame {end} of the '
+                    f'{self.info.n_frames} its header declares: the frames present are read')
+                self.info = replace(self.info, n_frames=end, damage=self.info.damage or damage)
         else:
             self._fh.seek(self._data_start + self._done * self._block_align)
             frames = self._decode(self._fh.read(n * self._block_align)).reshape(n, n_ch)
-        self._done += n
+        self._done += frames.shape[0]
         if self.channel is None:
             return frames
         return np.ascontiguousarray(frames[:, self.channel])
@@ -327,9 +375,13 @@ def read_wav(path: str | os.PathLike, channel: int | None = 0) -> WavAudio:
             (the message names the problem), or a channel out of range.
     """
     with AudioStream(path, channel) as stream:
+        # In blocks: a FLAC file cut off keeps what decodes before the damage (one read would lose it).
+        parts = list(stream.blocks(1 << 16))
         info = stream.info
-        samples = stream.read(info.n_frames)
-    return WavAudio(samples, info.sample_rate_hz, info.bits, info.format, info.full_scale, info.n_channels)
+    samples = (parts[0] if len(parts) == 1 else np.concatenate(parts) if parts else
+               np.zeros(0) if channel is not None else np.zeros((0, info.n_channels)))
+    return WavAudio(samples, info.sample_rate_hz, info.bits, info.format, info.full_scale, info.n_channels,
+                    info.damage)
 
 
 #: Level references of the outputs.

@@ -121,8 +121,6 @@ def _good_file(tmp_path, n=100):
 
 @pytest.mark.parametrize('make,fragment', [
     (lambda raw: b'', 'empty'),
-    (lambda raw: raw[:-51], 'truncated'),
-    (lambda raw: raw[:-1], 'truncated'),
     (lambda raw: raw[:36], 'no data chunk'),
     (lambda raw: raw[:20], 'too short or truncated'),
     (lambda raw: b'hello world, not a wav file', 'no RIFF/WAVE, RF64, FLAC, Ogg or MP3 header'),
@@ -143,7 +141,7 @@ def test_bad_files_give_clear_errors(tmp_path, make, fragment):
     with pytest.raises(WavError) as err:
         read_wav(path)
     assert fragment in str(err.value)
-    assert isinstance(err.value, ParameterError) and err.value.field == 'wav'
+    assert isinstance(err.value, ParameterError) and err.value.field == 'audio'
     assert str(path) in str(err.value)
 
 
@@ -278,3 +276,64 @@ def test_lossy_files_decode_to_float_full_scale_one(tmp_path, fmt, subtype, suff
     assert squeal[0]['start_s'] == pytest.approx(0.5, abs=0.1) and squeal[0]['end_s'] == pytest.approx(2.5, abs=0.1)
     # -20 dBFS peak: a sine of amplitude 0.1 is -20 dB re full scale (AES17, as the WAV files)
     assert squeal[0]['level_db'] == pytest.approx(-20.0, abs=0.5)
+
+
+@pytest.mark.parametrize('cut,n,what', [
+    (lambda raw: raw[:-1], 99, ['cut off: the data chunk declares 200 bytes, the file holds 199',
+                                'the last frame is cut off (1 of 2 bytes)', 'the 99 whole frames present']),
+    (lambda raw: raw[:-50], 75, ['declares 200 bytes, the file holds 150', 'the 75 whole frames present']),
+    # a recorder that stopped before writing the size (0), a WAV streamed through a pipe (0xFFFFFFFF)
+    (lambda raw: raw[:40] + struct.pack('<I', 0) + raw[44:], 100, ['declares 0 bytes (a header never finished)']),
+    (lambda raw: raw[:40] + struct.pack('<I', 0xFFFFFFFF) + raw[44:], 100, ['declares 4294967295 bytes']),
+])
+def test_wav_cut_off_is_read_to_its_last_whole_frame(tmp_path, cut, n, what):
+    """A WAV file cut off (a recorder losing power, a copy interrupted) or whose data size was never
+    written is read as far as its whole frames go, and ``damage`` says what was wrong: the samples
+    are the first n of the file's 100, exactly."""
+    _, raw = _good_file(tmp_path)
+    path = tmp_path / 'cut.wav'
+    path.write_bytes(cut(raw))
+    wav = read_wav(path)
+    np.testing.assert_array_equal(wav.samples, np.arange(n, dtype=float))
+    assert wav.damage is not None and all(w in wav.damage for w in what), wav.damage
+    with AudioStream(path) as stream:
+        assert stream.info.n_frames == n and stream.info.damage == wav.damage
+    assert read_wav(tmp_path / 'good.wav').damage is None
+
+
+@pytest.mark.parametrize('keep', [0.5, 0.02])
+def test_flac_cut_off_keeps_what_decodes_and_ogg_is_refused(tmp_path, keep):
+    """A FLAC file cut half-way declares its whole length; its decoder fails where the data end. The
+    blocks decoded before stand (a recording's start, exactly the original's samples) and the
+    stream says where it ended; cut within its first block, it is refused by name (field
+    ``audio``), not with libsndfile's exception. An Ogg file cut off loses the page that gives its
+    length: refused by name."""
+    import soundfile
+    fs = 48000
+    x = np.round(3000.0 * np.sin(2 * np.pi * 1000.0 * np.arange(3 * fs) / fs))
+    files = {}
+    for fmt, subtype in (('FLAC', 'PCM_16'), ('OGG', 'VORBIS')):
+        whole = tmp_path / f'whole_{fmt}.dat'
+        soundfile.write(whole, x / 32768.0, fs, format=fmt, subtype=subtype)
+        data = whole.read_bytes()
+        files[fmt] = tmp_path / f'cut_{fmt}.dat'
+        files[fmt].write_bytes(data[:int(keep * len(data))])
+    if keep > 0.1:
+        with AudioStream(files['FLAC']) as stream:
+            got = np.concatenate(list(stream.blocks(4800)))
+            info = stream.info
+        assert 0 < got.size < x.size and got.size % 4800 == 0 and info.n_frames == got.size
+        np.testing.assert_array_equal(got, x[:got.size])
+        assert 'FLAC data cannot be decoded after frame' in info.damage and 'truncated or damaged' in info.damage
+        wav = read_wav(files['FLAC'])
+        np.testing.assert_array_equal(wav.samples, x[:wav.samples.size])
+        assert wav.damage is not None
+    else:
+        with pytest.raises(WavError) as err:
+            read_wav(files['FLAC'])
+        assert err.value.field == 'audio' and str(files['FLAC']) in str(err.value)
+        assert 'that libsndfile cannot read' in str(err.value) or 'after frame 0 of' in str(err.value)
+    with pytest.raises(WavError) as err:
+        read_wav(files['OGG'])
+    assert err.value.field == 'audio' and str(err.value).startswith('audio = ')
+    assert ('no samples in the Ogg stream' if keep > 0.1 else 'that libsndfile cannot read') in str(err.value)
