@@ -264,6 +264,13 @@ class Detector:
         self._clipped: list[tuple[int, int]] = []
         self._rebased = False
 
+    @property
+    def flanging_judged(self) -> bool:
+        """Whether flanging is judged at all: the rule is enabled and the sample rate leaves it
+        enough of its high band (:attr:`FlangingAnalyzer.judged`; not at 8 kHz). Where it is not,
+        a flanging time of 0 s means nothing: reports say "not judged"."""
+        return self.config.flanging.enabled and self.flanging_analyzer.judged
+
     def set_predicted(self, tones: Sequence[PredictedTone]) -> None:
         """Replace the predicted tones used for matching."""
         tones = tuple(tones)

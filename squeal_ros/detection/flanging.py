@@ -413,6 +413,25 @@ class FlangingAnalyzer:
         #: rate cuts the high band; None where it does not.
         self._hidden: tuple[float, float] | None = None
 
+    @property
+    def judged(self) -> bool:
+        """Whether the spectra hold enough of the high band to judge flanging at all: a low sub-band
+        and two high ones (the slope needs two), so not where ``USABLE_BAND_FRACTION`` fs lies
+        within one sub-band of ``split_hz`` (8 kHz: 3.0-3.6 kHz seen of 3-10 kHz; 11.025 kHz
+        holds four sub-bands)."""
+        _, nl, nh, _, _, _ = self._grid_bins()
+        return nl >= 1 and nh >= 2
+
+    @property
+    def not_judged_reason(self) -> str | None:
+        """Why flanging is not judged, for reports (None where it is)."""
+        if self.judged:
+            return None
+        c = self.config
+        return (f'flanging not judged: the spectra hold {c.split_hz / 1e3:g}-{self._top_hz / 1e3:.2g} kHz of its '
+                f'{c.split_hz / 1e3:g}-{c.high_hz / 1e3:g} kHz band (two {c.floor_width_hz:g} Hz floor sub-bands '
+                'are needed: a sample rate of at least 9 kHz)')
+
     def push(self, power_pa2: ArrayLike) -> FlangingFeatures:
         """Features of a batch of spectra, (n_frames, n_bins) bin powers in Pa^2."""
         p = np.atleast_2d(np.asarray(power_pa2))
@@ -422,7 +441,7 @@ class FlangingAnalyzer:
         width = self._width
         _, nl, nh, _, _, _ = self._grid_bins()
         if nl < 1 or nh < 2:
-            # The sample rate leaves no high band (fs/2 below the split): no flanging can be seen.
+            # The sample rate leaves too little of the high band: no flanging can be seen (judged).
             nan = np.full(n, np.nan)
             no = np.zeros(n, bool)
             return FlangingFeatures(nan, np.full(n, -np.inf), nan, nan, nan, nan, nan, nan, no, no)

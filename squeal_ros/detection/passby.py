@@ -57,7 +57,7 @@ from squeal_ros.detection.gather import BlockGatherer
 from squeal_ros.detection.levels import TIME_CONSTANTS_S, weighting_design
 from squeal_ros.detection.recursion import first_order, sosfilt_inplace
 from squeal_ros.detection.spectrum import rfft_rows
-from squeal_ros.validation import SAMPLE_RATE_RANGE_HZ, ParameterError, check_real, check_sample_rate
+from squeal_ros.validation import SAMPLE_RATE_RANGE_HZ, ParameterError, check_int, check_real, check_sample_rate
 
 #: Frequency range of the band spectrum, Hz (nominal one-third-octave mid-band frequencies).
 BAND_RANGE_HZ = (100.0, 10000.0)
@@ -230,11 +230,53 @@ class PassByMeter:
         self._n = 0
         self._pending = BlockGatherer(int(fs))   # about 1 s
         self._finished = False
+        self._gaps: list[tuple[int, int]] = []   # stream samples [start, end) of skip()
 
     @property
     def duration_s(self) -> float:
-        """Stream time pushed so far, s."""
+        """Stream time pushed (and skipped) so far, s."""
         return (self._n + self._pending.n) / self.sample_rate_hz
+
+    def skip(self, n_samples: int) -> None:
+        """Let ``n_samples`` of stream time pass without levels (a block the detector refused:
+        non-finite, or beyond any sound pressure).
+
+        They run through the filters and frames as silence, so the stream time of every later
+        sample stays that of the recording, and :meth:`levels` leave them out of the time they
+        average over: LAeq and band Leq are those of the valid samples of an interval, LAFmax and
+        LCpeak its valid samples' (the F decay runs on through the gap, as a meter's would in
+        silence). An interval with no valid sample has no levels (None).
+        """
+        n = check_int('n_samples', n_samples, 0)
+        if n == 0:
+            return
+        start = self._n + self._pending.n
+        kept = self._first_slot * self.slot_samples   # gaps before the kept history are queried no more
+        self._gaps = [g for g in self._gaps if g[1] > kept]
+        if self._gaps and self._gaps[-1][1] == start:
+            self._gaps[-1] = (self._gaps[-1][0], start + n)
+        else:
+            self._gaps.append((start, start + n))
+        self.push(np.zeros(n))
+
+    def push_or_skip(self, samples: NDArray[np.float64], sensitivity_pa_per_unit: float,
+                     refused: bool) -> NDArray[np.float64] | None:
+        """One block of the detector's input: its pressure (samples times the sensitivity) pushed, or,
+        where the detector refused it (non-finite, beyond any sound pressure), its time skipped
+        (:meth:`skip`). Returns what a picture on the same clock should get: the pressure, zeros for
+        a skipped block, None where the block holds no time (empty, or not 1-D)."""
+        if not refused:
+            p = samples if sensitivity_pa_per_unit == 1.0 else samples * sensitivity_pa_per_unit
+            self.push(p)
+            return p
+        if samples.ndim != 1 or samples.size == 0:
+            return None
+        self.skip(samples.size)
+        return np.zeros(samples.size)
+
+    def _skipped(self, lo: int, hi: int) -> int:
+        """Skipped samples within stream samples [lo, hi)."""
+        return sum(max(0, min(b, hi) - max(a, lo)) for a, b in self._gaps)
 
     def push(self, pressure_pa: ArrayLike) -> None:
         """Append a block of pressure samples, Pa (any length, including 0).
@@ -468,10 +510,15 @@ class PassByMeter:
         inside = w(np.full_like(s_j, lo), np.full_like(s_j, hi))
         whole = w(np.zeros_like(s_j), np.full_like(s_j, self._n))
         frac = np.divide(inside, whole, out=np.zeros_like(inside), where=whole > 0)
-        band_ms = frac @ self._frames[fa:max(fa, fb)] / (hi - lo)
+        # skipped samples (silence in the store) are no part of the time averaged over
+        valid = hi - lo - (self._skipped(lo, hi) if self._gaps else 0)
+        if valid <= 0:
+            energy = lafmax = peak = 0.0
+            valid = 1
+        band_ms = frac @ self._frames[fa:max(fa, fb)] / valid
         return {
             'start_s': lo / self.sample_rate_hz, 'end_s': hi / self.sample_rate_hz,
-            'laeq_db': _db(energy / (hi - lo)), 'lafmax_db': _db(lafmax),
+            'laeq_db': _db(energy / valid), 'lafmax_db': _db(lafmax),
             'lcpeak_db': _db(peak * peak),
             'bands_leq_db': [(_db(float(v)) if ok else None) for v, ok in zip(band_ms, self.band_valid)],
         }
@@ -524,8 +571,8 @@ class PassBySummary:
     bands_leq_db: tuple[float | None, ...]
     squeal_duration_s: float
     squeal_share: float
-    flanging_duration_s: float
-    flanging_share: float
+    flanging_duration_s: float | None
+    flanging_share: float | None
     tones: tuple[dict[str, Any], ...]
     events: tuple[dict[str, Any], ...]
 
@@ -610,8 +657,13 @@ def event_levels(meter: PassByMeter, e: EventLike, start_s: float = 0.0,
 
 
 def summarise(meter: PassByMeter, events: Sequence[EventLike], level_reference: str, label: str = 'file',
-              start_s: float = 0.0, end_s: float | None = None, n_tones: int = 5) -> PassBySummary:
-    """The :class:`PassBySummary` of [start_s, end_s) of the metered stream (end None: all of it)."""
+              start_s: float = 0.0, end_s: float | None = None, n_tones: int = 5,
+              flanging_judged: bool = True) -> PassBySummary:
+    """The :class:`PassBySummary` of [start_s, end_s) of the metered stream (end None: all of it).
+
+    ``flanging_judged`` False (the detector could not judge flanging: :attr:`Detector.flanging_judged`,
+    8 kHz audio): the flanging duration and share are None, not 0.
+    """
     lv = meter.levels(start_s, end_s)
     a, b = lv['start_s'], lv['end_s']
     inside = [e for e in events if e.end_s > a and e.start_s < b]
@@ -623,8 +675,9 @@ def summarise(meter: PassByMeter, events: Sequence[EventLike], level_reference: 
         label=label, level_reference=level_reference, start_s=a, end_s=b,
         laeq_db=lv['laeq_db'], lafmax_db=lv['lafmax_db'], lcpeak_db=lv['lcpeak_db'],
         band_nominal_hz=tuple(float(f) for f in meter.band_nominal_hz), bands_leq_db=tuple(lv['bands_leq_db']),
-        squeal_duration_s=squeal, squeal_share=squeal / dur, flanging_duration_s=flanging,
-        flanging_share=flanging / dur, tones=tuple(dominant_tones(inside, a, b, n_tones)),
+        squeal_duration_s=squeal, squeal_share=squeal / dur,
+        flanging_duration_s=flanging if flanging_judged else None,
+        flanging_share=flanging / dur if flanging_judged else None, tones=tuple(dominant_tones(inside, a, b, n_tones)),
         events=tuple(per_event))
 
 
@@ -648,6 +701,15 @@ def summary_csv_rows(summaries: Sequence[PassBySummary]) -> list[list[Any]]:
     return rows
 
 
+def flanging_text(s: PassBySummary, decimals: int = 1, share: bool = True) -> str:
+    """'flanging 1.2 s (3.4 %)' (without the share: 'flanging 1.2 s'), or 'flanging not judged' where
+    the sample rate left flanging too little band."""
+    if s.flanging_duration_s is None or s.flanging_share is None:
+        return 'flanging not judged' + (' (sample rate)' if share else '')
+    text = f'flanging {s.flanging_duration_s:.{decimals}f} s'
+    return f'{text} ({100 * s.flanging_share:.1f} %)' if share else text
+
+
 def format_summary(s: PassBySummary) -> str:
     """The printed table of one summary (levels with their reference and weighting).
 
@@ -661,7 +723,7 @@ def format_summary(s: PassBySummary) -> str:
              f'  LAeq {f(s.laeq_db)}  LAFmax {f(s.lafmax_db)}  LCpeak {f(s.lcpeak_db)}  '
              f'(A/C weighted, F = 125 ms)',
              f'  squeal {s.squeal_duration_s:.2f} s ({100 * s.squeal_share:.1f} %), '
-             f'flanging {s.flanging_duration_s:.2f} s ({100 * s.flanging_share:.1f} %)']
+             + flanging_text(s, 2)]
     if s.tones:
         lines.append('  dominant squeal tones: ' + ', '.join(
             f'{t["frequency_hz"]:.0f} Hz at {t["level_db"]:.1f} ({t["duration_s"]:.1f} s)' for t in s.tones))

@@ -613,6 +613,9 @@ class DetectorNode(ManagedSquealNode):
             'last request': core.last_request,
             'last suppression': core.last_suppression,
             'events closed': str(core.events_closed),
+            # 8 kHz audio holds too little of flanging's band: its absence means nothing there.
+            'flanging': ('judged' if core.detector.flanging_judged
+                         else core.detector.flanging_analyzer.not_judged_reason or 'not judged (rule off)'),
             'last error': self.last_error or 'none',
         })
         return h

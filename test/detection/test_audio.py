@@ -127,8 +127,11 @@ def _bad_blocks():
     clip = np.zeros(480, dtype=np.int16)
     clip[[1, 2, 3]] = 32767
     clip[4] = -32768
+    beyond = np.ones(480)
+    beyond[[7, 8, 9]] = 1.1e6    # Pa: over ten atmospheres, no sound in air
     return [
         (dict(samples=nan_block), IssueKind.NON_FINITE, 2),
+        (dict(samples=beyond), IssueKind.OUT_OF_RANGE, 3),
         (dict(samples=inf_block), IssueKind.NON_FINITE, 1),
         (dict(samples=clip), IssueKind.CLIPPING, 4),
         (dict(samples=np.zeros((480, 2))), IssueKind.WRONG_SHAPE, 0),
@@ -169,7 +172,9 @@ def test_each_bad_block_reported_and_next_good_block_normal(bad, kind, count):
     if kind is IssueKind.CLIPPING:
         ref.push(bad['samples'])
     np.testing.assert_allclose(out1, ref.push(good[1])[0], rtol=0, atol=1e-12)
-    expected_start = 4800 + (rep_bad.n_samples if kind in (IssueKind.NON_FINITE, IssueKind.CLIPPING) else 0)
+    assert rep_bad.refused is (kind is not IssueKind.CLIPPING)
+    expected_start = 4800 + (rep_bad.n_samples if kind in (IssueKind.NON_FINITE, IssueKind.OUT_OF_RANGE,
+                                                           IssueKind.CLIPPING) else 0)
     assert rep1.start_sample == expected_start
 
 
@@ -223,6 +228,28 @@ def test_conditioner_to_spectrum_after_refused_block():
     assert r.start_sample == 28800
     # no frame spans the refused samples: frames restart at 28800
     assert frames and frames[0].time_s == pytest.approx((28800 + spec.nfft / 2) / FS)
+
+
+def test_samples_beyond_any_sound_pressure_are_refused_by_name():
+    """A sample over 1e6 Pa (214 dB re 20 uPa; air cannot carry a sound of 194 dB) is a wrong
+    sensitivity or a file that holds no pressure: the block is refused with the peak, the
+    sensitivity and the allowed bound, where 1e6 Pa itself passes. int16 full scale with 40 Pa per
+    unit (a sensitivity given in mV/Pa by mistake) reaches 1.3e6 Pa; 30 Pa per unit, 9.8e5 Pa."""
+    ints = np.zeros(480, dtype=np.int16)
+    ints[10] = 32767
+    for sens, refused in ((40.0, True), (30.0, False)):
+        p, r = AudioConditioner(AudioConfig(FS, sensitivity_pa_per_unit=sens, highpass_hz=0.0)).push(ints)
+        assert r.refused is refused and r.has(IssueKind.OUT_OF_RANGE) is refused
+        assert p.size == (0 if refused else 480)
+    _, r = AudioConditioner(AudioConfig(FS, sensitivity_pa_per_unit=40.0)).push(ints)
+    msg = next(i.message for i in r.issues if i.kind is IssueKind.OUT_OF_RANGE)   # after the clipping
+    assert '1 of 480 samples beyond 1e+06 Pa' in msg and 'peak 1.31e+06 Pa with 40 Pa per unit' in msg
+    assert 'allowed |p| <= 1e+06 Pa' in msg and 'sensitivity' in msg
+    p, r = AudioConditioner(AudioConfig(FS, highpass_hz=0.0)).push(np.array([1.0e6, -1.0e6, 0.0]))
+    assert r.ok and p.size == 3
+    # a float sample of 1e30 Pa (its square overflows single precision) is refused, not analysed
+    _, r = AudioConditioner(AudioConfig(FS)).push(np.full(480, 1e30))
+    assert r.has(IssueKind.OUT_OF_RANGE) and r.refused
 
 
 def test_report_properties():

@@ -381,3 +381,39 @@ def test_huge_finite_samples_are_taken():
             m.push(np.full(block, 1e305))
             m.push(np.full(block, -1e305))
         assert m.duration_s == 2 * block / FS
+
+
+@pytest.mark.parametrize('block', [48000, 4800])
+def test_skipped_time_keeps_the_clock_and_is_left_out_of_the_averages(block):
+    """A refused second of stream (skip) keeps every later sample at its stream time and counts in
+    no average. A 1 kHz sine (A-weighting 0 dB there, IEC 61672-1) of amplitude 1 Pa in 0-1 s and
+    2-3 s around a skipped 1-2 s: LAeq over 0-3 s is that of the sine, 10 lg(0.5 / p0^2) = 90.97 dB
+    re 20 uPa (the skipped second would lower it by 10 lg(3 / 2) = 1.76 dB as silence); its LAFmax
+    within 0.1 dB of that (F-weighted steady sine); the band Leq of the 1 kHz band likewise; the
+    second sine's levels, queried at 2-3 s, are those of a meter that saw the same samples there
+    (zeros before) within 0.01 dB; and the skipped second alone has no levels."""
+    fs = FS
+    t = np.arange(int(fs)) / fs
+    tone = np.sin(2 * np.pi * 1000.0 * t)
+    m = PassByMeter(fs)
+    for x in (tone, None, tone):
+        for i in range(0, int(fs), block):
+            if x is None:
+                m.skip(block)
+            else:
+                m.push(x[i:i + block])
+    m.finish()
+    assert m.duration_s == pytest.approx(3.0)
+    expected = 10.0 * np.log10(0.5 / (20e-6) ** 2)
+    whole = m.levels()
+    assert whole['laeq_db'] == pytest.approx(expected, abs=0.05)
+    assert whole['lafmax_db'] == pytest.approx(expected, abs=0.1)
+    k = list(m.band_nominal_hz).index(1000.0)
+    assert whole['bands_leq_db'][k] == pytest.approx(expected, abs=0.1)
+    gap = m.levels(1.0, 2.0)
+    assert gap['laeq_db'] is None and gap['lafmax_db'] is None and gap['lcpeak_db'] is None
+    ref = meter_of(np.concatenate((tone, np.zeros(int(fs)), tone)), fs, block)
+    for key in ('laeq_db', 'lafmax_db', 'lcpeak_db'):
+        assert m.levels(2.0, 3.0)[key] == pytest.approx(ref.levels(2.0, 3.0)[key], abs=0.01)
+    with pytest.raises(ParameterError, match='n_samples'):
+        m.skip(-1)

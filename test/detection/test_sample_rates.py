@@ -14,6 +14,7 @@ import pytest
 
 from squeal_ros.detection import synthetic as syn
 from squeal_ros.detection.detector import Detector, DetectorConfig
+from squeal_ros.detection.flanging import FlangingConfig
 
 RATES = (16000.0, 32768.0, 44100.0, 48000.0, 96000.0)
 F0 = 2400.0          # Hz at switch-on
@@ -129,3 +130,30 @@ def test_squeal_with_sidebands_below_nyquist_is_one_event_at_every_rate(fs):
     e = squeal[0]
     assert e.start_s == pytest.approx(on_s, abs=HOP_S) and e.end_s == pytest.approx(off_s, abs=HOP_S), fs
     assert e.frequency_hz == pytest.approx(f0, rel=0.002)
+
+
+@pytest.mark.parametrize('fs,judged', [(8000.0, False), (9000.0, True), (11025.0, True), (16000.0, True),
+                                       (32768.0, True), (48000.0, True), (96000.0, True)])
+def test_flanging_is_judged_only_where_its_band_is_held(fs, judged):
+    """Flanging's band is 3-10 kHz; a converter passes up to 0.45 fs. At 8 kHz that is 3.6 kHz, one
+    500 Hz floor sub-band above the 3 kHz split, and the rule (its slope needs two) cannot judge:
+    the detector says so (``flanging_judged`` False, with the reason) instead of reporting 0 s of
+    flanging. From 9 kHz on (4.05 kHz) two sub-bands are held and flanging is judged; the same
+    flanging noise of 8 s, judged, is found at 11.025 kHz and not at 8 kHz."""
+    det = Detector(DetectorConfig(sample_rate_hz=fs))
+    assert det.flanging_judged is judged
+    reason = det.flanging_analyzer.not_judged_reason
+    assert (reason is None) is judged
+    if not judged:
+        assert '3-3.6 kHz of its 3-10 kHz band' in reason and 'at least 9 kHz' in reason
+    assert Detector(DetectorConfig(sample_rate_hz=fs, flanging=FlangingConfig(enabled=False))).flanging_judged is False
+    if fs in (8000.0, 11025.0):
+        # the flange's noise in 3-9 kHz, as much of it as the rate holds
+        x = syn.rolling_noise(10.0, fs, 70.0, 4) + syn.flanging_noise(10.0, fs, 84.0, 5, band_hz=(3000.0, 0.49 * fs),
+                                                                      start_s=1.0, end_s=9.0)
+        events = []
+        for i in range(0, x.size, int(fs)):
+            events += det.push(x[i:i + int(fs)]).events
+        events += det.finish().events
+        flanging = sum(e.end_s - e.start_s for e in events if e.kind == 'flanging')
+        assert (flanging > 4.0) is judged, flanging

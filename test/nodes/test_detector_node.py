@@ -122,6 +122,9 @@ def test_detector_bad_audio_params_file_and_remap(nodes, ros, probe, spin, strea
     assert wait_issue('non_finite')
     assert 'non_finite' in probe.values('/detector')['last issue'] or spin(
         node, lambda: 'non_finite' in probe.values('/detector')['last issue'], 3.0)
+    mic.publish(msg(np.full(1600, 1e30)))                   # no sound: a broken driver's bytes
+    assert wait_issue('out_of_range')
+    assert probe.values('/detector')['flanging'] == 'judged'   # 16 kHz holds 3-7.2 kHz of its band
 
     # Clipped squeal (full_scale 1.0): tonal squeal is seen, but no request while clipped.
     a = sy.amplitude_from_level(100.0)   # 2.83 Pa amplitude against a 1.0 full scale
