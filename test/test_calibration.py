@@ -224,6 +224,31 @@ def test_atomic_write_and_bad_files(tmp_path, monkeypatch):
         load_calibration(tmp_path / 'missing.yaml')
 
 
+@pytest.mark.parametrize('edit,field', [
+    ('applied: "no"', r'calibration\.modes\[0\]\.applied'),   # bool('no') is True: it applied the mode
+    ('applied: 1', r'calibration\.modes\[0\]\.applied'),
+    ('mode: 4', r'calibration\.modes\[0\]\.mode'),
+])
+def test_hand_edited_mode_fields_are_refused_by_name(tmp_path, edit, field):
+    base = {'mode': '"(4,0)"', 'model_frequency_hz': '2000', 'measured_frequency_hz': '2001', 'ratio': '1.0005',
+            'spread': '0.001', 'matches': '9', 'applied': 'true'}
+    key, value = edit.split(': ')
+    base[key] = value
+    path = tmp_path / 'cal.yaml'
+    path.write_text('site_calibration: 1\nmodes:\n  - {' + ', '.join(f'{k}: {v}' for k, v in base.items()) + '}\n')
+    with pytest.raises(ParameterError, match=field):
+        load_calibration(path)
+
+
+def test_observations_that_are_no_list_are_refused_by_name(tmp_path):
+    path = tmp_path / 'cal.yaml'
+    path.write_text('site_calibration: 1\nmodes: []\nobservations: -1\n')   # TypeError before
+    with pytest.raises(ParameterError, match=r'calibration\.observations = -1'):
+        load_calibration(path)
+    path.write_text('site_calibration: 1\nmodes: []\nobservations: []\n')
+    assert load_calibration(path).modes == ()
+
+
 def test_squeal_predict_with_calibration(tmp_path, capsys):
     import json
 

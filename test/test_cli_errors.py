@@ -48,6 +48,15 @@ def bad(tmp_path_factory) -> Path:
     fs = 24000
     t = np.arange(fs) / fs
     write_wav(d / 'tone.wav', 0.1 * np.sin(2 * np.pi * 1000 * t), fs)
+    # A FLAC recording cut off within its first second (its header declares the whole length): nothing
+    # decodes (one cut later keeps what does, with a warning: test_wavio).
+    import soundfile
+    soundfile.write(d / 'whole.flac', 0.1 * np.sin(2 * np.pi * 1000 * np.arange(3 * fs) / fs), fs, subtype='PCM_16')
+    data = (d / 'whole.flac').read_bytes()
+    (d / 'cut.flac').write_bytes(data[:len(data) // 6])
+    # A site whose scenario is a number (a YAML slip): it raised TypeError from pathlib.
+    site = (ROOT / 'config' / 'synth' / 'onboard_run.yaml').read_text().replace('scenario: metro_wheel', 'scenario: 5')
+    (d / 'site_number.yaml').write_text(site)
     return d
 
 
@@ -55,9 +64,18 @@ def bad(tmp_path_factory) -> Path:
 CASES = [
     ('predict', ['metro_wheel', '--plot', '{d}/out.txt'], ['--plot', 'out.txt', '.png']),
     ('predict', ['{d}/binary.yaml'], ['scenario', 'binary.yaml', 'text']),
+    # Sizes that ran the machine out of memory (1e8 mobility lines; a grid of 1.9e6 x 5001 points).
+    ('predict', ['metro_wheel', '--points', '100000000', '--mobilities', '{d}/m.csv'], ['--points', '100000']),
+    ('predict', ['metro_wheel', '--sweep', 'radius=100:2000:0.001', 'speed=5:10:0.001', '-o', '{d}/sw'],
+     ['--sweep', 'at most 100000 values']),
+    ('predict', ['metro_wheel', '--sweep', 'radius=100:2000:1', 'speed=5:10:0.01', '-o', '{d}/sw'],
+     ['1901 x 501 = 952401']),
+    ('predict', ['metro_wheel', '--sweep', 'radius=100:inf:1', 'speed=5:10:1', '-o', '{d}/sw'], ['finite']),
     ('predict', ['{d}/empty.yaml'], ['mapping']),
     ('detect', ['{d}/tone.wav', '--plot', '{d}/out.txt'], ['--plot', 'out.txt', '.png']),
     ('detect', ['{d}/binary.yaml'], ['RIFF']),
+    ('detect', ['{d}/cut.flac'], ['cut.flac', 'FLAC data cannot be decoded after frame 0', 'truncated or damaged']),
+    ('analyze', ['{d}/cut.flac', '-o', '{d}/out'], ['cut.flac', 'truncated or damaged']),
     ('analyze', ['{d}/empty_dir', '-o', '{d}/out'], ['empty_dir', 'no metadata.yaml']),
     ('analyze', ['{d}/text.mcap', '-o', '{d}/out'], ['text.mcap', 'not an MCAP file']),
     ('analyze', ['{d}/empty.mcap', '-o', '{d}/out'], ['empty.mcap', 'empty file']),
@@ -66,8 +84,18 @@ CASES = [
     ('analyze', ['{d}/binary.yaml', '-o', '{d}/out'], ['binary.yaml', 'not a bag']),
     ('analyze', ['{d}/tone.wav', '-o', '{d}/out', '--scenario', '{d}/binary.yaml'], ['--scenario', 'text']),
     ('analyze', ['{d}/missing', '-o', '{d}/out'], ['missing']),
+    # Outputs that cannot be written, refused before the analysis (a traceback after it before).
+    ('analyze', ['{d}/tone.wav', '-o', '{d}/tone.wav'], ['-o/--output', 'tone.wav is a file']),
+    ('analyze', ['{d}/tone.wav', '-o', '{d}/out', '--csv', '{d}/no_folder/s.csv'], ['--csv', 'no folder']),
+    ('analyze', ['{d}/tone.wav', '-o', '{d}/out', '--csv', '{d}/empty_dir'], ['--csv', 'this is a folder']),
+    ('analyze', ['{d}/tone.wav', '-o', '{d}/out', '--sample-rate', '1000'], ['--sample-rate', 'a bag as INPUT']),
+    ('detect', ['{d}/tone.wav', '--csv', '{d}/no_folder/s.csv'], ['--csv', 'no folder']),
+    ('predict', ['metro_wheel', '--mobilities', '{d}/no_folder/m.csv'], ['--mobilities', 'no folder']),
     ('analyze', ['{d}/bad_dir', '-o', '{d}/out'], ['bad_dir', 'nothing could be read', 'not an MCAP file']),
     ('demo', ['--bag', '{d}/missing', '-o', '{d}/demo'], ['--bag', 'missing', 'no such file']),
+    # Both started the nodes before failing (the replay refused rate 0; domain 300 has no ports).
+    ('demo', ['--rate', '0', '-o', '{d}/demo'], ['--rate', '(0, 100]']),
+    ('demo', ['--domain-id', '300', '-o', '{d}/demo'], ['--domain-id', '300', '[0, 232]']),
     ('demo', ['--bag', '{d}/empty_dir', '-o', '{d}/demo'], ['--bag', 'no metadata.yaml']),
     ('demo', ['--bag', '{d}/text.mcap', '-o', '{d}/demo'], ['--bag', 'not an MCAP file']),
     ('replay', ['{d}/missing'], ['missing', 'no such file']),
@@ -76,9 +104,14 @@ CASES = [
     ('replay', ['{d}/empty.mcap'], ['empty file']),
     ('replay', ['{d}/text.yaml'], ['not a bag']),
     ('record', ['-o', '{d}/rec', '--duration', '-1', '/x'], ['duration', '-1']),
+    ('record', ['-o', '{d}/tone.wav/rec', '--duration', '1', '/x'], ['output', 'tone.wav is a file, not a folder']),
+    ('synth', ['onboard_run', '-o', '{d}/tone.wav/bag'], ['-o/--output', 'tone.wav is a file, not a folder']),
+    ('demo', ['-o', '{d}/tone.wav'], ['-o/--output', 'tone.wav is a file']),
+    ('record', ['-o', '{d}/rec', '--duration', '1', '/mic/audio', '/2nd/x'], ['topics[1]', "'/2nd/x'", 'number']),
     ('synth', ['{d}/binary.yaml', '-o', '{d}/synth'], ['site', 'text']),
     ('synth', ['{d}/text.yaml', '-o', '{d}/synth'], ['site']),
     ('synth', ['no_such_site', '-o', '{d}/synth'], ['no_such_site']),
+    ('synth', ['{d}/site_number.yaml', '-o', '{d}/synth'], ['site.scenario', '5', 'preset name']),
 ]
 
 

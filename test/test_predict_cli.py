@@ -135,3 +135,28 @@ def test_what_if_friction_modifier_removes_or_lowers_every_tone(capsys):
     assert fm and all(c is None or c <= -10.0 for c in fm.values())  # None: removed (control-measures: 10-25 dB)
     code, out, _ = run(capsys, 'metro_wheel', '--what-if')
     assert code == 0 and 'friction_modifier' in out and 'removed' in out
+
+
+def test_pictures_leave_the_callers_matplotlib_alone(tmp_path):
+    """The pictures of squeal-predict and squeal-detect are drawn without pyplot: a program that
+    imports the tools (a notebook with its own backend) keeps its backend, and no pyplot figure
+    manager is created (matplotlib.use('Agg') switched the backend of the whole process before)."""
+    import subprocess
+    import sys
+    code = f'''
+import sys, matplotlib
+matplotlib.use('pdf')
+from squeal_ros.cli import predict, detect
+assert predict.main(['metro_wheel', '--plot', r'{tmp_path / "p.png"}']) == 0
+assert predict.main(['metro_wheel', '--mobilities', r'{tmp_path / "m.csv"}', '--plot', r'{tmp_path / "m.png"}']) == 0
+import numpy as np
+from squeal_ros.detection.wavio import write_wav
+write_wav(r'{tmp_path / "t.wav"}', 3000 * np.sin(2 * np.pi * 1000 * np.arange(48000) / 48000), 48000)
+assert detect.main([r'{tmp_path / "t.wav"}', '--plot', r'{tmp_path / "d.png"}']) == 0
+print(matplotlib.get_backend(), 'matplotlib.pyplot' in sys.modules)
+'''
+    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split()[-2:] == ['pdf', 'False']
+    for name in ('p.png', 'm.png', 'd.png'):
+        assert (tmp_path / name).read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'

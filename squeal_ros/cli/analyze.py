@@ -94,7 +94,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _main(argv: Sequence[str] | None) -> int:
     from squeal_ros.bags.reader import BagError
-    from squeal_ros.cli.errors import check_text_file
+    from squeal_ros.cli.errors import check_output_dir, check_output_file, check_text_file
 
     args = build_parser().parse_args(argv)
     gc.freeze()
@@ -113,6 +113,12 @@ def _main(argv: Sequence[str] | None) -> int:
             raise ParameterError('--wav', str(args.wav), 'a bag as INPUT (the input is already an audio file)')
         if args.output is None and args.wav is None:
             raise ParameterError('-o/--output', None, 'an output directory (or --wav OUT.wav alone)')
+        if is_audio_file and args.sample_rate is not None:
+            raise ParameterError('--sample-rate', args.sample_rate, 'a bag as INPUT (an audio file gives its own rate)')
+        # Where the outputs go, before the analysis is spent.
+        check_output_dir('-o/--output', args.output)
+        for option, path in (('--csv', args.csv), ('--wav', args.wav), ('--calibration', args.calibration)):
+            check_output_file(option, path)
         if args.output is None:
             n, fs = export_bag_wav(inp, args.wav, cfg)
             print(f'written: {args.wav} ({n} samples, {n / fs:.1f} s at {fs:g} Hz, 32-bit float, Pa)')
@@ -126,21 +132,36 @@ def _main(argv: Sequence[str] | None) -> int:
         return 2
     gc.freeze()
     out: Path = args.output
-    out.mkdir(parents=True, exist_ok=True)
-    write_events(result, out)
-    write_summary_csv(result, out / 'summary.csv')
-    if args.csv is not None:
-        write_summary_csv(result, args.csv)
-    write_result_bag(result, out / 'result_bag')
-    plot_report(result, out / 'report.png', title=inp.name)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        write_events(result, out)
+        write_summary_csv(result, out / 'summary.csv')
+        if args.csv is not None:
+            write_summary_csv(result, args.csv)
+        write_result_bag(result, out / 'result_bag')
+        plot_report(result, out / 'report.png', title=inp.name)
+    except (OSError, ParameterError) as exc:   # a full disk, a folder without write permission
+        print(f'squeal-analyze: error: writing the outputs: {exc}', file=sys.stderr)
+        return 2
     gc.freeze()
     for problem in result.problems[:20]:
         print(f'squeal-analyze: warning: {problem}', file=sys.stderr)
+    # The input's faults, one line per kind (all of them are in events.json's input_issues).
+    kinds: dict[str, list[tuple[float, str]]] = {}
+    for t_s, kind, message in result.block_issues:
+        kinds.setdefault(kind, []).append((t_s, message))
+    for kind, found in kinds.items():
+        t0, first = found[0]
+        blocks = f'{len(found)} block' + ('s' if len(found) != 1 else '')
+        print(f'squeal-analyze: warning: input: {blocks} with {kind}, the first at {t0:.2f} s: {first}',
+              file=sys.stderr)
     squeal = [e for e in result.events if e.kind == 'squeal']
     print(f'{inp}: {result.duration_s:.1f} s analysed, {len(squeal)} squeal events '
           f'({sum(1 for e in squeal if e.matched_frequency_hz is not None)} matched), '
           f'{sum(1 for e in result.events if e.kind == "struck")} struck tones, '
-          f'{sum(1 for e in result.events if e.kind == "flanging")} flanging, {len(result.requests)} requests')
+          + (f'{sum(1 for e in result.events if e.kind == "flanging")} flanging'
+             if result.flanging_judged else 'flanging not judged')
+          + f', {len(result.requests)} requests')
     for s in result.summaries:
         print(format_summary(s))
     if result.truth is not None:

@@ -30,11 +30,12 @@ from pathlib import Path
 
 import numpy as np
 
+from squeal_ros.cli.errors import check_output_dir
 from squeal_ros.cli.report import compare_with_truth, plot_report, truth_table, verdict, write_events, write_result_bag
 from squeal_ros.model import presets
 from squeal_ros.nodes.messages import decode_table
-from squeal_ros.runtime.analysis import AnalysisConfig, analyze_bag
-from squeal_ros.validation import ParameterError
+from squeal_ros.runtime.analysis import AnalysisConfig, analyze_bag, checked_truth
+from squeal_ros.validation import ParameterError, check_int, check_real
 from squeal_ros.wire import (
     AUDIO_TOPIC,
     DETECTION_COLUMNS,
@@ -82,10 +83,13 @@ def inspect_bag(path: Path) -> tuple[list[str], dict, str]:
     if missing:
         raise ParameterError('--bag', str(path), 'a bag with the topics ' + ', '.join(REQUIRED_TOPICS),
                              'it has ' + ', '.join(sorted(topics)))
+    problems: list[str] = []
     try:
-        truth = json.loads(custom.get('squeal_ros.ground_truth', '{}'))
+        truth = checked_truth(json.loads(custom.get('squeal_ros.ground_truth', '{}')), problems) or {}
     except ValueError:
-        truth = {}
+        truth, problems = {}, ['ground truth is not valid JSON']
+    for problem in problems:
+        print(f'squeal-demo: warning: {problem}', file=sys.stderr)
     mounting = custom.get('squeal_ros.mounting') or ('onboard' if IMU in topics else 'wayside')
     if mounting not in ('wayside', 'onboard'):
         mounting = 'wayside'
@@ -194,12 +198,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument('--domain-id', type=int, default=int(os.environ.get('SQUEAL_DEMO_DOMAIN_ID', '77')))
     args = p.parse_args(argv)
     try:
+        check_real('--rate', args.rate, 0.0, 100.0, lo_open=True)
+        # ROS 2 maps the domain ID onto UDP ports: 0-232 is the range that exists on Linux (0-101
+        # the range that is safe everywhere; ROS 2 "The ROS_DOMAIN_ID" concept page).
+        check_int('--domain-id', args.domain_id, 0, 232)
+        check_output_dir('-o/--output', args.output)
         played, truth, mounting = inspect_bag(args.bag)
-    except ParameterError as err:
+        out: Path = args.output
+        out.mkdir(parents=True, exist_ok=True)
+    except (ParameterError, OSError) as err:
         print(f'squeal-demo: error: {err}', file=sys.stderr)
         return 2
-    out: Path = args.output
-    out.mkdir(parents=True, exist_ok=True)
     env = dict(os.environ, ROS_DOMAIN_ID=str(args.domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
                PYTHONUNBUFFERED='1')
     live = out / 'live_bag'

@@ -2,8 +2,8 @@
 
 Usage::
 
-    squeal-detect AUDIO.wav [--sensitivity PA_PER_UNIT] [--full-scale UNITS] [--channel N]
-                  [--predicted TONES.json] [--speed M_PER_S] [--mounting wayside|onboard]
+    squeal-detect AUDIO.wav [AUDIO.wav ...] [--sensitivity PA_PER_UNIT] [--full-scale UNITS]
+                  [--channel N] [--predicted TONES.json] [--speed M_PER_S] [--mounting wayside|onboard]
                   [--json] [--csv FILE.csv] [--plot FILE.png]
 
 AUDIO is a WAV (integer or float), RF64, FLAC, Ogg (Vorbis, Opus) or MP3
@@ -21,6 +21,11 @@ and per event its LAFmax and band. ``--csv FILE`` writes the summary row to
 FILE and the events with their levels to FILE's stem + ``_events.csv``.
 ``--predicted`` takes the JSON written by ``squeal-predict --json``;
 its ``operating_point.speed_m_s`` is the speed when ``--speed`` is not given.
+Several files (a measurement campaign) are analysed one after the other, each as
+alone: the tables follow one another, ``--json`` prints the list of the results,
+``--csv`` holds one summary row per file and the events with their file in a first
+column, and ``--plot`` needs ``{stem}`` in its name (a picture per file). A file
+that cannot be read is named and the others are analysed.
 Exit codes: 0 success, 2 bad arguments or an unreadable file (the message
 names the problem).
 """
@@ -39,7 +44,7 @@ import numpy as np
 from squeal_ros.detection.decision import DecisionConfig
 from squeal_ros.detection.detector import Detector, DetectorConfig, FrameResult
 from squeal_ros.detection.matching import MOUNTINGS, MatchingConfig, PredictedTone, load_predicted_tones
-from squeal_ros.detection.passby import PassByMeter, PassBySummary, event_levels, format_summary, summarise
+from squeal_ros.detection.passby import PassByMeter, PassBySummary, event_levels, flanging_text, format_summary, summarise
 from squeal_ros.detection.tracking import Event
 from squeal_ros.detection.wavio import (
     CALIBRATED,
@@ -60,8 +65,10 @@ BLOCK_S = 1.0
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog='squeal-detect', description=__doc__.split('\n\n')[0])
-    p.add_argument('audio', type=Path, help='audio file: WAV (16/24/32-bit integer or 32/64-bit float, any channels), '
-                   'RF64, FLAC, Ogg (Vorbis, Opus) or MP3')
+    p.add_argument('audio', type=Path, nargs='+',
+                   help='audio file(s): WAV (16/24/32-bit integer or 32/64-bit float, any channels), '
+                   'RF64, FLAC, Ogg (Vorbis, Opus) or MP3; several are analysed one after the other (a '
+                   'measurement campaign: one summary row per file in --csv)')
     p.add_argument('--sensitivity', type=float, metavar='PA_PER_UNIT',
                    help='Pa per sample unit (file units: integers for PCM, floats for float WAV); '
                         'without it levels are dBFS')
@@ -84,7 +91,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--csv', type=Path, metavar='FILE.csv',
                    help='write the pass-by summary to FILE.csv and the events to FILE_events.csv')
     p.add_argument('--plot', type=Path, metavar='FILE.png',
-                   help='spectrogram with detected tones, predicted tones and request times')
+                   help='spectrogram with detected tones, predicted tones and request times; with several '
+                        'files a name holding {stem}, the file name without its suffix (out/{stem}.png)')
     return p
 
 
@@ -128,7 +136,13 @@ def analyse(args: argparse.Namespace) -> dict[str, Any]:
 
     Keys starting with ``_`` are for the plot and the CSV (not printed).
     """
-    stream = AudioStream(args.audio, channel=args.channel)
+    # The parser gives a list (several files may be named); one file is analysed here.
+    audio = args.audio
+    if isinstance(audio, (list, tuple)):
+        if len(audio) != 1:
+            raise ParameterError('audio', [str(a) for a in audio], 'one file (main() takes them one by one)')
+        audio = audio[0]
+    stream = AudioStream(audio, channel=args.channel)
     with stream:
         info = stream.info
         cal = level_calibration(info.format, info.bits, args.sensitivity, args.full_scale)
@@ -156,24 +170,30 @@ def analyse(args: argparse.Namespace) -> dict[str, Any]:
             if u.report is not None:
                 issues += [{'start_s': round(u.report.start_sample / info.sample_rate_hz, 4),
                             'kind': iss.kind.value, 'message': iss.message} for iss in u.report.issues]
-            p = x * cal.sensitivity_pa_per_unit
-            if np.isfinite(p).all():   # a bad block is reported by the detector; the meter skips it
-                meter.push(p)
-                if picture is not None:
-                    picture.push(p)
+            # A refused block (no pressure) is reported by the detector; the levels skip its time.
+            p = meter.push_or_skip(x, cal.sensitivity_pa_per_unit, u.report is None or u.report.refused)
+            if picture is not None and p is not None:
+                picture.push(p)
     meter.finish()
     u = det.finish()
     events += u.events
     suppressed += u.suppressed
     events.sort(key=lambda e: (e.start_s, e.frequency_hz))
-    summary = summarise(meter, events, cal.level_reference, label=Path(args.audio).name)
+    summary = summarise(meter, events, cal.level_reference, label=Path(audio).name,
+                        flanging_judged=det.flanging_judged)
     event_dicts = [event_json(e, event_levels(meter, e), cal.level_reference) for e in events]
+    info = stream.info   # a FLAC file cut off holds fewer frames than its header said
     return {
-        'file': str(args.audio), 'channel': args.channel, 'sample_rate_hz': info.sample_rate_hz,
+        'file': str(audio), 'channel': args.channel, 'sample_rate_hz': info.sample_rate_hz,
         'duration_s': round(info.duration_s, 4), 'level_reference': cal.level_reference,
+        # What was wrong with a file read all the same (cut off: its whole frames present), or None.
+        'file_damage': info.damage,
         'full_scale': cal.clip_full_scale,
         'speed_m_s': speed, 'mounting': args.mounting,
         'summary': summary.to_dict(),
+        # False where the sample rate leaves flanging too little band (8 kHz): its 0 s means nothing.
+        'flanging_judged': det.flanging_judged,
+        'flanging_note': det.flanging_analyzer.not_judged_reason,
         'events': event_dicts,
         'requests': [r.to_dict() for r in det.requests],
         'suppressed': [s.to_dict() for s in suppressed],
@@ -186,8 +206,13 @@ def analyse(args: argparse.Namespace) -> dict[str, Any]:
     }
 
 
-def write_csv(path: Path, summaries: Sequence[PassBySummary], events: Sequence[dict[str, Any]]) -> tuple[Path, Path]:
-    """The summary rows to ``path`` and the events (with LAFmax and band) to ``<stem>_events.csv``."""
+def write_csv(path: Path, summaries: Sequence[PassBySummary], events: Sequence[dict[str, Any]],
+              files: Sequence[str] | None = None) -> tuple[Path, Path]:
+    """The summary rows to ``path`` and the events (with LAFmax and band) to ``<stem>_events.csv``.
+
+    ``files``: per event, the file it came from, written as a first column ``file`` (several files;
+    None: one file, no such column).
+    """
     import csv
 
     from squeal_ros.detection.passby import summary_csv_rows
@@ -198,19 +223,35 @@ def write_csv(path: Path, summaries: Sequence[PassBySummary], events: Sequence[d
     ev_path = path.with_name(path.stem + '_events.csv')
     with open(ev_path, 'w', newline='', encoding='utf-8') as fh:
         w = csv.writer(fh)
-        w.writerow(EVENT_KEYS)
-        for e in events:
-            w.writerow([' '.join(f'{h:.1f}' for h in e[k]) if k == 'harmonics_hz' else ('' if e.get(k) is None
-                        else e[k]) for k in EVENT_KEYS])
+        w.writerow((['file'] if files is not None else []) + list(EVENT_KEYS))
+        for i, e in enumerate(events):
+            w.writerow(([files[i]] if files is not None else [])
+                       + [' '.join(f'{h:.1f}' for h in e[k]) if isinstance(e.get(k), list) else ('' if e.get(k) is None
+                          else e[k]) for k in EVENT_KEYS])
     return path, ev_path
+
+
+def plot_path(pattern: Path | None, audio: Path, several: bool) -> Path | None:
+    """The picture's path for ``audio``: ``pattern`` itself for one file, with ``{stem}`` replaced by
+    the file's name without its suffix for several (ParameterError where it has no ``{stem}``: every
+    file would overwrite the one picture)."""
+    if pattern is None:
+        return None
+    if not several:
+        return pattern
+    if '{stem}' not in str(pattern):
+        raise ParameterError('--plot', str(pattern), 'a name holding {stem} with several files (out/{stem}.png)')
+    return Path(str(pattern).replace('{stem}', audio.stem))
 
 
 def format_table(result: dict[str, Any]) -> str:
     ref = result['level_reference']
     lines = [f'{result["file"]}: {result["duration_s"]:.2f} s at {result["sample_rate_hz"]:g} Hz, '
              f'channel {result["channel"]}, levels in {ref}, speed {result["speed_m_s"]:g} m/s ({result["mounting"]})']
+    if result.get('flanging_note'):
+        lines.append(result['flanging_note'])
     if not result['events']:
-        lines.append('no squeal or flanging detected')
+        lines.append('no squeal detected' if result.get('flanging_judged') is False else 'no squeal or flanging detected')
     else:
         lines.append(f'{"start [s]":>9} {"end [s]":>8} {"kind":>8} {"freq [Hz]":>10} {"level":>7} '
                      f'{"prom [dB]":>9} {"LAFmax":>7} {"band [Hz]":>9} {"band Leq":>8} {"matched [Hz]":>12}  '
@@ -247,16 +288,19 @@ PLOT_LABELLED_TONES = 3
 
 def plot(result: dict[str, Any], path: Path) -> None:
     """Spectrogram to 10 kHz with detected and predicted tones, squeal and flanging spans, requests."""
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
+    # A Figure without pyplot: no global figure manager, no backend switched for a program that
+    # imports this module (savefig writes through Agg).
+    from squeal_ros.cli.report import import_matplotlib
+    import_matplotlib()
+    from matplotlib.figure import Figure
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
     ref = result['level_reference']
     dur = max(result['duration_s'], 1e-3)
     f_top = min(10000.0, result['sample_rate_hz'] / 2.0)
-    fig, ax = plt.subplots(figsize=(12, 6.5))
+    fig = Figure(figsize=(12, 6.5))
+    ax = fig.subplots()
     times, freqs, db = result['_picture'] if result.get('_picture') else (None, None, None)
     if db is not None and times is not None and freqs is not None:
         finite = np.isfinite(db)
@@ -320,10 +364,9 @@ def plot(result: dict[str, Any], path: Path) -> None:
         lv = ', '.join(f'{k} {v:.1f}' for k, v in (('LAeq', sm.laeq_db), ('LAFmax', sm.lafmax_db),
                                                    ('LCpeak', sm.lcpeak_db)) if v is not None)
         ax.set_title(f'{Path(result["file"]).name}: {lv} {ref}; squeal {sm.squeal_duration_s:.1f} s, '
-                     f'flanging {sm.flanging_duration_s:.1f} s', fontsize=9)
+                     f'{flanging_text(sm, share=False)}', fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -332,27 +375,58 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse has printed the usage error (code 2) or the help (0)
         return int(exc.code or 0)
-    from squeal_ros.cli.errors import check_plot_path
+    from squeal_ros.cli.errors import check_output_file, check_plot_path
 
+    files: list[Path] = list(args.audio)
+    several = len(files) > 1
     try:
         check_plot_path('--plot', args.plot)
-        result = analyse(args)
-        if args.plot is not None:
-            plot(result, args.plot)
-        if args.csv is not None:
-            write_csv(args.csv, [result['_summary']], result['events'])
+        # Where the outputs go, before the analysis is spent.
+        for audio in files:
+            check_output_file('--plot', plot_path(args.plot, audio, several))
+        check_output_file('--csv', args.csv)
+        # The options' own ranges once, not once per file (a file's format and rate are checked with it).
+        _config(args, 48000.0, level_calibration('float', 32, args.sensitivity, args.full_scale))
+        _predicted(args.predicted)
     except ParameterError as exc:
         print(f'squeal-detect: error: {exc}', file=sys.stderr)
         return 2
-    except OSError as exc:
-        print(f'squeal-detect: error: {exc}', file=sys.stderr)
-        return 2
-    public = {k: v for k, v in result.items() if not k.startswith('_')}
-    if args.json:
-        print(json.dumps(public, indent=2))
-    else:
-        print(format_table(result))
-    return 0
+    results = []
+    failed = 0
+    for audio in files:
+        try:
+            result = analyse(argparse.Namespace(**{**vars(args), 'audio': audio}))
+            picture = plot_path(args.plot, audio, several)
+            if picture is not None:
+                plot(result, picture)
+        except (ParameterError, OSError) as exc:
+            # One bad file of a campaign is reported, the others are analysed all the same.
+            print(f'squeal-detect: error: {exc}', file=sys.stderr)
+            failed += 1
+            continue
+        if result.get('file_damage'):
+            print(f'squeal-detect: warning: {audio}: {result["file_damage"]}', file=sys.stderr)
+        if several:
+            # What the outputs still read: a campaign of hundreds of files keeps no frames or pictures.
+            for key in ('_frames', '_picture', '_events', '_config'):
+                result.pop(key, None)
+        results.append(result)
+    if args.csv is not None and results:
+        try:
+            write_csv(args.csv, [r['_summary'] for r in results], [e for r in results for e in r['events']],
+                      [Path(r['file']).name for r in results for _ in r['events']] if several else None)
+        except OSError as exc:
+            print(f'squeal-detect: error: {exc}', file=sys.stderr)
+            return 2
+    public = [{k: v for k, v in r.items() if not k.startswith('_')} for r in results]
+    if args.json and results:
+        # One file: its object, as always; several: a list of them, in the order given.
+        print(json.dumps(public if several else public[0], indent=2))
+    elif results:
+        print('\n\n'.join(format_table(r) for r in results))
+    if several and failed:
+        print(f'squeal-detect: {failed} of {len(files)} files could not be analysed (above)', file=sys.stderr)
+    return 2 if failed else 0
 
 
 if __name__ == '__main__':

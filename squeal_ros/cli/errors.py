@@ -52,3 +52,41 @@ def check_text_file(option: str, path: Path | str) -> None:
             bad = exc.start
     if bad >= 0:
         raise ParameterError(option, str(p), 'a UTF-8 text YAML file', f'byte {bad} is not text: a binary file?')
+
+
+def check_output_file(option: str, path: Path | str | None) -> Path | None:
+    """``path`` where a file can be written: its folder exists and it is no folder itself (checked
+    before any computation is spent, so that an analysis of minutes is not lost at its end).
+
+    Raises:
+        ParameterError: the folder is missing or is a file, or the path is a folder.
+    """
+    if path is None:
+        return None
+    p = Path(path)
+    folder = p.parent   # Path('x').parent is Path('.')
+    if p.is_dir():
+        raise ParameterError(option, str(p), 'a file name (this is a folder)')
+    if not folder.is_dir():
+        raise ParameterError(option, str(p), 'a file in an existing folder',
+                             f'{folder} is not a folder' if folder.exists() else f'no folder {folder}')
+    return p
+
+
+def check_output_dir(option: str, path: Path | str | None) -> Path | None:
+    """``path`` where a folder of outputs can be made or is: not a file, under a folder (or folders
+    to be made) that are no files (checked before any computation is spent).
+
+    Raises:
+        ParameterError: the path or one of its parents is a file.
+    """
+    if path is None:
+        return None
+    p = Path(path)
+    for q in (p, *p.parents):
+        if q.exists():
+            if not q.is_dir():
+                raise ParameterError(option, str(p), 'a folder (existing or to be made)',
+                                     f'{q} is a file' if q == p else f'{q} is a file, not a folder')
+            break
+    return p

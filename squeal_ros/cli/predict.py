@@ -21,10 +21,11 @@ import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from squeal_ros.cli.errors import check_plot_path, check_text_file
+from squeal_ros.cli.errors import check_output_file, check_plot_path, check_text_file
 from squeal_ros.model.limit_cycle import power_balance
 from squeal_ros.model.prediction import Prediction, SquealPredictor, friction_modifier_law, predict, what_if
 from squeal_ros.model.scenario import Scenario, load_scenario
@@ -139,12 +140,18 @@ def write_mobilities(path: Path, f, parts, h) -> None:
             w.writerow(row)
 
 
-def plot_mobilities(path: Path, scenario: Scenario, f, parts, h, pred: Prediction | None = None) -> None:
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
+def _figure(size_in: tuple[float, float]) -> Any:
+    """A matplotlib Figure of ``size_in`` inches, without pyplot: no global figure manager and no
+    backend switched for a program that imports this module (savefig writes through Agg)."""
+    from squeal_ros.cli.report import import_matplotlib
+    import_matplotlib()
+    from matplotlib.figure import Figure
+    return Figure(figsize=size_in)
 
-    fig, axes = plt.subplots(1, 3, figsize=(16, 5))
+
+def plot_mobilities(path: Path, scenario: Scenario, f, parts, h, pred: Prediction | None = None) -> None:
+    fig = _figure((16, 5))
+    axes = fig.subplots(1, 3)
     for ax, (comp, a, b) in zip(axes[:2], COMPONENTS[:2]):
         for part, style in (('wheel', '-'), ('rail', '--'), ('contact', ':'), ('total', '-')):
             y = np.abs(parts[part][:, a, b])
@@ -161,29 +168,34 @@ def plot_mobilities(path: Path, scenario: Scenario, f, parts, h, pred: Predictio
     ax.plot(h.real, h.imag, lw=0.7)
     ax.axvline(1.0, color='k', lw=0.5, ls='--')
     ax.axhline(0.0, color='k', lw=0.5)
+    n_labels = 5
     if pred is not None:
-        for t in pred.tones:
+        # One cross per unstable mode (a harmonic has its fundamental's crossing); labels for the
+        # most likely few only, staggered in height: a dozen crossings lie within a decade of Re H.
+        fundamentals = [t for t in pred.tones if t.harmonic_of is None]
+        for t in fundamentals:
             ax.plot(t.loop_gain, 0.0, 'rx')
-            ax.annotate(f'{t.frequency_hz:.0f} Hz', (t.loop_gain, 0.0), fontsize=7, rotation=45)
+        labelled = sorted(sorted(fundamentals, key=lambda t: t.rank)[:n_labels], key=lambda t: t.loop_gain)
+        for i, t in enumerate(labelled):
+            ax.annotate(f'{t.frequency_hz:.0f} Hz', (t.loop_gain, 0.0), xytext=(-30, 14 + 12 * i),
+                        textcoords='offset points', fontsize=7, ha='right', va='center',
+                        arrowprops={'arrowstyle': '-', 'lw': 0.6, 'color': '0.35'})
     ax.set_xlabel('Re H')
     ax.set_ylabel('Im H')
-    ax.set_title('Nyquist contour H(omega); crosses: unstable (Re H > 1)')
+    ax.set_title(f'Nyquist contour H(omega); crosses: unstable (Re H > 1),\nthe {n_labels} most likely labelled',
+                 fontsize=10)
     ax.set_xscale('symlog', linthresh=1.0)
     ax.set_yscale('symlog', linthresh=1.0)
     ax.grid(True, alpha=0.3)
     fig.suptitle(f'{scenario.name}: {scenario.wheel.name} on {scenario.rail.name}')
     fig.tight_layout()
     fig.savefig(path, dpi=120)
-    plt.close(fig)
 
 
 def plot_prediction(path: Path, scenario: Scenario, pred: Prediction) -> None:
     """Chiello 2022's three figures: Nyquist contour, power balance per tone, spectrum at the receiver."""
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 3, figsize=(17, 5))
+    fig = _figure((17, 5))
+    axes = fig.subplots(1, 3)
     ax = axes[0]
     if pred.stability is not None and pred.stability.contour is not None:
         h = pred.stability.contour
@@ -239,7 +251,14 @@ def plot_prediction(path: Path, scenario: Scenario, pred: Prediction) -> None:
                  + (' (friction modifier)' if pred.friction_modifier_on else ''))
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
+
+
+#: Largest mobility table (--points): 1e5 log-spaced lines over 100 Hz-10 kHz are 0.005 % apart, a
+#: 43 MB CSV written in about 5 s and 150 MB of memory; 1e8 ran this machine out of memory.
+MAX_POINTS = 100_000
+#: Largest sweep grid (radii x speeds): a prediction takes about 10 ms, so 1e5 points are some 17
+#: minutes; a grid of 1e10 would not have fitted in memory.
+MAX_SWEEP_POINTS = 100_000
 
 
 def parse_range(text: str, name: str) -> np.ndarray:
@@ -251,8 +270,11 @@ def parse_range(text: str, name: str) -> np.ndarray:
         start, stop, step = (float(x) for x in spec.split(':'))
     except ValueError:
         raise ParameterError('--sweep', text, f'{name}=START:STOP:STEP with numbers') from None
-    if not (step > 0 and stop >= start):
-        raise ParameterError('--sweep', text, 'STEP > 0 and STOP >= START')
+    if not (all(map(math.isfinite, (start, stop, step))) and step > 0 and stop >= start):
+        raise ParameterError('--sweep', text, 'finite numbers with STEP > 0 and STOP >= START')
+    n = (stop - start) / step + 1.0
+    if not n <= MAX_SWEEP_POINTS:
+        raise ParameterError('--sweep', text, f'at most {MAX_SWEEP_POINTS} values ({n:.3g} asked for: a larger STEP)')
     return np.arange(start, stop + step * 1e-9, step)
 
 
@@ -275,18 +297,24 @@ def write_sweep(prefix: Path, plot: Path | None, scenario: Scenario, radii, spee
             for j, v in enumerate(speeds):
                 w.writerow([f'{r:g}', f'{v:g}', f'{levels[i, j]:.2f}'])
     png = plot or prefix.with_suffix('.png')
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(8, 5.5))
-    mesh = ax.pcolormesh(speeds, radii, levels, shading='auto', cmap='magma')
-    fig.colorbar(mesh, ax=ax, label='predicted squeal L_pA [dB(A) re 20 uPa] (0: stable)')
+    fig = _figure((8, 5.5))
+    ax = fig.subplots()
+    from matplotlib import colormaps
+    from matplotlib.patches import Patch
+    # Stable points (no squeal, 0 in the CSV) in grey, apart from the scale: on a scale from 0 dB(A)
+    # the squealing points (70-115 dB(A)) would share a few shades.
+    squealing = np.ma.masked_less_equal(np.asarray(levels, dtype=float), 0.0)
+    cmap = colormaps['magma'].with_extremes(bad='0.85')
+    lo = float(squealing.min()) if squealing.count() else 60.0
+    hi = float(squealing.max()) if squealing.count() else 120.0
+    mesh = ax.pcolormesh(speeds, radii, squealing, shading='auto', cmap=cmap, vmin=min(lo, hi - 10.0), vmax=hi)
+    fig.colorbar(mesh, ax=ax, label='predicted squeal L_pA [dB(A) re 20 uPa]')
+    ax.legend(handles=[Patch(color='0.85', label='stable: no squeal')], loc='upper right', fontsize=8)
     ax.set_xlabel('train speed [m/s]')
     ax.set_ylabel('curve radius [m]')
-    ax.set_title(f'{scenario.name}: predicted squeal level')
+    ax.set_title(f'{scenario.name}: predicted squeal level (total of the tones, at the receiver)')
     fig.tight_layout()
     fig.savefig(png, dpi=110)
-    plt.close(fig)
     return csv_path, png
 
 
@@ -313,6 +341,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         check_plot_path('--plot', args.plot)
+        # Where the outputs go, before a sweep or a table is computed.
+        check_output_file('--plot', args.plot)
+        check_output_file('--mobilities', args.mobilities)
+        if args.sweep:
+            check_output_file('-o/--output', args.output.with_suffix('.csv'))
         check_text_file('scenario', args.scenario)
         scenario = load_scenario(args.scenario)
         calibration = None
@@ -325,6 +358,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.sweep:
             radii = parse_range(args.sweep[0], 'radius')
             speeds = parse_range(args.sweep[1], 'speed')
+            if radii.size * speeds.size > MAX_SWEEP_POINTS:
+                raise ParameterError('--sweep', ' '.join(args.sweep),
+                                     f'at most {MAX_SWEEP_POINTS} radius-speed points (asked: {radii.size} x '
+                                     f'{speeds.size} = {radii.size * speeds.size}; about 10 ms each)')
             levels = run_sweep(predictor, radii, speeds, args.friction_modifier)
             csv_path, png = write_sweep(args.output, args.plot, scenario, radii, speeds, levels)
             print(f'sweep of {radii.size} radii x {speeds.size} speeds written to {csv_path} and {png}')
@@ -352,8 +389,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             f_max = args.f_max if args.f_max is not None else scenario.analysis.f_max_hz
             if not (0 < f_min < f_max):
                 raise ParameterError('--f-min/--f-max', (f_min, f_max), '0 < f_min < f_max in Hz')
-            if args.points < 2:
-                raise ParameterError('--points', args.points, 'an integer >= 2')
+            if not 2 <= args.points <= MAX_POINTS:
+                raise ParameterError('--points', args.points, f'an integer in [2, {MAX_POINTS}]')
             f, parts, h = mobility_table(scenario, f_min, f_max, args.points)
             write_mobilities(args.mobilities, f, parts, h)
             if args.plot is not None:

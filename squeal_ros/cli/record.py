@@ -31,6 +31,7 @@ from typing import Any
 
 from squeal_ros.bags.qos import TopicQos, topic_qos
 from squeal_ros.bags.writer import BagWriter
+from squeal_ros.cli.errors import check_output_dir
 from squeal_ros.validation import ParameterError, check_real
 
 #: Subscription history depth: deep enough for bursts of audio frames
@@ -115,13 +116,28 @@ class Recorder:
         return on_message
 
 
+def _check_topic_names(topics: Sequence[str]) -> None:
+    """ParameterError for a name that is no ROS topic name (it could never appear: recording it
+    would wait the whole duration for nothing), checked by rcl's own rules."""
+    from rclpy.exceptions import InvalidTopicNameException
+    from rclpy.validate_topic_name import validate_topic_name
+    for i, topic in enumerate(topics):
+        try:
+            validate_topic_name(topic)
+        except InvalidTopicNameException as exc:
+            why = str(exc).splitlines()[0].removeprefix('Invalid topic name: ').rstrip(':')
+            raise ParameterError(f'topics[{i}]', topic, 'a ROS topic name', why) from None
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         duration = None if args.duration is None else check_real('duration', args.duration, 0.0, lo_open=True, unit='s')
         checkpoint = check_real('checkpoint', args.checkpoint, 0.0, lo_open=True, unit='s')
+        _check_topic_names(args.topics)
+        check_output_dir('output', args.output)
         writer = BagWriter(args.output, storage=args.storage).open()
-    except ParameterError as err:
+    except (ParameterError, OSError) as err:
         print(f'squeal-record: error: {err}', file=sys.stderr)
         return 2
 

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from squeal_ros.detection.passby import summary_csv_rows
+from squeal_ros.detection.passby import flanging_text, summary_csv_rows
 from squeal_ros.runtime.analysis import AnalysisResult
 from squeal_ros.runtime.recording import event_json
 from squeal_ros.wire import (
@@ -261,7 +261,10 @@ def _plot_report(result: AnalysisResult, path: Path, title: str) -> Path:
         if step > 1:
             n = db.shape[0] // step * step
             db, times = db[:n].reshape(-1, step, db.shape[1]).max(axis=1), times[:n:step]
-        vmax = float(np.max(db[np.isfinite(db)])) if np.isfinite(db).any() else 100.0
+        # Without a finite level (digital silence) the scale still reads in its reference: full
+        # scale at the top for dBFS, 100 dB re 20 uPa otherwise.
+        vmax = (float(np.max(db[np.isfinite(db)])) if np.isfinite(db).any()
+                else 0.0 if 'FS' in ref else 100.0)
         from matplotlib import colormaps
         from matplotlib.cm import ScalarMappable
         from matplotlib.colors import Normalize
@@ -394,25 +397,32 @@ def _plot_bands(ax: Any, result: AnalysisResult) -> None:
     s0 = result.summaries[0]
     x = np.arange(len(s0.band_nominal_hz))
     v = np.array([np.nan if b is None else b for b in s0.bands_leq_db], float)
-    ax.bar(x, v - np.nanmin(v) + 5.0, bottom=np.nanmin(v) - 5.0, color='0.65', label=s0.label)
-    for s in result.summaries[1:5]:
-        vt = np.array([np.nan if b is None else b for b in s.bands_leq_db], float)
-        ax.step(x, vt, where='mid', lw=1.2, label=s.label)
     ax.set_xticks(x[::2], [f'{f:g}' for f in s0.band_nominal_hz[::2]], fontsize=7)
     ax.set_xlabel('one-third-octave band [Hz]', fontsize=8)
     ax.set_ylabel(f'Leq (Z) [{ref}]', fontsize=8)
     ax.tick_params(axis='y', labelsize=7)
-    ax.grid(True, axis='y', alpha=0.3)
-    top = np.nanmax([np.nanmax(v)] + [np.nanmax(np.array([np.nan if b is None else b for b in s.bands_leq_db],
-                                                          float)) for s in result.summaries[1:5]])
-    ax.set_ylim(np.nanmin(v) - 5.0, top + 14.0)   # headroom for the legend above the spectrum
-    ax.legend(fontsize=7, loc='upper left', ncol=3, framealpha=0.8)
+    if not np.isfinite(v).any():
+        # Digital silence, or every block refused: no level to draw (and no axis range from it).
+        ax.set_yticks([])
+        ax.text(0.5, 0.5, 'no band levels: the recording holds no sound\n(digital silence, or every block refused)',
+                transform=ax.transAxes, ha='center', va='center', fontsize=8, color='0.3')
+    else:
+        ax.bar(x, v - np.nanmin(v) + 5.0, bottom=np.nanmin(v) - 5.0, color='0.65', label=s0.label)
+        tops = [float(np.nanmax(v))]
+        for s in result.summaries[1:5]:
+            vt = np.array([np.nan if b is None else b for b in s.bands_leq_db], float)
+            ax.step(x, vt, where='mid', lw=1.2, label=s.label)
+            if np.isfinite(vt).any():
+                tops.append(float(np.nanmax(vt)))
+        ax.grid(True, axis='y', alpha=0.3)
+        ax.set_ylim(np.nanmin(v) - 5.0, max(tops) + 14.0)   # headroom for the legend above the spectrum
+        ax.legend(fontsize=7, loc='upper left', ncol=3, framealpha=0.8)
 
     def f(v: float | None) -> str:
         return '-' if v is None else f'{v:.1f}'
     ax.set_title(f'{s0.label}: LAeq {f(s0.laeq_db)}, LAFmax {f(s0.lafmax_db)}, LCpeak {f(s0.lcpeak_db)} '
                  f'[{ref}]; squeal {s0.squeal_duration_s:.1f} s ({100 * s0.squeal_share:.0f} %), '
-                 f'flanging {s0.flanging_duration_s:.1f} s', fontsize=8, y=1.0)
+                 + flanging_text(s0, share=False), fontsize=8, y=1.0)
 
 
 def _plot_event_table(ax: Any, result: AnalysisResult) -> None:
@@ -435,7 +445,9 @@ def _plot_event_table(ax: Any, result: AnalysisResult) -> None:
             else f'{len(result.events)} event' + ('s' if len(result.events) != 1 else ''))
     ax.set_title(f'{head}; levels in {result.level_reference}', fontsize=9, y=1.0)
     if not rows:
-        ax.text(0.5, 0.5, 'no squeal or flanging detected', ha='center', va='center', fontsize=10)
+        text = ('no squeal or flanging detected' if result.flanging_judged
+                else 'no squeal detected\n(flanging not judged at this sample rate)')
+        ax.text(0.5, 0.5, text, ha='center', va='center', fontsize=10)
         return
     from matplotlib.collections import LineCollection
 

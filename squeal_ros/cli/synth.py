@@ -32,7 +32,7 @@ import yaml
 from squeal_ros.bags import messages
 from squeal_ros.bags.qos import make_qos
 from squeal_ros.bags.writer import BagWriter
-from squeal_ros.cli.errors import check_text_file
+from squeal_ros.cli.errors import check_output_dir, check_text_file
 from squeal_ros.cli.synthesis import Recording, synthesise
 from squeal_ros.validation import ParameterError
 from squeal_ros.wire import (
@@ -127,6 +127,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = p.parse_args(argv)
     try:
         check_text_file('site', args.site)
+        check_output_dir('-o/--output', args.output)   # before the synthesis is spent
         try:
             rec = synthesise(args.site)
         except yaml.YAMLError as exc:

@@ -144,6 +144,8 @@ def load_site(source: str | Path | Mapping[str, Any]) -> Mapping[str, Any]:
     check_choice('site.mounting', data['mounting'], ('wayside', 'onboard'))
     check_real('site.duration_s', data['duration_s'], 1.0, 3600.0, unit='s')
     check_sample_rate(data.get('sample_rate_hz', 24000.0), 'site.sample_rate_hz')
+    if not isinstance(data['scenario'], (str, Mapping)):
+        raise ParameterError('site.scenario', data['scenario'], 'a scenario preset name, a YAML file or a mapping')
     events = data['events']
     if not isinstance(events, Sequence) or isinstance(events, str):
         raise ParameterError('site.events', events, 'a list of events')

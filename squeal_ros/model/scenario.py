@@ -34,6 +34,7 @@ G a b C22 from the Hertz ellipse at the operating load (Kalker's C22).
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -274,6 +275,8 @@ def load_scenario(source: str | Path | Mapping[str, Any]) -> Scenario:
     """Load a scenario from a YAML path, a preset name (``config/scenarios``) or a mapping."""
     if isinstance(source, Mapping):
         return scenario_from_dict(source)
+    if not isinstance(source, (str, os.PathLike)):   # a YAML key holding a number or a list
+        raise ParameterError('scenario', source, 'a preset name, a YAML file or a mapping')
     path = Path(source)
     if not path.exists():
         if path.suffix == '' and path.name == str(source):

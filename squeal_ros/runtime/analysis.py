@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from squeal_ros.detection.audio import MAX_PRESSURE_PA
 from squeal_ros.detection.detector import DetectorConfig
 from squeal_ros.detection.gather import BlockGatherer
 from squeal_ros.detection.matching import tones_from_rows
@@ -108,6 +109,11 @@ class AnalysisResult:
     event_levels: list = field(default_factory=list)  # per event: LAFmax, band, band Leq (or None)
     hop_s: float = 0.05          # the detector's frame hop and episode gap, s: the tones' courses
     episode_gap_s: float = 0.3   # in the picture are drawn with them (Event.tone_path)
+
+    @property
+    def flanging_judged(self) -> bool:
+        """Whether the recording's summary judged flanging (False at 8 kHz: too little band)."""
+        return not self.summaries or self.summaries[0].flanging_duration_s is not None
 
     def events_json(self) -> dict[str, Any]:
         """The JSON of ``squeal-detect`` plus the predicted tones used."""
@@ -198,7 +204,8 @@ class ReportSpectrogram:
         ends = k * self.hop - offset
         keep = ends >= self.nfft
         k, ends = k[keep], ends[keep]
-        windows = np.lib.stride_tricks.sliding_window_view(buf, self.nfft)
+        # No whole FFT yet (a recording shorter than nfft so far): nothing to transform.
+        windows = np.lib.stride_tricks.sliding_window_view(buf, self.nfft) if k.size else buf[:0, None]
         for i in range(0, k.size, 64):   # bounded temporary memory
             seg = windows[ends[i:i + 64] - self.nfft] * self.window
             p = np.abs(np.fft.rfft(seg, axis=1)[:, self._k0:self._k1]) ** 2 * self._scale
@@ -276,8 +283,8 @@ class _Pipeline:
             self.result.fm_state.append((t_s, self.fm))
         self._predict(t_s)
 
-    def audio(self, t_s: float, samples: NDArray, finite: bool = False) -> None:
-        """Analyse a block (float64, input units); ``finite``: the caller checked every sample is finite."""
+    def audio(self, t_s: float, samples: NDArray) -> None:
+        """Analyse a block (float64, input units)."""
         step = self.detector.push(samples, t_s)
         u = step.update
         res = self.result
@@ -286,12 +293,11 @@ class _Pipeline:
         self._collect(step)
         if step.rows is not None and (step.rows.size or (res.detections and res.detections[-1][1].size)):
             res.detections.append((u.frames[-1].time_s, step.rows))
-        sens = self.cal.sensitivity_pa_per_unit
-        p = samples if sens == 1.0 else samples * sens   # bags are Pa: no copy
-        # A bad block is reported by the detector; levels skip it. (A sensitivity can overflow finite samples.)
-        if (finite and p is samples) or np.isfinite(p).all():
+        # A refused block (no pressure: non-finite, or beyond any sound, as a sensitivity can make
+        # finite samples) is reported by the detector; the levels skip its time. Bags are Pa: no copy.
+        p = self.meter.push_or_skip(samples, self.cal.sensitivity_pa_per_unit, u.report is None or u.report.refused)
+        if p is not None:
             self.report_spectrogram.push(p)
-            self.meter.push(p)
 
     def _summarise(self) -> None:
         """The pass-by summary of the recording and of every train the ground truth knows."""
@@ -299,12 +305,16 @@ class _Pipeline:
         meter.finish()
         if meter.duration_s <= 0.0:
             return
-        res.summaries.append(summarise(meter, res.events, res.level_reference, label=Path(res.source).name))
+        judged = self.detector.detector.flanging_judged
+        if not judged:
+            res.problems.append(str(self.detector.detector.flanging_analyzer.not_judged_reason))
+        res.summaries.append(summarise(meter, res.events, res.level_reference, label=Path(res.source).name,
+                                       flanging_judged=judged))
         for n, t in enumerate((res.truth or {}).get('events', []), start=1):
             if t.get('kind') not in ('squeal_train', 'quiet_train'):
                 continue
             try:   # numbered as the rows of the ground-truth table (every truth event counts)
-                res.summaries.append(summarise(meter, res.events, res.level_reference,
+                res.summaries.append(summarise(meter, res.events, res.level_reference, flanging_judged=judged,
                                                label=f'train {n} ({t["kind"]})',
                                                start_s=max(0.0, float(t['start_s'])), end_s=float(t['end_s'])))
             except (ParameterError, KeyError, TypeError, ValueError) as exc:
@@ -335,7 +345,9 @@ class _AudioBatch:
     The detector's results do not depend on how the stream is cut into blocks (a tested property of
     the detection library), but its cost per block does: 100 ms messages cost about three times as
     much as 0.5 s blocks. A block is analysed before any other message is taken into account, and a
-    message with non-finite samples is analysed alone (refused alone, as the live node refuses it);
+    message the conditioner refuses (non-finite samples, or samples beyond
+    :data:`~squeal_ros.detection.audio.MAX_PRESSURE_PA`) is analysed alone (refused alone, as the
+    live node refuses it);
     with a clipping threshold every message is analysed alone, since the clipped frames are those
     overlapping a clipped block. The block carries the time of its last message (the latch changes
     of :class:`~squeal_ros.runtime.detector_core.DetectorCore` are stamped with it: at most
@@ -348,10 +360,13 @@ class _AudioBatch:
         self.parts: list[NDArray] = []
         self.n = 0
         self.t_s = 0.0
+        # The conditioner's bound in input units (a NaN fails the comparison as a sample beyond it does).
+        self.max_units = MAX_PRESSURE_PA / pipe.cal.sensitivity_pa_per_unit
 
     def add(self, t_s: float, samples: NDArray) -> None:
         """One message's samples (any float type, e.g. the float32 view of the message bytes)."""
-        if self.limit == 0 or samples.size == 0 or not np.isfinite(samples).all():
+        if self.limit == 0 or samples.size == 0 or not (max(float(samples.max()), -float(samples.min()))
+                                                        <= self.max_units):
             self.flush()
             self.pipe.audio(t_s, np.asarray(samples, dtype=np.float64))
             return
@@ -363,10 +378,45 @@ class _AudioBatch:
 
     def flush(self) -> None:
         if self.parts:
-            # Joined and widened to float64 in one pass; every part was checked finite.
+            # Joined and widened to float64 in one pass; every part was checked finite and in range.
             block = np.concatenate(self.parts, dtype=np.float64)
             self.parts, self.n = [], 0
-            self.pipe.audio(self.t_s, block, finite=True)
+            self.pipe.audio(self.t_s, block)
+
+
+def checked_truth(data: Any, problems: list[str]) -> dict[str, Any] | None:
+    """A bag's ground truth (``squeal-synth``'s ``{"events": [...]}``) with only the events the
+    comparison can read: each a mapping with a ``kind`` (text) and finite ``start_s`` < ``end_s``, its
+    ``frequencies_hz`` and ``harmonics_hz`` lists of numbers (missing: none). An event that is not
+    so, or a truth that is no such mapping, is left out with a line in ``problems`` naming it (a
+    hand-edited truth raised KeyError or TypeError in the report)."""
+    if not isinstance(data, dict) or not isinstance(data.get('events', []), list):
+        problems.append(f'ground truth ignored: {type(data).__name__} is not an object with a list "events"')
+        return None
+    events = []
+    for i, ev in enumerate(data.get('events', [])):
+        why = None
+        if not isinstance(ev, dict) or not isinstance(ev.get('kind'), str):
+            why = 'not an object with a text "kind"'
+        else:
+            a, b = ev.get('start_s'), ev.get('end_s')
+            times = [float(v) for v in (a, b) if isinstance(v, (int, float)) and not isinstance(v, bool)
+                     and math.isfinite(v)]
+            if len(times) != 2:
+                why = f'start_s {a!r} and end_s {b!r} are not finite numbers'
+            elif not times[0] < times[1]:
+                why = f'start_s {a!r} is not before end_s {b!r}'
+            else:
+                for key in ('frequencies_hz', 'harmonics_hz'):
+                    v = ev.get(key, [])
+                    if not (isinstance(v, list) and all(isinstance(f, (int, float)) and not isinstance(f, bool)
+                                                        for f in v)):
+                        why = f'{key} {v!r:.40} is not a list of numbers'
+        if why is None:
+            events.append(ev)
+        else:
+            problems.append(f'ground-truth event {i} ignored: {why}')
+    return {**data, 'events': events}
 
 
 def _bag_topics(reader) -> dict[str, str]:
@@ -379,7 +429,14 @@ def _bag_sample_rate(reader, cfg: AnalysisConfig) -> float:
         return check_sample_rate(cfg.sample_rate_hz)
     custom = reader.custom_data
     if 'squeal_ros.sample_rate_hz' in custom:
-        return float(custom['squeal_ros.sample_rate_hz'])
+        # Metadata is text: a value that is no number, or out of range, is named as the bag's.
+        value = custom['squeal_ros.sample_rate_hz']
+        field = 'bag metadata squeal_ros.sample_rate_hz'
+        try:
+            rate = float(value)
+        except (TypeError, ValueError):
+            raise ParameterError(field, value, 'a sample rate in Hz (or give --sample-rate)') from None
+        return check_sample_rate(rate, field)
     # Estimate from the audio message sizes and their timing (samples per second of bag time).
     times, sizes = [], []
     for m in reader.messages([_bag_topics(reader)[absolute(AUDIO_TOPIC)]]):
@@ -461,7 +518,7 @@ def analyze_bag(path: str | Path, cfg: AnalysisConfig | None = None,
             truth = (Path(path) / 'ground_truth.json').read_text()
         if truth:
             try:
-                pipe.result.truth = json.loads(truth)
+                pipe.result.truth = checked_truth(json.loads(truth), pipe.result.problems)
             except ValueError:
                 pipe.result.problems.append('ground truth is not valid JSON')
         from squeal_ros.runtime.curvature import CurvatureEstimator
@@ -522,4 +579,7 @@ def analyze_wav(path: str | Path, cfg: AnalysisConfig | None = None, channel: in
         for x in stream.blocks(n):
             pipe.audio(k / info.sample_rate_hz, x)
             k += x.size
+        info = stream.info   # a FLAC file cut off holds fewer frames than its header said
+    if info.damage:
+        pipe.result.problems.append(f'{Path(path).name}: {info.damage}')
     return pipe.finish(info.n_frames / info.sample_rate_hz)

@@ -421,15 +421,23 @@ def load_calibration(path: str | Path) -> SiteCalibration:
         f = join('calibration.modes', i)
         check_keys(f, m, _MODE_KEYS, ('trains', 'applied', 'note'))
         ratio = check_real(join(f, 'ratio'), m['ratio'], 1.0 - MAX_OFFSET - 1e-9, 1.0 + MAX_OFFSET + 1e-9)
+        if not isinstance(m['mode'], str):
+            raise ParameterError(join(f, 'mode'), m['mode'], 'a mode label such as "(4,0)"')
+        applied = m.get('applied', False)
+        if not isinstance(applied, bool):   # bool('no') is True: a hand edit would apply the mode
+            raise ParameterError(join(f, 'applied'), applied, 'true or false')
         modes.append(ModeCalibration(
-            str(m['mode']), check_real(join(f, 'model_frequency_hz'), m['model_frequency_hz'], 0.0, 1e5, lo_open=True),
+            m['mode'], check_real(join(f, 'model_frequency_hz'), m['model_frequency_hz'], 0.0, 1e5, lo_open=True),
             check_real(join(f, 'measured_frequency_hz'), m['measured_frequency_hz'], 0.0, 1e5, lo_open=True),
             ratio, check_real(join(f, 'spread'), m['spread'], 0.0, 0.2),
             check_int(join(f, 'matches'), m['matches'], 0, 10**9), check_int(join(f, 'trains'), m.get('trains', 0),
                                                                              0, 10**9),
-            bool(m.get('applied', False)), str(m.get('note', '') or '')))
+            applied, str(m.get('note', '') or '')))
     obs = []
-    for i, o in enumerate(data.get('observations') or []):
+    observations = data.get('observations') or []
+    if not isinstance(observations, list):
+        raise ParameterError('calibration.observations', observations, 'a list of [mode, ratio, model frequency Hz, train]')
+    for i, o in enumerate(observations):
         f = join('calibration.observations', i)
         if not isinstance(o, list) or len(o) != 4:
             raise ParameterError(f, o, '[mode, ratio, model frequency Hz, train]')

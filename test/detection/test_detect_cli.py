@@ -1,5 +1,6 @@
 """squeal-detect on WAV files written here."""
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -102,3 +103,66 @@ def test_bad_files_and_arguments_exit_2(capsys, recording, tmp_path):
     assert 'speed_m_s' in capsys.readouterr().err
     assert main([str(wav), '--mounting', 'roof']) == 2
     assert 'invalid choice' in capsys.readouterr().err
+
+
+def test_flanging_not_judged_at_8_khz_is_said_not_reported_as_none(capsys, tmp_path):
+    """An 8 kHz recording holds too little of flanging's band to judge it: squeal-detect's JSON says
+    ``flanging_judged`` false with the reason and gives no flanging duration (null, not 0 s), the
+    table and the picture's title say "not judged", the summary CSV leaves the cells empty; and
+    squeal-analyze says the same. A 16 kHz copy is judged and reports its flanging in seconds."""
+    import csv
+
+    from squeal_ros.cli import analyze as analyze_cli
+    paths = {}
+    for fs in (8000.0, 16000.0):
+        x = syn.rolling_noise(4.0, fs, 70.0, 1) + syn.flanging_noise(4.0, fs, 84.0, 2, band_hz=(3000.0, 0.49 * fs),
+                                                                     start_s=1.0, end_s=3.0)
+        paths[fs] = tmp_path / f'rec{fs:.0f}.wav'
+        write_wav(paths[fs], x / SENS, fs, bits=16)
+    out = run_json(capsys, [str(paths[8000.0]), '--sensitivity', str(SENS)])
+    assert out['flanging_judged'] is False and 'flanging not judged' in out['flanging_note']
+    assert out['summary']['flanging_duration_s'] is None and out['summary']['flanging_share'] is None
+    png = tmp_path / 'p.png'
+    assert main([str(paths[8000.0]), '--sensitivity', str(SENS), '--csv', str(tmp_path / 's.csv'),
+                 '--plot', str(png)]) == 0
+    text = capsys.readouterr().out
+    assert 'flanging not judged' in text and 'no squeal detected' in text and png.stat().st_size > 10000
+    rows = list(csv.DictReader(open(tmp_path / 's.csv', encoding='utf-8')))
+    assert rows[0]['flanging_duration_s'] == '' and rows[0]['flanging_share'] == ''
+    assert analyze_cli.main([str(paths[8000.0]), '-o', str(tmp_path / 'a'), '--sensitivity', str(SENS)]) == 0
+    captured = capsys.readouterr()
+    assert 'flanging not judged' in captured.out and 'flanging not judged' in captured.err
+    judged = run_json(capsys, [str(paths[16000.0]), '--sensitivity', str(SENS)])
+    assert judged['flanging_judged'] is True and judged['flanging_note'] is None
+    assert judged['summary']['flanging_duration_s'] > 1.0
+
+
+def test_several_files_one_after_the_other(capsys, recording, tmp_path):
+    """A campaign: several files in one call. Each is analysed as alone (the same events as its own
+    run), the JSON is the list of the results in the order given, the CSV has one summary row per
+    file and the events with their file in a first column (partner tones joined, not a Python list),
+    a picture per file through {stem}; a bad file among them is named, the others are analysed, and
+    the exit code is 2. --plot without {stem} is refused before any analysis."""
+    import csv
+    d, wav, stereo, _ = recording
+    quiet = tmp_path / 'quiet.wav'
+    write_wav(quiet, syn.rolling_noise(3.0, FS, 60.0, 4) / SENS, FS, bits=16)
+    bad = tmp_path / 'bad.wav'
+    bad.write_bytes(b'not audio at all')
+    alone = run_json(capsys, [str(wav), '--sensitivity', str(SENS)])
+    code = main([str(wav), str(bad), str(quiet), '--sensitivity', str(SENS), '--json', '--csv', str(tmp_path / 'c.csv'),
+                 '--plot', str(tmp_path / 'p_{stem}.png')])
+    captured = capsys.readouterr()
+    assert code == 2
+    assert str(bad) in captured.err and '1 of 3 files could not be analysed' in captured.err
+    out = json.loads(captured.out)
+    assert [Path(r['file']).name for r in out] == ['squeal.wav', 'quiet.wav']
+    assert out[0]['events'] == alone['events'] and out[0]['summary'] == alone['summary']
+    rows = list(csv.DictReader(open(tmp_path / 'c.csv', encoding='utf-8')))
+    assert [r['label'] for r in rows] == ['squeal.wav', 'quiet.wav']
+    events = list(csv.DictReader(open(tmp_path / 'c_events.csv', encoding='utf-8')))
+    assert events and {e['file'] for e in events} == {'squeal.wav'} and len(events) == len(alone['events'])
+    assert all('[' not in e['partner_tones_hz'] for e in events)
+    assert (tmp_path / 'p_squeal.png').stat().st_size > 10000 and (tmp_path / 'p_quiet.png').is_file()
+    assert main([str(wav), str(quiet), '--plot', str(tmp_path / 'one.png')]) == 2
+    assert '{stem}' in capsys.readouterr().err and not (tmp_path / 'one.png').exists()
