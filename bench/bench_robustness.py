@@ -28,6 +28,15 @@ the transformation):
 - ``mp3``, ``ogg``: each recording through a lossy coder (libsndfile's MP3 and Vorbis encoders at
   their default quality, about 80 and 70 kbit/s; MP3 cannot hold zug's 32768 Hz), as phones and
   public sound archives keep recordings;
+- ``clip +10 dB``, ``clip +20 dB``: recorder overload: the recording scaled until its peak stands
+  that far over full scale, hard-clipped there and written as 16-bit PCM (as an overdriven recorder
+  writes it; the detector's clipping flag then blocks requests but not detection);
+- ``reflect 0.5 m``, ``reflect 2 m``: a reflecting surface beside the microphone: the sound again,
+  delayed by that path difference (343 m/s) and scaled by 0.8 (hard ground) or 0.7 (a wall): a comb
+  filter with peaks every 686 or 172 Hz;
+- ``reverb 0.8 s``: a cutting or a station: the recording convolved with an exponentially decaying
+  Gaussian response (reverberation time 0.8 s) at a direct-to-reverberant ratio of 0 dB;
+- ``@32.768k``: the 48 kHz recordings resampled to 32768 Hz, the rate of zug's recorder;
 - ``cut at``: zischen.wav (also behind a -3 dB per octave tilt and 25 m more air) and
   kreischen.wav from the start of their labelled sound on, a recording without lead-in: the
   flanging rule's relative bounds then have no rolling noise to measure their baseline from
@@ -82,6 +91,8 @@ class Clip:
     fs: int
     labels: Labels
     tones: tuple[np.ndarray, np.ndarray] | None = None
+    #: written as 16-bit PCM (full scale 1 = 32767) rather than 32-bit float
+    pcm16: bool = False
 
 
 # --- transformations ------------------------------------------------------------------------------
@@ -130,6 +141,37 @@ def air_absorption_db_per_m(f: np.ndarray, temperature_c: float = 20.0, humidity
 def air(extra_m: float) -> Callable[[np.ndarray], np.ndarray]:
     """Magnitude of ``extra_m`` more metres of air between source and microphone (absorption only)."""
     return lambda f: 10.0 ** (-air_absorption_db_per_m(f) * extra_m / 20.0)
+
+
+#: Speed of sound of the reflection cases, m/s (dry air at 20 degC).
+SOUND_SPEED_M_S = 343.0
+
+
+def overloaded(x: np.ndarray, over_db: float) -> np.ndarray:
+    """x scaled so that its peak stands ``over_db`` over full scale (1), then hard-clipped at +-1."""
+    return np.clip(x * (10.0 ** (over_db / 20.0) / float(np.max(np.abs(x)))), -1.0, 1.0)
+
+
+def reflected(x: np.ndarray, fs: int, path_difference_m: float, reflection: float) -> np.ndarray:
+    """x plus its copy delayed by ``path_difference_m`` / c and scaled by ``reflection`` (a surface
+    beside the microphone; the delay rounded to whole samples)."""
+    d = int(round(path_difference_m / SOUND_SPEED_M_S * fs))
+    y = x.copy()
+    y[d:] += reflection * x[:-d]
+    return y
+
+
+def reverberant(x: np.ndarray, fs: int, t60_s: float, drr_db: float, seed: int = 3) -> np.ndarray:
+    """x convolved with the direct sound plus a reverberant tail: Gaussian noise decaying by 60 dB in
+    ``t60_s``, its energy ``drr_db`` under that of the direct sound (the tail cut at t60_s)."""
+    n = int(t60_s * fs)
+    t = np.arange(n) / fs
+    h = np.random.default_rng(seed).standard_normal(n) * np.exp(-3.0 * math.log(10.0) * t / t60_s)
+    h *= 10.0 ** (-drr_db / 20.0) / math.sqrt(float(np.sum(h * h)))
+    h[0] += 1.0
+    m = x.size + n - 1
+    nfft = 1 << int(math.ceil(math.log2(m)))
+    return np.fft.irfft(np.fft.rfft(x, nfft) * np.fft.rfft(h, nfft), nfft)[:x.size]
 
 
 def coloured_noise(n: int, fs: int, exponent: float, seed: int) -> np.ndarray:
@@ -224,7 +266,10 @@ def reverse(c: Clip) -> Clip:
 # --- running and scoring ------------------------------------------------------------------------
 def analyse(c: Clip, tmp: _Path) -> dict:
     path = tmp / 'case.wav'
-    write_wav(path, c.x, c.fs, bits=32, format='float')
+    if c.pcm16:
+        write_wav(path, np.round(c.x * 32767.0), c.fs, bits=16, format='int')
+    else:
+        write_wav(path, c.x, c.fs, bits=32, format='float')
     try:
         return detect_cli.analyse(detect_cli.build_parser().parse_args([str(path)]))
     finally:
@@ -318,6 +363,19 @@ def cases(clips: dict[str, Clip], quick: bool, tmp: _Path) -> list[tuple[str, Ca
             per_file(f'{colour} SNR {snr:.0f} dB',
                      lambda c, e=exponent, s=snr: c.x + coloured_noise(c.x.size, c.fs, e, 7) * rms(c.x)
                      * 10.0 ** (-s / 20.0))
+    for over in ((10.0,) if quick else (10.0, 20.0)):
+        for name, c in clips.items():
+            out.append((f'{name[:14]} clip +{over:.0f} dB',
+                        lambda c=c, o=over: Clip(overloaded(c.x, o), c.fs, c.labels, c.tones, pcm16=True)))
+    for tag, metres, r in (('0.5 m', 0.5, 0.8), ('2 m', 2.0, 0.7)):
+        if quick and metres != 2.0:
+            continue
+        per_file(f'reflect {tag}', lambda c, m=metres, r=r: reflected(c.x, c.fs, m, r))
+    if not quick:
+        per_file('reverb 0.8 s', lambda c: reverberant(c.x, c.fs, 0.8, 0.0))
+        for name, c in clips.items():
+            if c.fs != 32768:
+                out.append((f'{name[:14]} @32.768k', lambda c=c: resampled(c, 32768)))
     sq, fl = clips.get(SQUEAL_FILE), clips.get(FLANGING_FILE)
     # Where the guest goes: SR157's stationary tone (0-11 s) and bursts (8-13 s) under the squeal;
     # zug's bogie bursts (5.5-14.8 s) under it; the flanging in SR157's scored pass-by noise.

@@ -12,11 +12,18 @@ os.environ.setdefault('MKL_NUM_THREADS', '1')
 
 
 def pin_one_core() -> int | None:
-    """Run this process on one core (the lowest allowed one); return it, or None where unsupported."""
+    """Run this process on one core, return it (None where unsupported): ``SQUEAL_BENCH_CORE`` if set
+    (a core the host's other work leaves quieter), else the lowest allowed one."""
     try:
-        core = min(os.sched_getaffinity(0))
+        allowed = os.sched_getaffinity(0)
+        wanted = os.environ.get('SQUEAL_BENCH_CORE', '')
+        core = int(wanted) if wanted.strip() else min(allowed)
+        if core not in allowed:
+            raise SystemExit(f'SQUEAL_BENCH_CORE = {wanted!r} is invalid: allowed one of {sorted(allowed)}')
         os.sched_setaffinity(0, {core})
         return core
+    except ValueError:
+        raise SystemExit(f'SQUEAL_BENCH_CORE = {os.environ.get("SQUEAL_BENCH_CORE")!r} is invalid: allowed an integer') from None
     except (AttributeError, OSError):
         return None
 
