@@ -147,7 +147,9 @@ def analyse(args: argparse.Namespace) -> dict[str, Any]:
         info = stream.info
         cal = level_calibration(info.format, info.bits, args.sensitivity, args.full_scale)
         cfg = _config(args, info.sample_rate_hz, cal)
-        tones, op_speed, growth = _predicted(args.predicted)
+        # main() reads the predicted tones once for a whole campaign of files
+        loaded = getattr(args, 'predicted_loaded', None)
+        tones, op_speed, growth = loaded if loaded is not None else _predicted(args.predicted)
         speed = args.speed if args.speed is not None else (op_speed or 0.0)
         det = Detector(cfg)
         det.set_predicted(tones)
@@ -387,7 +389,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         check_output_file('--csv', args.csv)
         # The options' own ranges once, not once per file (a file's format and rate are checked with it).
         _config(args, 48000.0, level_calibration('float', 32, args.sensitivity, args.full_scale))
-        _predicted(args.predicted)
+        predicted = _predicted(args.predicted)
     except ParameterError as exc:
         print(f'squeal-detect: error: {exc}', file=sys.stderr)
         return 2
@@ -395,7 +397,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     failed = 0
     for audio in files:
         try:
-            result = analyse(argparse.Namespace(**{**vars(args), 'audio': audio}))
+            result = analyse(argparse.Namespace(**{**vars(args), 'audio': audio, 'predicted_loaded': predicted}))
             picture = plot_path(args.plot, audio, several)
             if picture is not None:
                 plot(result, picture)

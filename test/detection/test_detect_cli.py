@@ -166,3 +166,19 @@ def test_several_files_one_after_the_other(capsys, recording, tmp_path):
     assert (tmp_path / 'p_squeal.png').stat().st_size > 10000 and (tmp_path / 'p_quiet.png').is_file()
     assert main([str(wav), str(quiet), '--plot', str(tmp_path / 'one.png')]) == 2
     assert '{stem}' in capsys.readouterr().err and not (tmp_path / 'one.png').exists()
+
+
+def test_several_files_read_the_predicted_tones_once(capsys, recording, tmp_path, monkeypatch):
+    """A campaign reads --predicted once (it was read again for every file); each file is matched
+    against those tones as it is when alone, the speed of their operating point included."""
+    import squeal_ros.cli.detect as detect_cli
+    d, wav, _, tones = recording
+    args = ['--sensitivity', str(SENS), '--predicted', str(tones), '--mounting', 'onboard']
+    alone = run_json(capsys, [str(wav), *args])
+    assert any(e['matched_label'] == '0L4' for e in alone['events']) and alone['speed_m_s'] == 10.0
+    reads = []
+    real = detect_cli.load_predicted_tones
+    monkeypatch.setattr(detect_cli, 'load_predicted_tones', lambda p: reads.append(p) or real(p))
+    out = run_json(capsys, [str(wav), str(wav), *args])
+    assert len(reads) == 1
+    assert [r['events'] for r in out] == [alone['events']] * 2 and out[1]['speed_m_s'] == 10.0
