@@ -375,12 +375,15 @@ def read_wav(path: str | os.PathLike, channel: int | None = 0) -> WavAudio:
             (the message names the problem), or a channel out of range.
     """
     with AudioStream(path, channel) as stream:
+        shape = (stream.info.n_frames,) if channel is not None else (stream.info.n_frames, stream.info.n_channels)
+        samples = np.empty(shape)
+        done = 0
         # In blocks: a FLAC file cut off keeps what decodes before the damage (one read would lose it).
-        parts = list(stream.blocks(1 << 16))
+        for x in stream.blocks(1 << 16):
+            samples[done:done + x.shape[0]] = x
+            done += x.shape[0]
         info = stream.info
-    samples = (parts[0] if len(parts) == 1 else np.concatenate(parts) if parts else
-               np.zeros(0) if channel is not None else np.zeros((0, info.n_channels)))
-    return WavAudio(samples, info.sample_rate_hz, info.bits, info.format, info.full_scale, info.n_channels,
+    return WavAudio(samples[:done], info.sample_rate_hz, info.bits, info.format, info.full_scale, info.n_channels,
                     info.damage)
 
 
