@@ -35,7 +35,10 @@ the transformation):
   delayed by that path difference (343 m/s) and scaled by 0.8 (hard ground) or 0.7 (a wall): a comb
   filter with peaks every 686 or 172 Hz;
 - ``reverb 0.8 s``: a cutting or a station: the recording convolved with an exponentially decaying
-  Gaussian response (reverberation time 0.8 s) at a direct-to-reverberant ratio of 0 dB;
+  Gaussian response (reverberation time 0.8 s) at a direct-to-reverberant ratio of 0 dB, one fixed
+  response (a stationary source's: its peaks colour broadband noise where they stand);
+  ``reverb 0.8 s moving``: the same reverberation of a moving source, an independent response for
+  every 0.1 s of the source (a passing train's room response changes within centimetres);
 - ``@32.768k``: the 48 kHz recordings resampled to 32768 Hz, the rate of zug's recorder;
 - ``cut at``: zischen.wav (also behind a -3 dB per octave tilt and 25 m more air) and
   kreischen.wav from the start of their labelled sound on, a recording without lead-in: the
@@ -172,6 +175,44 @@ def reverberant(x: np.ndarray, fs: int, t60_s: float, drr_db: float, seed: int =
     m = x.size + n - 1
     nfft = 1 << int(math.ceil(math.log2(m)))
     return np.fft.irfft(np.fft.rfft(x, nfft) * np.fft.rfft(h, nfft), nfft)[:x.size]
+
+
+def reverberant_moving(x: np.ndarray, fs: int, t60_s: float, drr_db: float, segment_s: float = 0.1,
+                       seed: int = 3) -> np.ndarray:
+    """x with a reverberant tail (as :func:`reverberant`) that changes as the source moves: each
+    ``segment_s`` of the source (periodic Hann segments at half overlap, which sum to x) excites
+    its own tail, an independent realisation.
+
+    The fine structure of a room's transfer function (its peaks, about 2.2 / T60 wide: Schroeder)
+    decorrelates when the source moves by about half a wavelength (17 cm at 1 kHz, 5 cm at
+    3.4 kHz); a train at 10 m/s moves 1 m in 0.1 s. One fixed tail (:func:`reverberant`) is a
+    stationary source's reverberation: its colouring of broadband noise stands still and can read
+    as a weak steady tone.
+    """
+    n_tail = int(t60_s * fs)
+    seg = max(2, 2 * int(segment_s * fs / 2))
+    hop = seg // 2
+    window = np.sin(np.pi * np.arange(seg) / seg) ** 2   # periodic Hann: the half-overlapped copies sum to 1
+    t = np.arange(n_tail) / fs
+    envelope = np.exp(-3.0 * math.log(10.0) * t / t60_s)
+    rng = np.random.default_rng(seed)
+    nfft = 1 << int(math.ceil(math.log2(seg + n_tail - 1)))
+    y = x.copy()
+    padded = np.concatenate((np.zeros(hop), x, np.zeros(seg)))   # the first hop gets its second copy too
+    for start in range(0, x.size + hop, hop):
+        part = padded[start:start + seg] * window
+        if not part.any():
+            continue
+        h = rng.standard_normal(n_tail) * envelope
+        # Independent tails add in power: the segments' energies sum to sum(w^2) = 3/4 of x's, so the
+        # tails are 4/3 as strong for the direct-to-reverberant ratio of one fixed tail.
+        h *= 10.0 ** (-drr_db / 20.0) / math.sqrt(0.75 * float(np.sum(h * h)))
+        wet = np.fft.irfft(np.fft.rfft(part, nfft) * np.fft.rfft(h, nfft), nfft)[:seg + n_tail - 1]
+        a = start - hop   # where the segment's first sample lies in x
+        lo, hi = max(0, a), min(x.size, a + wet.size)
+        if hi > lo:
+            y[lo:hi] += wet[lo - a:hi - a]
+    return y
 
 
 def coloured_noise(n: int, fs: int, exponent: float, seed: int) -> np.ndarray:
@@ -373,6 +414,7 @@ def cases(clips: dict[str, Clip], quick: bool, tmp: _Path) -> list[tuple[str, Ca
         per_file(f'reflect {tag}', lambda c, m=metres, r=r: reflected(c.x, c.fs, m, r))
     if not quick:
         per_file('reverb 0.8 s', lambda c: reverberant(c.x, c.fs, 0.8, 0.0))
+        per_file('reverb 0.8 s moving', lambda c: reverberant_moving(c.x, c.fs, 0.8, 0.0))
         for name, c in clips.items():
             if c.fs != 32768:
                 out.append((f'{name[:14]} @32.768k', lambda c=c: resampled(c, 32768)))
