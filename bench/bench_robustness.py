@@ -19,6 +19,10 @@ the transformation):
   that of the host or 10 or 20 dB below it: squeal in a real pass-by. The host's own sounds (SR157's
   stationary 650 Hz tone, zug's bursts) must not become squeal: ``foreign s`` counts the time of
   squeal events whose dominant frequency is none of the added squeal's tones;
+- ``1 s on 0.5 s off``, ``+kreischen 1/0.5 s``: kreischen.wav's squeal heard 1 s at a time with
+  0.5 s of silence between (20 ms ramps), alone and mixed into each pass-by at its continuous mix's
+  level at 0 dB: a squeal that comes and goes wheelset after wheelset; the gaps are scored as no
+  squeal (the host's own label where it is unsure);
 - ``+zischen``: zischen.wav added into SR157 at the same RMS and 10 dB below it: flanging in
   pass-by noise;
 - ``@16k``, ``@44.1k``: the squeal mixes at -10 dB and the flanging mixes resampled (scipy
@@ -52,7 +56,8 @@ frames of the unchanged squeal recording (its tones, with their glides), and ``f
 is marked ``MISS`` where a detection target fails (squeal found >= 90 %, f ok >= 90 %, false
 squeal <= 2 %, flanging found >= 70 %, squeal->flanging <= 5 % (on kreischen.wav's own cases: a mix's
 host may hold flanging-like noise during the squeal), flanging->squeal <= 2 %, median
-squeal event >= 1 s where squeal is labelled, foreign squeal 0 s). Figures only; nothing here
+squeal event >= 1 s where squeal is labelled (shorter labelled episodes: their median length less
+0.3 s), foreign squeal 0 s). Figures only; nothing here
 asserts.
 Run: .venv/bin/python bench/bench_robustness.py [FOLDER] [--quick] [--only SUBSTRING]
 """
@@ -298,6 +303,47 @@ def mix(host: Clip, guest: Clip, offset_s: float, rel_db: float) -> Clip:
                              'unscored': unscored + shift(guest.labels['unscored'])}, tones)
 
 
+def _intersect(a: tuple[tuple[float, float], ...], b: tuple[tuple[float, float], ...]) -> tuple[tuple[float, float], ...]:
+    return tuple((max(lo, c), min(hi, d)) for lo, hi in a for c, d in b if min(hi, d) > max(lo, c))
+
+
+#: Ramp of the gated squeal's on and off switching, s (no click: a click would be broadband).
+GATE_RAMP_S = 0.02
+
+
+def intermittent(host: Clip | None, guest: Clip, offset_s: float, rel_db: float, on_s: float,
+                 off_s: float) -> Clip:
+    """``guest``'s labelled squeal heard ``on_s`` at a time with ``off_s`` of silence between (a squeal
+    that comes and goes, wheelset after wheelset), alone (``host`` None) or mixed into ``host`` as
+    :func:`mix` does, its sections at the level they have in the continuous mix at ``rel_db`` (the same
+    squeal, intermittent). Labels: the sections are squeal; the gaps between them hold no squeal (the
+    host's own label where it is unsure)."""
+    a0, b0 = min(a for a, _ in guest.labels['squeal']), max(b for _, b in guest.labels['squeal'])
+    on: list[tuple[float, float]] = []
+    a = a0
+    while a + on_s <= b0 + 1e-9:
+        on.append((a, a + on_s))
+        a += on_s + off_s
+    t = np.arange(guest.x.size) / guest.fs
+    gate = np.zeros(guest.x.size)
+    for lo, hi in on:   # raised-cosine ramps inside each section
+        inside = (t >= lo) & (t < hi)
+        edge = np.minimum(t[inside] - lo, hi - t[inside]) / GATE_RAMP_S
+        gate[inside] = 0.5 - 0.5 * np.cos(np.pi * np.clip(edge, 0.0, 1.0))
+    gaps = tuple((hi, lo) for (_, hi), (lo, _) in zip(on[:-1], on[1:]))
+    unscored = tuple(guest.labels['unscored'])
+    if host is None:
+        return Clip(guest.x * gate, guest.fs, {'squeal': tuple(on), 'flanging': (), 'not_squeal': gaps,
+                                               'unscored': unscored}, guest.tones)
+    x = guest.x * gate
+    rel = rel_db + 20.0 * math.log10(rms(x) / rms(guest.x))   # the continuous mix's level while on
+    c = mix(host, Clip(x, guest.fs, {**guest.labels, 'squeal': tuple(on)}, guest.tones), offset_s, rel)
+    # mix took the guest's whole span from the host's not-squeal time: its gaps hold the host alone
+    shifted = tuple((lo + offset_s, hi + offset_s) for lo, hi in gaps)
+    return Clip(c.x, c.fs, {**c.labels, 'not_squeal': c.labels['not_squeal']
+                            + _intersect(shifted, tuple(host.labels['not_squeal']))}, c.tones)
+
+
 def reverse(c: Clip) -> Clip:
     d = c.x.size / c.fs
     flip = lambda ivs: tuple(sorted((d - b, d - a) for a, b in ivs))  # noqa: E731
@@ -346,6 +392,12 @@ def covered(events: list[dict], intervals: tuple[tuple[float, float], ...], unsc
                  * 1e-3)
 
 
+#: The median squeal event's length that one event per episode gives kreischen.wav, s (the target).
+MEDIAN_TARGET_S = 1.0
+#: How well the labels' boundaries are set (recordings README), s.
+LABEL_ACCURACY_S = 0.3
+
+
 def score_line(name: str, c: Clip, result: dict, seconds: float, pure_squeal: bool) -> str:
     """One line of the table; ``pure_squeal``: the case is the squeal recording on its own (the squeal
     called flanging is a target there; a mix's host may hold broadband noise of its own)."""
@@ -369,7 +421,11 @@ def score_line(name: str, c: Clip, result: dict, seconds: float, pure_squeal: bo
     for tag, v, ok in checks:
         if not math.isnan(v) and not ok(v):
             miss.append(tag)
-    if c.labels['squeal'] and (math.isnan(s.median_squeal_s) or s.median_squeal_s < 1.0):
+    # An event lasts its episode at most: where the labelled episodes are shorter than 1 s (a squeal
+    # heard in sections), their median length less the labels' 0.3 s accuracy is the target.
+    episodes = sorted(b - a for a, b in c.labels['squeal'])
+    target = min(MEDIAN_TARGET_S, episodes[len(episodes) // 2] - LABEL_ACCURACY_S) if episodes else MEDIAN_TARGET_S
+    if c.labels['squeal'] and (math.isnan(s.median_squeal_s) or s.median_squeal_s < target):
         miss.append('median')
     if foreign > 0.0:
         miss.append('foreign')
@@ -429,6 +485,13 @@ def cases(clips: dict[str, Clip], quick: bool, tmp: _Path) -> list[tuple[str, Ca
         for rel in ((-10.0,) if quick else (0.0, -10.0, -20.0)):
             mixes.append((f'{host[:14]} +kreischen {rel:.0f} dB',
                           lambda h=clips[host], r=rel, o=offsets[host]: mix(h, sq, o, r)))
+    if sq is not None:
+        # squeal that comes and goes: 1 s heard, 0.5 s not (alone, then in each pass-by at 0 dB)
+        mixes.append((f'{SQUEAL_FILE[:14]} 1 s on 0.5 s off', lambda: intermittent(None, sq, 0.0, 0.0, 1.0, 0.5)))
+        for host in HOSTS:
+            if host in clips:
+                mixes.append((f'{host[:14]} +kreischen 1/0.5 s 0 dB',
+                              lambda h=clips[host], o=offsets[host]: intermittent(h, sq, o, 0.0, 1.0, 0.5)))
     if fl is not None and 'SR157.wav' in clips:
         for rel in ((-10.0,) if quick else (0.0, -10.0)):
             mixes.append((f'SR157.wav +zischen {rel:.0f} dB', lambda r=rel: mix(clips['SR157.wav'], fl, 14.0, r)))
