@@ -131,6 +131,19 @@ class TrackingConfig:
         tone_merge_rel: tracks of one episode whose median frequencies follow
             one another within this relative distance are one tone (fragments
             of a tone cut by dropouts, also as it glides).
+        resume_s: a tone that starts at most this long after a confirmed tone
+            ended, within ``tone_merge_rel`` of the frequency that tone ended at,
+            is that squeal coming back: one detection passing the narrowband
+            criterion confirms it (not ``min_strong_s``), s; 0 switches this off.
+            A curve's squeal is one wheel mode, excited wheelset after wheelset:
+            the next wheelset of the bogie or the next bogie (2.5-7 m on) passes
+            0.2-1.4 s later at 5-15 m/s, its tone often weaker or masked by the
+            pass-by (kreischen.wav heard 1 s in 1.5 s in the pass-bys of
+            bench_robustness.py: squeal found 67.8 -> 74.7 % in zug's, 70.8 -> 77.0 %
+            in SR157's; the other cases and the synthetic false-alarm runs of
+            bench_detection.py unchanged). Only a tone confirmed by
+            ``min_strong_s`` itself opens this window (a resumed one does not:
+            a faint steady tone cannot keep itself squeal).
     """
 
     max_gap_frames: int = 2
@@ -145,6 +158,7 @@ class TrackingConfig:
     episode_gap_s: float = 0.3
     min_strong_s: float = 0.2
     tone_merge_rel: float = 0.02
+    resume_s: float = 1.5
 
     def __post_init__(self) -> None:
         check_int('tracking.max_gap_frames', self.max_gap_frames, 0, 20)
@@ -160,6 +174,7 @@ class TrackingConfig:
         check_real('tracking.episode_gap_s', self.episode_gap_s, 0.0, 10.0, unit='s')
         check_real('tracking.min_strong_s', self.min_strong_s, 0.0, 60.0, unit='s')
         check_real('tracking.tone_merge_rel', self.tone_merge_rel, 0.0, 0.2)
+        check_real('tracking.resume_s', self.resume_s, 0.0, 60.0, unit='s')
 
 
 @dataclass(frozen=True)
@@ -300,6 +315,8 @@ class Track:
             track, kept by the detector to avoid matching every frame anew.
         struck_cache: (detections, verdict) of the detector's last struck-tone judgement of the
             open track.
+        resumes: the track started within ``resume_s`` after a confirmed tone at its frequency
+            ended (:attr:`TrackingConfig.resume_s`): one strong detection confirms it.
 
     :meth:`arrays` gives the times, frequencies and levels as float64 arrays, converted from the
     lists once per new detection (the glide fit and the struck-tone test of a long open track read
@@ -318,6 +335,7 @@ class Track:
     n_held: int = 0
     ruled_end_s: float = -math.inf
     missed: int = 0
+    resumes: bool = False
     match_cache: tuple | None = field(default=None, repr=False, compare=False)
     struck_cache: tuple[int, bool] | None = field(default=None, repr=False, compare=False)
     _arrays: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None = field(
@@ -425,11 +443,14 @@ class ToneTracker:
         self.open: list[Track] = []
         #: The peaks ``extend`` gave in the last :meth:`update` (frequency, level, power, prominence).
         self.held: list[tuple[float, float, float, float]] = []
+        #: (last detection s, frequency there Hz) of the confirmed tones closed within resume_s.
+        self._ended: list[tuple[float, float]] = []
 
     def reset(self) -> list[Track]:
         """Close every open track and return them."""
         closed, self.open = self.open, []
         self.held = []
+        self._ended = []
         return closed
 
     def update(self, frame: int, time_s: float, frequencies_hz: Sequence[float], levels_db: Sequence[float],
@@ -503,11 +524,22 @@ class ToneTracker:
                     closed.append(tr)
                     continue
             still.append(tr)
+        resume_s = cfg.resume_s
+        if resume_s > 0.0:
+            for tr in closed:
+                if tr.n_strong >= self._strong_frames:   # confirmed by itself, not by resuming
+                    self._ended.append((tr.times_s[-1], tr.frequencies_hz[-1]))
+            if self._ended:
+                self._ended = [e for e in self._ended if time_s - e[0] <= resume_s + 1e-9]
+        ended, rel = self._ended, cfg.tone_merge_rel
         for ci, peak in enumerate(peaks):
             if not used_c[ci]:
                 tr = Track(self._next_id)
                 self._next_id += 1
                 tr.add(frame, time_s, *peak)
+                if ended:
+                    f = peak[0]
+                    tr.resumes = any(abs(f - fe) <= rel * fe for _, fe in ended)
                 still.append(tr)
         self.open = still
         return closed
@@ -515,7 +547,8 @@ class ToneTracker:
     def confirmed(self, track: Track) -> bool:
         """Whether an (open or closed) track lasted the minimum duration (span plus one hop) and
         passed the narrowband criterion for ``min_strong_s``."""
-        return (track.n_strong >= self._strong_frames and len(track.frames) >= 2
+        n = track.n_strong
+        return ((n >= self._strong_frames or (track.resumes and n >= 1)) and len(track.frames) >= 2
                 and track.span_s() + self.hop_s >= self.config.min_duration_s - 1e-9)
 
 
@@ -555,7 +588,8 @@ class EventBuilder:
     within that gap are chained into one event (a tone with amplitude modulation and dropouts, tones
     handing over to one another, several tones at once). Only tracks with
     a detection that passed the narrowband criterion chain an episode, and
-    the episode needs ``min_strong_s`` of such detections; a weaker track
+    the episode needs ``min_strong_s`` of such detections (one where a track
+    resumes a squeal that ended within ``resume_s``); a weaker track
     that overlaps an episode joins it as a partner without extending it.
     A track chains from its first detection once any of its detections
     passes: a tone that comes back below the criterion after a dropout (its
@@ -651,7 +685,8 @@ class EventBuilder:
             start = min(p.start_s for p in ep)
             members = ep + [w for w in plan.weak if w.start_s < end and w.end_s > start]
             done.update(id(p) for p in members)
-            if sum(p.track.n_strong for p in ep) >= self._strong_frames:
+            # (every track of an episode has a strong detection: a resumed one confirms it)
+            if sum(p.track.n_strong for p in ep) >= self._strong_frames or any(p.track.resumes for p in ep):
                 out.append(self._event(ep, members))
         # A weak track that no strong tone overlaps, pending or open, is no squeal.
         for w, overlapped in zip(plan.weak, plan.weak_overlapped):

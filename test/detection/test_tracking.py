@@ -358,3 +358,58 @@ def test_tone_path_without_history_is_the_span_at_the_frequency():
     one = Event(1.0, 1.05, 'squeal', 800.0, 70.0, 10.0, history=((1.025,), (800.0,), (70.0,), (False,)))
     (t, f), = one.tone_path(0.35, 0.025)   # one detection: a visible line over its frame
     assert t == pytest.approx((1.0, 1.025, 1.05)) and f == (800.0, 800.0, 800.0)
+
+
+def _episodes(cfg, tones, n_frames=140):
+    """Events of tones given as (frequency Hz, on(t), strong(t)) over ``n_frames`` frames, with the
+    frames' confirmed tracks (time s -> frequencies Hz) of the live squeal flag."""
+    tracker, builder = ToneTracker(cfg, HOP), EventBuilder(cfg, HOP, 0.5)
+    events, live = [], {}
+    for i in range(n_frames):
+        t = i * HOP
+        peaks = [(f, strong(t)) for f, on, strong in tones if on(t)]
+        f = [p[0] for p in peaks]
+        for tr in tracker.update(i, t, f, [80.0] * len(f), [1.0] * len(f), [20.0] * len(f), [p[1] for p in peaks]):
+            builder.add(tr)
+        live[round(t, 2)] = sorted(tr.frequencies_hz[-1] for tr in tracker.open
+                                   if tr.missed == 0 and tracker.confirmed(tr))
+        events += builder.settle(t, tracker.open)
+    return events + builder.settle(n_frames * HOP, [], flush=True), live
+
+
+@pytest.mark.parametrize('later_hz, gap_s, resume_s, resumed', [
+    (2000.0, 0.5, 1.5, True),     # the same tone back after 0.5 s: the next wheelset
+    (2030.0, 0.5, 1.5, True),     # 1.5 % off: within tone_merge_rel (2 %)
+    (2060.0, 0.5, 1.5, False),    # 3 % off: another tone
+    (2000.0, 1.7, 1.5, False),    # back after more than resume_s
+    (2000.0, 0.5, 0.0, False),    # the rule switched off
+])
+def test_a_tone_back_at_the_frequency_of_a_squeal_needs_one_strong_detection(later_hz, gap_s, resume_s, resumed):
+    # A squeal confirmed by itself (1-2 s, every detection strong), then a tone after gap_s for 1 s
+    # that passes the narrowband criterion in 2 of its 20 detections (fewer than min_strong_s's 4).
+    cfg = TrackingConfig(resume_s=resume_s)
+    t1 = 2.0 + gap_s
+    events, live = _episodes(cfg, [
+        (2000.0, lambda t: 1.0 <= t < 2.0, lambda t: True),
+        (later_hz, lambda t: t1 <= t < t1 + 1.0, lambda t: t1 + 0.3 <= t < t1 + 0.4)])
+    first = events[0]
+    assert first.start_s == pytest.approx(1.0, abs=HOP) and first.end_s == pytest.approx(2.0, abs=HOP)
+    assert len(events) == (2 if resumed else 1)
+    if resumed:
+        # The episode of the returning tone, with its whole span; the live flag from its first strong frame.
+        e = events[1]
+        assert e.frequency_hz == pytest.approx(later_hz) and e.start_s == pytest.approx(t1, abs=HOP)
+        assert e.end_s == pytest.approx(t1 + 1.0, abs=HOP)
+        assert live[round(t1 + 0.3, 2)] == [later_hz] and live[round(t1 + 0.25, 2)] == []
+    else:
+        assert all(v in ([], [2000.0]) for v in live.values()) and not any(live[round(t1 + 0.5, 2)])
+
+
+def test_a_resumed_tone_does_not_open_the_window_itself():
+    # Only a tone confirmed by min_strong_s lets the next one resume: a faint tone crossing the
+    # criterion once every second after one real squeal is squeal once (the first 1.5 s), not forever.
+    cfg = TrackingConfig()
+    faint = [(2000.0, (lambda t, a=a: a <= t < a + 0.4), (lambda t, a=a: a + 0.1 <= t < a + 0.15))
+             for a in (2.8, 3.8, 4.8)]
+    events, _ = _episodes(cfg, [(2000.0, lambda t: 1.0 <= t < 2.0, lambda t: True), *faint])
+    assert [e.start_s for e in events] == pytest.approx([1.0, 2.8], abs=HOP)
