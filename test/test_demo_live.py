@@ -10,6 +10,7 @@ import os
 import pytest
 
 from squeal_ros.cli import demo
+from squeal_ros.cli.report import compare_with_truth
 from squeal_ros.cli.synth import write_recording
 from squeal_ros.cli.synthesis import synthesise
 from squeal_ros.runtime.analysis import analyze_bag
@@ -53,6 +54,11 @@ def test_live_chain_matches_truth_and_offline(short_bag, tmp_path, capsys):
     for e in offline.events:
         if e.kind == 'squeal' and e.end_s - e.start_s > 1.0 and e.start_s < squeal[0]['end_s']:
             assert any(abs(f - e.frequency_hz) <= 0.03 * e.frequency_hz for f in live_freqs), (e, live_freqs)
+    # Both tables read their tones from the same detection rows by one rule (tones_heard): the
+    # loudest tone of the train agrees (its median frequency, within the replay's 1 s alignment).
+    offline_rows = [r for r in compare_with_truth(offline) if r['kind'] == 'squeal_train']
+    assert live_freqs and offline_rows[0]['detected_hz']
+    assert live_freqs[0] == pytest.approx(offline_rows[0]['detected_hz'][0], rel=0.01)
     assert len(offline.requests) == n_requests
     assert squeal[0]['start_s'] <= offline.requests[0].time_s <= squeal[0]['end_s']
     # The same request/release sequence live (the detector node over DDS) and offline (squeal-analyze runs

@@ -126,3 +126,25 @@ def test_analyze_cli_outputs(tmp_path, capsys):
         assert tones.layout.dim[1].label.split(',')[0] == 'frequency_hz'
     assert events['request_changes'] and [c['requested'] for c in events['request_changes']] == req[1:]
     assert set(events['events'][0]) == set(EVENT_KEYS)
+
+
+def test_tones_heard_chains_a_glide_and_ranks_by_power():
+    """The truth tables' tones: detection rows chained within 2 % are one tone (a Doppler glide
+    460-482 Hz, 0.5 % steps), given as their median and ranked by summed power; rows outside the
+    event's span plus 1 s, or without a frequency, are left out."""
+    from squeal_ros.cli.report import tones_heard
+    from squeal_ros.wire import DETECTION_COLUMNS
+
+    def row(f, level):
+        r = np.full(len(DETECTION_COLUMNS), np.nan)
+        r[DETECTION_COLUMNS.index('frequency_hz')], r[DETECTION_COLUMNS.index('level_db')] = f, level
+        return r
+
+    glide = 460.0 * 1.005 ** np.arange(10)   # 460-481 Hz
+    detections = [(1.0 + 0.05 * i, np.vstack([row(g, 70.0), row(2005.0 + i, 80.0), row(940.0, 60.0)]))
+                  for i, g in enumerate(glide)]
+    detections += [(0.2, np.vstack([row(3000.0, 99.0)])),            # before the span less 1 s
+                   (1.2, np.vstack([row(np.nan, 99.0)])), (1.3, np.zeros((0, len(DETECTION_COLUMNS))))]
+    tones = tones_heard(detections, 2.0, 3.0)
+    assert tones == pytest.approx([float(np.median(2005.0 + np.arange(10))), float(np.median(glide)), 940.0])
+    assert tones_heard(detections, 10.0, 11.0) == []

@@ -31,7 +31,15 @@ from pathlib import Path
 import numpy as np
 
 from squeal_ros.cli.errors import check_output_dir
-from squeal_ros.cli.report import compare_with_truth, plot_report, truth_table, verdict, write_events, write_result_bag
+from squeal_ros.cli.report import (
+    compare_with_truth,
+    plot_report,
+    tones_heard,
+    truth_table,
+    verdict,
+    write_events,
+    write_result_bag,
+)
 from squeal_ros.model import presets
 from squeal_ros.nodes.messages import decode_table
 from squeal_ros.runtime.analysis import AnalysisConfig, analyze_bag, checked_truth
@@ -148,13 +156,15 @@ def live_summary(live_bag: Path, truth: dict, rate: float) -> tuple[list[dict], 
         last = pred[-1] if pred else np.zeros((0, len(PREDICTED_COLUMNS)))
         fund = [row[fcol] for row in last if row.size and math.isnan(row[hcol])]
         det = [rows for t, rows in detections if a - 1.0 <= bag_time(t) <= b + 1.0]
-        freqs = sorted({round(float(row[0])) for rows in det for row in rows})
+        freqs = [float(row[0]) for rows in det for row in rows]
         matched = any(not math.isnan(row[mcol]) for rows in det for row in rows)
         emitted = ev.get('frequencies_hz', []) + ev.get('harmonics_hz', [])
         found = any(abs(f - e) <= 0.05 * e for f in freqs for e in emitted)
         out.append({'kind': ev['kind'], 'start_s': a, 'end_s': b, 'speed_m_s': ev.get('speed_m_s'),
                     'friction_modifier': ev.get('friction_modifier', False), 'emitted_hz': ev.get('frequencies_hz', []),
-                    'predicted_fundamentals': len(fund), 'detected_hz': freqs,
+                    'predicted_fundamentals': len(fund),
+                    # the offline table's rule on the same rows (compare_with_truth): the two compare
+                    'detected_hz': tones_heard([(bag_time(t), rows) for t, rows in detections], a, b),
                     'found': found if ev['kind'] == 'squeal_train' else None, 'matched': matched,
                     'flanging_detected': None, 'request': any(a <= t <= b + 5.0 for t in rising)})
     return out, len(rising)

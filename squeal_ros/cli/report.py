@@ -99,6 +99,32 @@ def write_result_bag(result: AnalysisResult, path: Path, storage: str = 'mcap') 
     return path
 
 
+#: Detections within this relative distance of one another (chained) are one tone in the truth
+#: tables: the tracking's ``tone_merge_rel``, which also holds a Doppler glide's frequencies together.
+TONE_MERGE_REL = 0.02
+
+
+def tones_heard(detections: Sequence[tuple[float, NDArray]], start_s: float, end_s: float,
+                rel: float = TONE_MERGE_REL) -> list[float]:
+    """The tones of the detection rows (``/squeal/detections``, :data:`DETECTION_COLUMNS`) stamped in
+    [start_s - 1 s, end_s + 1 s], loudest first: the rows' frequencies chained within ``rel`` are
+    one tone, given as their median frequency, Hz, and ranked by their summed power (a tone heard
+    long and loud first). Live (the recorded topic) and offline (the same rows from the same
+    DetectorCore) go through this one rule, so their tables compare row for row."""
+    f_col, l_col = DETECTION_COLUMNS.index('frequency_hz'), DETECTION_COLUMNS.index('level_db')
+    rows = [r for t, r in detections if start_s - 1.0 <= t <= end_s + 1.0 and r.size]
+    if not rows:
+        return []
+    table = np.vstack([np.asarray(r, dtype=np.float64).reshape(-1, len(DETECTION_COLUMNS)) for r in rows])
+    table = table[np.isfinite(table[:, f_col])]
+    order = np.argsort(table[:, f_col], kind='stable')
+    f, level = table[order, f_col], table[order, l_col]
+    cuts = np.flatnonzero(f[1:] > f[:-1] * (1.0 + rel)) + 1
+    power = np.where(np.isfinite(level), 10.0 ** (level / 10.0), 0.0)
+    tones = [(float(np.sum(p)), float(np.median(g))) for g, p in zip(np.split(f, cuts), np.split(power, cuts))]
+    return [freq for _, freq in sorted(tones, key=lambda x: -x[0])]
+
+
 def compare_with_truth(result: AnalysisResult) -> list[dict[str, Any]]:
     """Per ground-truth event: what the analysis found in its time span.
 
@@ -112,7 +138,6 @@ def compare_with_truth(result: AnalysisResult) -> list[dict[str, Any]]:
         a, b = t['start_s'], t['end_s']
         overlapping = [e for e in result.events if e.end_s >= a and e.start_s <= b]
         squeal = [e for e in overlapping if e.kind == 'squeal']
-        tonal = squeal + [e for e in overlapping if e.kind == 'struck']   # what was heard, bells included
         emitted = t.get('frequencies_hz', []) + t.get('harmonics_hz', [])
         near = [e for e in squeal if any(abs(e.frequency_hz - f) <= 0.05 * f for f in emitted)]
         requests = [r for r in result.requests if a <= r.time_s <= b + 5.0]
@@ -125,7 +150,7 @@ def compare_with_truth(result: AnalysisResult) -> list[dict[str, Any]]:
             'friction_modifier': t.get('friction_modifier', False),
             'emitted_hz': t.get('frequencies_hz', []),
             'predicted_fundamentals': len(fund),
-            'detected_hz': sorted({round(e.frequency_hz, 1) for e in near or tonal}),
+            'detected_hz': tones_heard(result.detections, a, b),
             'found': bool(near) if t['kind'] == 'squeal_train' else None,
             'matched': any(e.matched_frequency_hz is not None for e in near) if t['kind'] == 'squeal_train'
             else any(e.matched_frequency_hz is not None for e in squeal),
