@@ -132,6 +132,8 @@ def compare_with_truth(result: AnalysisResult) -> list[dict[str, Any]]:
     has a frequency within 5 % of an emitted tone (Doppler included), and as
     matched when that event also matched a predicted tone. A request counts
     for the train when it falls within its span (plus 5 s of decision delay).
+    The detected tones are :func:`tones_heard` of the detection rows, as the
+    live table of ``make demo`` takes them from the recorded topic.
     """
     out = []
     for t in (result.truth or {}).get('events', []):

@@ -546,7 +546,8 @@ class ToneTracker:
 
     def confirmed(self, track: Track) -> bool:
         """Whether an (open or closed) track lasted the minimum duration (span plus one hop) and
-        passed the narrowband criterion for ``min_strong_s``."""
+        passed the narrowband criterion for ``min_strong_s`` (once, where it resumes a squeal:
+        :attr:`TrackingConfig.resume_s`)."""
         n = track.n_strong
         return ((n >= self._strong_frames or (track.resumes and n >= 1)) and len(track.frames) >= 2
                 and track.span_s() + self.hop_s >= self.config.min_duration_s - 1e-9)
