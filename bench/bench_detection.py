@@ -9,6 +9,8 @@ Prints:
   the SNR (tone power over the noise power in the critical band around the tone, ECMA-74 D.8) and
   false alarms per hour (squeal events not at the tone), plus false alarms per hour on rolling noise
   with rail-joint impacts and on flanging noise;
+- two known limits: a found squeal followed along a weaker steady tone at its frequency, and a
+  lightly damped wheel mode rung by the roughness taken as squeal;
 - the scores on the real pass-by recordings in ../shared/recordings (bench_real_recordings.py).
 
 Figures and ratios only; nothing here asserts on timing.
@@ -137,6 +139,46 @@ def false_alarms(kind: str, minutes: float) -> tuple[int, int, float]:
     return n_squeal, n_flanging, n * chunk / 3600.0
 
 
+def followed_steady_tone(rel_db: float, seed: int = 1) -> list[tuple[float, float]]:
+    """Squeal events (start, end, s) of a 2 s squeal (2000 Hz, 85 dB, 2-4 s) in 20 s of 70 dB rolling
+    noise with a steady 2002 Hz tone ``rel_db`` under it all along, onboard (a steady tone counts):
+    a known limit, a confirmed track goes on with the weaker tone at its frequency."""
+    from dataclasses import replace
+    d = 20.0
+    x = (syn.rolling_noise(d, FS, 70.0, seed) + syn.tone(d, FS, 2000.0, 85.0, start_s=2.0, end_s=4.0)
+         + syn.tone(d, FS, 2002.0, 85.0 + rel_db))
+    cfg = DetectorConfig()
+    det = Detector(replace(cfg, matching=replace(cfg.matching, mounting='onboard')))
+    events = []
+    for i in range(0, x.size, 48000):
+        events += det.push(x[i:i + 48000]).events
+    events += det.finish().events
+    return [(e.start_s, e.end_s) for e in events if e.kind == 'squeal']
+
+
+def rung_mode(zeta: float, level_db: float, seed: int = 3) -> list[tuple[float, float]]:
+    """Squeal events (start, end, s) of 20 s of 70 dB rolling noise with a wheel mode rung by the
+    roughness and no squeal: white noise through a resonance at 2000 Hz of damping ratio ``zeta``,
+    its mean square that of a steady tone of ``level_db``, onboard. A known limit: a lightly damped
+    mode stands out of the noise like a tone."""
+    from dataclasses import replace
+
+    from scipy.signal import lfilter
+    d = 20.0
+    w0 = 2.0 * np.pi * 2000.0 / FS
+    r = np.exp(-zeta * w0)
+    y = lfilter([1.0], [1.0, -2.0 * r * np.cos(w0), r * r], np.random.default_rng(seed).standard_normal(int(d * FS)))
+    y *= syn.amplitude_from_level(level_db) / np.sqrt(2.0) / np.sqrt(np.mean(y * y))
+    cfg = DetectorConfig()
+    det = Detector(replace(cfg, matching=replace(cfg.matching, mounting='onboard')))
+    x = syn.rolling_noise(d, FS, 70.0, 1) + y
+    events = []
+    for i in range(0, x.size, 48000):
+        events += det.push(x[i:i + 48000]).events
+    events += det.finish().events
+    return [(e.start_s, e.end_s) for e in events if e.kind == 'squeal']
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('--quick', action='store_true', help='fewer seeds and shorter audio')
@@ -212,6 +254,16 @@ def main() -> None:
         played = 0.0 if kind == 'rail joints' else 1.0 / 30.0 * 3600.0  # one flanging segment per 30 s chunk
         print(f'{kind:>12} + rolling noise, {hours * 60:.0f} min: {n_sq / hours:.1f} squeal events/h '
               f'(false alarms), {n_fl / hours:.1f} flanging events/h ({played:.0f}/h played)')
+
+    print('\nknown limit: a 2 s squeal (2-4 s) with a steady tone at its frequency, onboard (squeal events):')
+    for rel in (-35.0, -30.0):
+        spans = ', '.join(f'{a:.2f}-{b:.2f} s' for a, b in followed_steady_tone(rel)) or 'none'
+        print(f'  steady tone {rel:.0f} dB under the squeal: {spans}')
+
+    print('known limit: a wheel mode rung by the roughness (2000 Hz), no squeal, onboard (squeal events):')
+    for zeta, level in ((3e-4, 60.0), (1e-3, 60.0), (3e-3, 60.0), (1e-2, 60.0), (1e-3, 50.0)):
+        spans = ', '.join(f'{a:.2f}-{b:.2f} s' for a, b in rung_mode(zeta, level)) or 'none'
+        print(f'  damping ratio {zeta:g}, {level:.0f} dB: {spans}')
 
     print('\nreal pass-by recordings (bench_real_recordings.py):')
     import bench_real_recordings
