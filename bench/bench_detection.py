@@ -139,14 +139,9 @@ def false_alarms(kind: str, minutes: float) -> tuple[int, int, float]:
     return n_squeal, n_flanging, n * chunk / 3600.0
 
 
-def followed_steady_tone(rel_db: float, seed: int = 1) -> list[tuple[float, float]]:
-    """Squeal events (start, end, s) of a 2 s squeal (2000 Hz, 85 dB, 2-4 s) in 20 s of 70 dB rolling
-    noise with a steady 2002 Hz tone ``rel_db`` under it all along, onboard (a steady tone counts):
-    a known limit, a confirmed track goes on with the weaker tone at its frequency."""
+def onboard_squeal_spans(x: np.ndarray) -> list[tuple[float, float]]:
+    """(start, end), s, of the squeal events of an onboard detector (where a steady tone counts) on x."""
     from dataclasses import replace
-    d = 20.0
-    x = (syn.rolling_noise(d, FS, 70.0, seed) + syn.tone(d, FS, 2000.0, 85.0, start_s=2.0, end_s=4.0)
-         + syn.tone(d, FS, 2002.0, 85.0 + rel_db))
     cfg = DetectorConfig()
     det = Detector(replace(cfg, matching=replace(cfg.matching, mounting='onboard')))
     events = []
@@ -154,6 +149,16 @@ def followed_steady_tone(rel_db: float, seed: int = 1) -> list[tuple[float, floa
         events += det.push(x[i:i + 48000]).events
     events += det.finish().events
     return [(e.start_s, e.end_s) for e in events if e.kind == 'squeal']
+
+
+def followed_steady_tone(rel_db: float, seed: int = 1) -> list[tuple[float, float]]:
+    """Squeal events (start, end, s) of a 2 s squeal (2000 Hz, 85 dB, 2-4 s) in 20 s of 70 dB rolling
+    noise with a steady 2002 Hz tone ``rel_db`` under it all along, onboard: a known limit, a
+    confirmed track goes on with the weaker tone at its frequency."""
+    d = 20.0
+    return onboard_squeal_spans(syn.rolling_noise(d, FS, 70.0, seed)
+                                + syn.tone(d, FS, 2000.0, 85.0, start_s=2.0, end_s=4.0)
+                                + syn.tone(d, FS, 2002.0, 85.0 + rel_db))
 
 
 def rung_mode(zeta: float, level_db: float, seed: int = 3) -> list[tuple[float, float]]:
@@ -161,22 +166,13 @@ def rung_mode(zeta: float, level_db: float, seed: int = 3) -> list[tuple[float, 
     roughness and no squeal: white noise through a resonance at 2000 Hz of damping ratio ``zeta``,
     its mean square that of a steady tone of ``level_db``, onboard. A known limit: a lightly damped
     mode stands out of the noise like a tone."""
-    from dataclasses import replace
-
     from scipy.signal import lfilter
     d = 20.0
     w0 = 2.0 * np.pi * 2000.0 / FS
     r = np.exp(-zeta * w0)
     y = lfilter([1.0], [1.0, -2.0 * r * np.cos(w0), r * r], np.random.default_rng(seed).standard_normal(int(d * FS)))
     y *= syn.amplitude_from_level(level_db) / np.sqrt(2.0) / np.sqrt(np.mean(y * y))
-    cfg = DetectorConfig()
-    det = Detector(replace(cfg, matching=replace(cfg.matching, mounting='onboard')))
-    x = syn.rolling_noise(d, FS, 70.0, 1) + y
-    events = []
-    for i in range(0, x.size, 48000):
-        events += det.push(x[i:i + 48000]).events
-    events += det.finish().events
-    return [(e.start_s, e.end_s) for e in events if e.kind == 'squeal']
+    return onboard_squeal_spans(syn.rolling_noise(d, FS, 70.0, 1) + y)
 
 
 def main() -> None:
