@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from squeal_ros.detection.passby import flanging_text, summary_csv_rows
+from squeal_ros.detection.passby import TONE_GROUP_FRACTION, flanging_text, summary_csv_rows
 from squeal_ros.runtime.analysis import AnalysisResult
 from squeal_ros.runtime.recording import event_json
 from squeal_ros.wire import (
@@ -99,15 +99,11 @@ def write_result_bag(result: AnalysisResult, path: Path, storage: str = 'mcap') 
     return path
 
 
-#: Detections within this relative distance of one another (chained) are one tone in the truth
-#: tables: the tracking's ``tone_merge_rel``, which also holds a Doppler glide's frequencies together.
-TONE_MERGE_REL = 0.02
-
-
 def tones_heard(detections: Sequence[tuple[float, NDArray]], start_s: float, end_s: float,
-                rel: float = TONE_MERGE_REL) -> list[float]:
+                rel: float = TONE_GROUP_FRACTION) -> list[float]:
     """The tones of the detection rows (``/squeal/detections``, :data:`DETECTION_COLUMNS`) stamped in
-    [start_s - 1 s, end_s + 1 s], loudest first: the rows' frequencies chained within ``rel`` are
+    [start_s - 1 s, end_s + 1 s], loudest first: the rows' frequencies chained within ``rel`` (the
+    pass-by summary's grouping of tones, :data:`~squeal_ros.detection.passby.TONE_GROUP_FRACTION`) are
     one tone, given as their median frequency, Hz, and ranked by their summed power (a tone heard
     long and loud first). Live (the recorded topic) and offline (the same rows from the same
     DetectorCore) go through this one rule, so their tables compare row for row."""
