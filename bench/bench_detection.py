@@ -9,7 +9,8 @@ Prints:
   the SNR (tone power over the noise power in the critical band around the tone, ECMA-74 D.8) and
   false alarms per hour (squeal events not at the tone), plus false alarms per hour on rolling noise
   with rail-joint impacts and on flanging noise;
-- two known limits: a found squeal followed along a weaker steady tone at its frequency, and a
+- two known limits: a found squeal followed along a weaker steady tone at its frequency (for
+  TrackingConfig.release_s, 3 s, after its last narrowband-criterion detection), and a
   lightly damped wheel mode rung by the roughness taken as squeal;
 - the scores on the real pass-by recordings in ../shared/recordings (bench_real_recordings.py).
 
@@ -154,7 +155,8 @@ def onboard_squeal_spans(x: np.ndarray) -> list[tuple[float, float]]:
 def followed_steady_tone(rel_db: float, seed: int = 1) -> list[tuple[float, float]]:
     """Squeal events (start, end, s) of a 2 s squeal (2000 Hz, 85 dB, 2-4 s) in 20 s of 70 dB rolling
     noise with a steady 2002 Hz tone ``rel_db`` under it all along, onboard: a known limit, a
-    confirmed track goes on with the weaker tone at its frequency."""
+    confirmed track goes on with the weaker tone at its frequency until it is released
+    (TrackingConfig.release_s after its last detection passing the narrowband criterion)."""
     d = 20.0
     return onboard_squeal_spans(syn.rolling_noise(d, FS, 70.0, seed)
                                 + syn.tone(d, FS, 2000.0, 85.0, start_s=2.0, end_s=4.0)
@@ -251,7 +253,8 @@ def main() -> None:
         print(f'{kind:>12} + rolling noise, {hours * 60:.0f} min: {n_sq / hours:.1f} squeal events/h '
               f'(false alarms), {n_fl / hours:.1f} flanging events/h ({played:.0f}/h played)')
 
-    print('\nknown limit: a 2 s squeal (2-4 s) with a steady tone at its frequency, onboard (squeal events):')
+    print('\nknown limit: a 2 s squeal (2-4 s) with a steady tone at its frequency, onboard (squeal events; '
+          'released 3 s after its last narrowband-criterion detection, 2.0-19.9 s before):')
     for rel in (-35.0, -30.0):
         spans = ', '.join(f'{a:.2f}-{b:.2f} s' for a, b in followed_steady_tone(rel)) or 'none'
         print(f'  steady tone {rel:.0f} dB under the squeal: {spans}')

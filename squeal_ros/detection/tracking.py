@@ -10,7 +10,9 @@ without a peak. A confirmed track that no peak continues asks ``extend``
 for one found with a lower bar (the tone still audible:
 :meth:`~squeal_ros.detection.tonal.TonalAnalyzer.continuations`); such
 held detections extend the track and its event, but an episode's dropouts
-are counted from the last detection that passed the rules.
+are counted from the last detection that passed the rules. A confirmed track
+that passed the narrowband criterion in none of its detections for
+``release_s`` ends there (what it follows then is another source).
 
 A closed track becomes a :class:`Event` when it lasted ``min_duration_s``.
 Start and end are read where the tone power crosses ``edge_fraction`` of the
@@ -144,6 +146,22 @@ class TrackingConfig:
             bench_detection.py unchanged). Only a tone confirmed by
             ``min_strong_s`` itself opens this window (a resumed one does not:
             a faint steady tone cannot keep itself squeal).
+        release_s: a confirmed track with no detection passing the narrowband
+            criterion for longer than this ends there, s; 0 switches this off.
+            Squeal is a limit cycle, prominent for a good part of its life;
+            what its track follows for seconds on end after that (weaker
+            band-rule detections and held peaks at its frequency) is another
+            source at that frequency: a steady equipment tone, a wheel mode
+            rung by the roughness. Without this bound a 2 s squeal followed a
+            steady tone 30-35 dB weaker at its frequency for the remaining 16 s
+            (its event and the frames' squeal flag, so a request would not
+            release). A track that starts at the released tone's frequency right
+            after it is a tone of its own: it must pass the criterion for
+            ``min_strong_s`` (it resumes nothing) and does not hold the released
+            episode open. 3 s is twice the shortest value that changed a case of
+            bench_robustness.py (1.5 s: kreischen.wav 10 dB under zug's pass-by,
+            squeal found 70.3 -> 65.7 %; 1.0 s: also kreischen clipped 20 dB over
+            full scale cut in two; 2 s and 3 s: all 110 cases unchanged).
     """
 
     max_gap_frames: int = 2
@@ -159,6 +177,7 @@ class TrackingConfig:
     min_strong_s: float = 0.2
     tone_merge_rel: float = 0.02
     resume_s: float = 1.5
+    release_s: float = 3.0
 
     def __post_init__(self) -> None:
         check_int('tracking.max_gap_frames', self.max_gap_frames, 0, 20)
@@ -175,6 +194,7 @@ class TrackingConfig:
         check_real('tracking.min_strong_s', self.min_strong_s, 0.0, 60.0, unit='s')
         check_real('tracking.tone_merge_rel', self.tone_merge_rel, 0.0, 0.2)
         check_real('tracking.resume_s', self.resume_s, 0.0, 60.0, unit='s')
+        check_real('tracking.release_s', self.release_s, 0.0, 600.0, unit='s')
 
 
 @dataclass(frozen=True)
@@ -310,6 +330,7 @@ class Track:
         held: per detection, whether a peak that only continued the confirmed track made it (see
             :meth:`ToneTracker.update`'s ``extend``); n_held: how many.
         ruled_end_s: time of the last detection that passed the tonal rules (not held), s.
+        strong_end_s: time of the last detection that passed the narrowband criterion, s.
         missed: consecutive frames without a detection.
         match_cache: (frequency, match, epoch, frames, source) of the last matching of the open
             track, kept by the detector to avoid matching every frame anew.
@@ -317,6 +338,10 @@ class Track:
             open track.
         resumes: the track started within ``resume_s`` after a confirmed tone at its frequency
             ended (:attr:`TrackingConfig.resume_s`): one strong detection confirms it.
+        released: the track was ended by :attr:`TrackingConfig.release_s` (no detection passing
+            the narrowband criterion for that long), not by a dropout.
+        follows_release: the track started at the frequency of a track released just before it
+            (within ``max_gap_frames`` + 1 hops and ``tone_merge_rel``).
 
     :meth:`arrays` gives the times, frequencies and levels as float64 arrays, converted from the
     lists once per new detection (the glide fit and the struck-tone test of a long open track read
@@ -334,8 +359,11 @@ class Track:
     held: list[bool] = field(default_factory=list)
     n_held: int = 0
     ruled_end_s: float = -math.inf
+    strong_end_s: float = -math.inf
     missed: int = 0
     resumes: bool = False
+    released: bool = False
+    follows_release: bool = False
     match_cache: tuple | None = field(default=None, repr=False, compare=False)
     struck_cache: tuple[int, bool] | None = field(default=None, repr=False, compare=False)
     _arrays: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None = field(
@@ -367,7 +395,9 @@ class Track:
 
     def add(self, frame: int, time_s: float, f: float, level: float, power: float, prominence: float,
             strong: bool = True, held: bool = False) -> None:
-        self.n_strong += bool(strong)
+        if strong:
+            self.n_strong += 1
+            self.strong_end_s = time_s
         self.n_held += bool(held)
         self.held.append(held)
         if not held:
@@ -445,12 +475,15 @@ class ToneTracker:
         self.held: list[tuple[float, float, float, float]] = []
         #: (last detection s, frequency there Hz) of the confirmed tones closed within resume_s.
         self._ended: list[tuple[float, float]] = []
+        #: (frame s, frequency Hz) of the tracks released (TrackingConfig.release_s) within max_gap_frames + 1 hops.
+        self._released: list[tuple[float, float]] = []
 
     def reset(self) -> list[Track]:
         """Close every open track and return them."""
         closed, self.open = self.open, []
         self.held = []
         self._ended = []
+        self._released = []
         return closed
 
     def update(self, frame: int, time_s: float, frequencies_hz: Sequence[float], levels_db: Sequence[float],
@@ -517,28 +550,40 @@ class ToneTracker:
                 self.held = [hp for _, hp in held]
         closed = []
         still = []
+        release = cfg.release_s
         for ti, tr in enumerate(self.open):
             if not used_t[ti]:
                 tr.missed = skipped[ti] + 1
                 if tr.missed > max_gap:
                     closed.append(tr)
                     continue
+            elif release > 0.0 and time_s - tr.strong_end_s > release + 1e-9 and self.confirmed(tr):
+                tr.released = True
+                self._released.append((time_s, tr.frequencies_hz[-1]))
+                closed.append(tr)
+                continue
             still.append(tr)
         resume_s = cfg.resume_s
         if resume_s > 0.0:
             for tr in closed:
-                if tr.n_strong >= self._strong_frames:   # confirmed by itself, not by resuming
+                # confirmed by itself, not by resuming; a released tone has not dropped out
+                if tr.n_strong >= self._strong_frames and not tr.released:
                     self._ended.append((tr.times_s[-1], tr.frequencies_hz[-1]))
             if self._ended:
                 self._ended = [e for e in self._ended if time_s - e[0] <= resume_s + 1e-9]
-        ended, rel = self._ended, cfg.tone_merge_rel
+        if self._released:
+            reach = (max_gap + 1.5) * hop
+            self._released = [e for e in self._released if time_s - e[0] <= reach]
+        ended, released, rel = self._ended, self._released, cfg.tone_merge_rel
         for ci, peak in enumerate(peaks):
             if not used_c[ci]:
                 tr = Track(self._next_id)
                 self._next_id += 1
                 tr.add(frame, time_s, *peak)
-                if ended:
-                    f = peak[0]
+                f = peak[0]
+                if released and any(t_r < time_s and abs(f - fe) <= rel * fe for t_r, fe in released):
+                    tr.follows_release = True
+                elif ended:
                     tr.resumes = any(abs(f - fe) <= rel * fe for _, fe in ended)
                 still.append(tr)
         self.open = still
@@ -660,7 +705,9 @@ class EventBuilder:
         # the criterion through a dropout and came back, or a partner tone rises (_chain counts a
         # track from its first detection). Until that track closes or passes, the episode can still
         # grow. A weak tone open since before the episode (a faint steady tone) does not hold it.
-        weak_starts = [tr.times_s[0] for tr in open_tracks if tr.n_strong == 0]
+        # A weak tone at the frequency of a tone just released is that tone's source going on (it
+        # holds nothing until it passes the criterion itself).
+        weak_starts = [tr.times_s[0] for tr in open_tracks if tr.n_strong == 0 and not tr.follows_release]
         gap = cfg.episode_gap_s
 
         def resumed(first: float, last: float) -> bool:

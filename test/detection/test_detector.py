@@ -479,3 +479,29 @@ def test_a_distant_approaching_wheel_is_matched_once_it_passes():
     after = (t >= t0 + 1.0) & (t <= t0 + 10.0)
     assert squealing[after].all()
     assert matched[after].mean() >= 0.95
+
+
+@pytest.mark.parametrize('release_s', [3.0, 0.0])
+def test_a_squeal_does_not_follow_a_weak_steady_tone_at_its_frequency_for_ever(release_s):
+    # A 2 s squeal (2000 Hz, 85 dB, 2-4 s) in 70 dB rolling noise with a steady 2002 Hz tone 30 dB
+    # under it all along, onboard (where a steady tone counts): the squeal's track goes on with the
+    # weak tone (band-rule and held detections), and is released 3 s after its last detection that
+    # passed the narrowband criterion. Without the release (0) one event runs to the end of the 20 s.
+    from squeal_ros.detection.tracking import TrackingConfig
+    d = 20.0
+    x = (syn.rolling_noise(d, FS, 70.0, 1) + syn.tone(d, FS, 2000.0, 85.0, start_s=2.0, end_s=4.0)
+         + syn.tone(d, FS, 2002.0, 55.0))
+    cfg = DetectorConfig(matching=MatchingConfig(mounting='onboard'), tracking=TrackingConfig(release_s=release_s))
+    events, _, _, frames = run(x, block=48000, config=cfg)
+    sq = squeal(events)
+    assert len(sq) == 1 and sq[0].start_s == pytest.approx(2.0, abs=0.05)
+    flagged = [f.time_s for f in frames if f.squeal]
+    if release_s:
+        # released between 4 + 3 s and one frame later (the last strong detection lies within a hop of 4 s)
+        assert 7.0 <= sq[0].end_s <= 7.15 and 6.9 <= max(flagged) <= 7.1
+        assert sq[0].frequency_hz == pytest.approx(2000.0, abs=3.0)
+    else:
+        assert sq[0].end_s > 19.5 and max(flagged) > 19.5
+    # the same at 100 ms blocks
+    events_100ms = squeal(run(x, block=4800, config=cfg)[0])
+    assert [(e.start_s, e.end_s) for e in events_100ms] == [(e.start_s, e.end_s) for e in sq]

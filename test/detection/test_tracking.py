@@ -413,3 +413,66 @@ def test_a_resumed_tone_does_not_open_the_window_itself():
              for a in (2.8, 3.8, 4.8)]
     events, _ = _episodes(cfg, [(2000.0, lambda t: 1.0 <= t < 2.0, lambda t: True), *faint])
     assert [e.start_s for e in events] == pytest.approx([1.0, 2.8], abs=HOP)
+
+
+def _released_run(cfg, strong, n_frames=140):
+    """A 2000 Hz tone on from 1.0 s to the end, passing the narrowband criterion where ``strong(t)``:
+    the events with the frame time each was settled at, the live flag (time s -> confirmed
+    frequencies) and the closed tracks."""
+    tracker, builder = ToneTracker(cfg, HOP), EventBuilder(cfg, HOP, 0.5)
+    events, live, tracks = [], {}, []
+    for i in range(n_frames):
+        t = i * HOP
+        f = [2000.0] if t >= 1.0 - 1e-9 else []
+        for tr in tracker.update(i, t, f, [80.0] * len(f), [1.0] * len(f), [20.0] * len(f), [strong(t)] * len(f)):
+            builder.add(tr)
+            tracks.append(tr)
+        live[round(t, 2)] = [tr.frequencies_hz[-1] for tr in tracker.open if tr.missed == 0 and tracker.confirmed(tr)]
+        events += [(t, e) for e in builder.settle(t, tracker.open)]
+    for tr in tracker.reset():
+        builder.add(tr)
+        tracks.append(tr)
+    return events + [(math.inf, e) for e in builder.settle(n_frames * HOP, [], flush=True)], live, tracks
+
+
+def test_a_squeal_ends_release_s_after_its_last_strong_detection():
+    # Strong in 1.0-2.0 s (last strong frame 1.95 s), then the tone goes on below the criterion to 7 s:
+    # the track is released at the first frame more than 3 s after 1.95 s (5.0 s), its event ends there
+    # and is reported while the weak tone goes on (a weak tone alone makes no event); the live flag
+    # drops with the release.
+    events, live, tracks = _released_run(TrackingConfig(), lambda t: 1.0 <= t < 2.0 - 1e-9)
+    assert len(events) == 1
+    settled_at, e = events[0]
+    assert e.start_s == pytest.approx(1.0, abs=HOP) and e.end_s == pytest.approx(5.0 + 0.5 * HOP, abs=1e-6)
+    assert settled_at < 6.0   # not held by the weak tone that follows (open to the end, 6.95 s)
+    assert tracks[0].released and tracks[0].times_s[-1] == pytest.approx(5.0)
+    assert live[4.95] == [2000.0] and not any(live[round(t, 2)] for t in np.arange(5.0, 7.0, HOP))
+    assert live[1.15] == [2000.0] and live[1.1] == []   # confirmed by its 4th strong detection
+    # The rule switched off: the squeal goes on with the weak tone to the end of the stream.
+    events, live, _ = _released_run(TrackingConfig(release_s=0.0), lambda t: 1.0 <= t < 2.0 - 1e-9)
+    assert len(events) == 1 and events[0][0] == math.inf and events[0][1].end_s == pytest.approx(6.95 + 0.5 * HOP)
+    assert live[6.95] == [2000.0]
+
+
+def test_a_released_tone_that_passes_again_is_a_squeal_of_its_own():
+    # Weak in 2.0-6.0 s, strong again from 6.0 s: the follower (from 5.05 s) needs min_strong_s of its
+    # own (it resumes nothing: 4 strong frames, live from 6.15 s) and is a second episode; the first
+    # was reported at its release, not held open by the weak follower.
+    events, live, tracks = _released_run(TrackingConfig(), lambda t: 1.0 <= t < 2.0 - 1e-9 or t >= 6.0 - 1e-9)
+    assert len(events) == 2 and events[0][0] < 6.0
+    (_, first), (_, second) = events
+    assert first.end_s == pytest.approx(5.025) and second.start_s == pytest.approx(5.025)
+    assert second.end_s == pytest.approx(6.95 + 0.5 * HOP)
+    assert tracks[0].released and tracks[1].follows_release and not tracks[1].resumes
+    assert live[6.1] == [] and live[6.15] == [2000.0]
+
+
+def test_a_released_tone_opens_no_resume_window():
+    # Strong once at 6.0 s after the release: no squeal (a dropout's resume would have confirmed it).
+    events, live, _ = _released_run(TrackingConfig(), lambda t: 1.0 <= t < 2.0 - 1e-9 or abs(t - 6.0) < 1e-9)
+    assert len(events) == 1 and not any(live[round(t, 2)] for t in np.arange(5.05, 7.0, HOP))
+
+
+def test_release_s_is_checked():
+    with pytest.raises(ParameterError, match='tracking.release_s'):
+        TrackingConfig(release_s=-1.0)
