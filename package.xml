@@ -23,7 +23,9 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
-  <!-- Python libraries (rosdep keys of ros/rosdistro rosdep/python.yaml) -->
+  <!-- Python libraries: rosdep keys of ros/rosdistro rosdep/python.yaml; python3-lz4,
+       python3-soundfile and python3-rosbags-pip, which rosdistro lacks, are defined in
+       resource/rosdep.yaml (add it as a rosdep source: README, "Building the ROS way") -->
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

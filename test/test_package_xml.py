@@ -2,8 +2,9 @@
 
 The imports are collected with ``ast`` from every module of the package (function-level imports
 included), the standard library left out (``sys.stdlib_module_names``). A ROS package's Python
-module has the package's name (``rclpy``, ``std_msgs``, ...); Python libraries map to the keys of
-ros/rosdistro ``rosdep/python.yaml`` below.
+module has the package's name (``rclpy``, ``std_msgs``, ...); Python libraries map to the keys below:
+those of ros/rosdistro ``rosdep/python.yaml`` and, for the three it lacks, the project's own rosdep
+source ``resource/rosdep.yaml``.
 """
 from __future__ import annotations
 
@@ -100,3 +101,39 @@ def test_a_missing_key_is_caught(drop):
     text = (ROOT / 'package.xml').read_text().replace(f'<exec_depend>{drop}</exec_depend>', '')
     problems = missing_keys(imported_modules(ROOT / 'squeal_ros'), declared_keys(text))
     assert problems and all(drop in p for p in problems)
+
+
+#: Keys checked to exist in ros/rosdistro's rosdep/python.yaml (resource/rosdep.yaml says when).
+ROSDISTRO_PYTHON_KEYS = {'python3-numpy', 'python3-scipy', 'python3-yaml', 'python3-matplotlib', 'python3-pytest'}
+
+
+def _requirement_names() -> set[str]:
+    names = set()
+    for line in (ROOT / 'requirements.txt').read_text().splitlines():
+        line = line.split('#')[0].strip()
+        if line and not line.startswith('-'):
+            names.add(line.split('==')[0].split('[')[0].strip().lower())
+    return names
+
+
+def test_the_keys_rosdistro_lacks_are_defined_in_the_project_rosdep_source():
+    import yaml
+    source = yaml.safe_load((ROOT / 'resource' / 'rosdep.yaml').read_text())
+    keys = declared_keys((ROOT / 'package.xml').read_text())
+    keys |= {el.text.strip() for el in ET.fromstring((ROOT / 'package.xml').read_text()).iter('test_depend')
+             if el.text}
+    own = {k for k in keys if k not in ROS_PACKAGES and k not in ROSDISTRO_PYTHON_KEYS}
+    assert own == {'python3-lz4', 'python3-soundfile', 'python3-rosbags-pip'}
+    assert set(source) == own   # nothing defined that package.xml does not use
+    pins = _requirement_names()
+    for key in own:
+        rules = source[key]
+        for os_name in ('debian', 'ubuntu'):
+            rule = rules[os_name]
+            if isinstance(rule, dict):   # pip: the distributions requirements.txt pins
+                assert set(rule) == {'pip'} and rule['pip']['packages'], (key, os_name)
+                assert {p.lower() for p in rule['pip']['packages']} <= pins, (key, rule)
+            else:   # the distribution's own package: the key's name (python3-<module>)
+                assert rule == [key], (key, os_name, rule)
+    # a key named -pip is installed by pip everywhere
+    assert all(isinstance(r, dict) and 'pip' in r for r in source['python3-rosbags-pip'].values())
