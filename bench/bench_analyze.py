@@ -3,7 +3,10 @@
 Writes a one-hour 16-bit WAV (a 60 s synthetic scene of squeal pass-bys, rolling noise and a bell,
 repeated), runs the offline analysis (predictor, detector, report spectrogram) on it, and prints the
 time, the real-time factor and the ratio to the target. Also times the sample bag (bag reading
-included).
+included). The scene's 2010 Hz pass-by tone (86 dB at 7.5 m, 8 m/s) stays audible over its whole
+minute, so the repeated scene is one tonal episode with the other tones overlapping it: the event
+count printed is the detector's episodes (an episode's event is reported once it can no longer grow,
+or TrackingConfig.max_event_delay_s after the end of its closed tracks), not a count of pass-bys.
 
 Run: .venv/bin/python bench/bench_analyze.py [--minutes N]
 """

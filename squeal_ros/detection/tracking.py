@@ -698,8 +698,10 @@ class EventBuilder:
             return []
         cfg = self.config
         plan = self._planned()
-        # Strong open tracks started before an episode's end plus the gap will chain with it.
-        first_open = min((tr.times_s[0] for tr in open_tracks if tr.n_strong > 0), default=math.inf)
+        # Strong open tracks started before an episode's end plus the gap will chain with it (not one
+        # that follows a released tone: see _chain).
+        first_open = min((tr.times_s[0] for tr in open_tracks if tr.n_strong > 0 and not tr.follows_release),
+                         default=math.inf)
         # So will a weak open track that started during the episode or within the gap after its
         # last detection, once it passes the narrowband criterion: the episode's tone faded below
         # the criterion through a dropout and came back, or a partner tone rises (_chain counts a
@@ -858,12 +860,15 @@ def _chain(items: list[_Pending], gap_s: float, hop_s: float) -> list[list[_Pend
     starts 0.15 s after them).
     """
     out: list[list[_Pending]] = []
-    last = -math.inf
+    last = last_kept = -math.inf   # last_kept: of the tracks not released (TrackingConfig.release_s)
     for p in sorted(items, key=lambda q: q.track.times_s[0]):
-        if out and p.track.times_s[0] - hop_s - last <= gap_s + 1e-9:
-            out[-1].append(p)
-            last = max(last, p.track.ruled_end_s)
-        else:
-            out.append([p])
-            last = p.track.ruled_end_s
+        # A tone that follows a released one is another source: the released track does not reach it.
+        reach = last_kept if p.track.follows_release else last
+        if not (out and p.track.times_s[0] - hop_s - reach <= gap_s + 1e-9):
+            out.append([])
+            last = last_kept = -math.inf
+        out[-1].append(p)
+        last = max(last, p.track.ruled_end_s)
+        if not p.track.released:
+            last_kept = max(last_kept, p.track.ruled_end_s)
     return out

@@ -476,3 +476,12 @@ def test_a_released_tone_opens_no_resume_window():
 def test_release_s_is_checked():
     with pytest.raises(ParameterError, match='tracking.release_s'):
         TrackingConfig(release_s=-1.0)
+
+
+def test_a_released_tone_does_not_chain_with_the_tone_that_follows_it():
+    # Strong again 0.1 s after the release (5.0 s), within episode_gap_s: still two episodes, the
+    # follower is another source (held open by nothing but itself, it is not the released squeal).
+    events, live, tracks = _released_run(TrackingConfig(), lambda t: 1.0 <= t < 2.0 - 1e-9 or t >= 5.1 - 1e-9)
+    assert [(round(e.start_s, 3), round(e.end_s, 3)) for _, e in events] == [(pytest.approx(0.975, abs=HOP),
+                                                                               5.025), (5.025, 6.975)]
+    assert live[4.95] == [2000.0] and live[5.2] == [] and live[5.25] == [2000.0]   # 4 strong: 5.1-5.25 s
