@@ -24,7 +24,8 @@ its ``operating_point.speed_m_s`` is the speed when ``--speed`` is not given.
 Several files (a measurement campaign) are analysed one after the other, each as
 alone: the tables follow one another, ``--json`` prints the list of the results,
 ``--csv`` holds one summary row per file and the events with their file in a first
-column, and ``--plot`` needs ``{stem}`` in its name (a picture per file). A file
+column, and ``--plot`` needs ``{stem}`` in its name (a picture per file; ``{stem}`` stands for the
+file name without its suffix with one file too). A file
 that cannot be read is named and the others are analysed.
 Exit codes: 0 success, 2 bad arguments or an unreadable file (the message
 names the problem).
@@ -91,8 +92,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--csv', type=Path, metavar='FILE.csv',
                    help='write the pass-by summary to FILE.csv and the events to FILE_events.csv')
     p.add_argument('--plot', type=Path, metavar='FILE.png',
-                   help='spectrogram with detected tones, predicted tones and request times; with several '
-                        'files a name holding {stem}, the file name without its suffix (out/{stem}.png)')
+                   help='spectrogram with detected tones, predicted tones and request times; {stem} in the '
+                        'name stands for the file name without its suffix, and with several files the name '
+                        'must hold it (out/{stem}.png)')
     return p
 
 
@@ -234,14 +236,13 @@ def write_csv(path: Path, summaries: Sequence[PassBySummary], events: Sequence[d
 
 
 def plot_path(pattern: Path | None, audio: Path, several: bool) -> Path | None:
-    """The picture's path for ``audio``: ``pattern`` itself for one file, with ``{stem}`` replaced by
-    the file's name without its suffix for several (ParameterError where it has no ``{stem}``: every
-    file would overwrite the one picture)."""
+    """The picture's path for ``audio``: ``pattern`` with ``{stem}`` replaced by the file's name without
+    its suffix (for one file too: a script that runs one file per call uses the same pattern); with
+    several files the pattern must hold ``{stem}`` (ParameterError: every file would overwrite the
+    one picture)."""
     if pattern is None:
         return None
-    if not several:
-        return pattern
-    if '{stem}' not in str(pattern):
+    if several and '{stem}' not in str(pattern):
         raise ParameterError('--plot', str(pattern), 'a name holding {stem} with several files (out/{stem}.png)')
     return Path(str(pattern).replace('{stem}', audio.stem))
 

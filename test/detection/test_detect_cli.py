@@ -166,6 +166,9 @@ def test_several_files_one_after_the_other(capsys, recording, tmp_path):
     assert (tmp_path / 'p_squeal.png').stat().st_size > 10000 and (tmp_path / 'p_quiet.png').is_file()
     assert main([str(wav), str(quiet), '--plot', str(tmp_path / 'one.png')]) == 2
     assert '{stem}' in capsys.readouterr().err and not (tmp_path / 'one.png').exists()
+    # One file: {stem} stands for its name too (it was written to a file named 'q_{stem}.png').
+    assert main([str(quiet), '--plot', str(tmp_path / 'q_{stem}.png')]) == 0
+    assert (tmp_path / 'q_quiet.png').is_file() and not (tmp_path / 'q_{stem}.png').exists()
 
 
 def test_several_files_read_the_predicted_tones_once(capsys, recording, tmp_path, monkeypatch):
