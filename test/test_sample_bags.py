@@ -148,3 +148,42 @@ def test_tones_heard_chains_a_glide_and_ranks_by_power():
     tones = tones_heard(detections, 2.0, 3.0)
     assert tones == pytest.approx([float(np.median(2005.0 + np.arange(10))), float(np.median(glide)), 940.0])
     assert tones_heard(detections, 10.0, 11.0) == []
+
+
+def _legends(monkeypatch, run) -> list[list[str]]:
+    """The legend labels of the first axes (the spectrogram) of every figure saved while ``run()`` draws."""
+    from matplotlib.figure import Figure
+    saved: list[list[str]] = []
+    original = Figure.savefig
+
+    def savefig(self, *args, **kwargs):
+        legend = self.axes[0].get_legend()
+        saved.append([t.get_text() for t in legend.get_texts()] if legend else [])
+        return original(self, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, 'savefig', savefig)
+    run()
+    return saved
+
+
+def test_the_pictures_legends_list_what_is_drawn(tmp_path, monkeypatch, capsys):
+    # The wayside bag holds matched squeal, a struck bell, flanging, one request, predictions and no
+    # unmatched squeal: the report's key lists those five and not the unmatched squeal it lacks.
+    result = analyze_bag(BAGS / 'wayside_curve')
+    kinds = {e.kind for e in result.events}
+    assert kinds == {'squeal', 'struck', 'flanging'} and result.requests
+    assert all(e.matched_frequency_hz for e in result.events if e.kind == 'squeal')
+    from squeal_ros.cli.report import plot_report
+    (report,) = _legends(monkeypatch, lambda: plot_report(result, tmp_path / 'r.png'))
+    assert report == ['predicted tone (dotted: harmonic)', 'matched squeal', 'struck tone (bell)', 'flanging',
+                      'friction-modifier request']
+    # squeal-detect's picture of rolling noise alone, no prediction: no squeal, flanging, request or
+    # predicted-tone entry (the peaks the tonal rules found, if any, only).
+    from squeal_ros.cli import detect as detect_cli
+    from squeal_ros.detection import synthetic as syn
+    from squeal_ros.detection.wavio import write_wav
+    wav = tmp_path / 'quiet.wav'
+    write_wav(wav, syn.rolling_noise(3.0, 48000.0, 60.0, 4) / 0.05, 48000.0, bits=16)
+    (quiet,) = _legends(monkeypatch, lambda: detect_cli.main([str(wav), '--plot', str(tmp_path / 'q.png')]))
+    assert set(quiet) <= {'detected tone peaks'}
+    capsys.readouterr()

@@ -353,15 +353,19 @@ def plot(result: dict[str, Any], path: Path) -> None:
     ax.set_xlim(0.0, dur)
     ax.set_xlabel('time [s]')
     ax.set_ylabel('frequency [Hz]')
-    handles = [Line2D([], [], color='limegreen', marker='.', ls='', label='detected tone peaks'),
-               Line2D([], [], color='green', lw=2.2, label='squeal event (dotted: harmonics)'),
-               Line2D([], [], color='tab:brown', lw=2.2, label='struck tone (bell)'),
-               Line2D([], [], color='magenta', ls='--', label='predicted tone'),
-               Patch(color='tab:green', alpha=0.75, label='squeal span (bottom strip)'),
-               Patch(color='tab:orange', alpha=0.75, label='flanging span (top strip)'),
-               Line2D([], [], color='red', label='friction-modifier request')]
-    ax.legend(handles=handles, loc='upper center', bbox_to_anchor=(0.5, -0.09), fontsize=8, ncol=4,
-              frameon=False)
+    # The key to what this picture shows, nothing else (an entry without its mark reads as a mark missed).
+    kinds = {e['kind'] for e in result['events']}
+    handles = [h for shown, h in (
+        (bool(tf), Line2D([], [], color='limegreen', marker='.', ls='', label='detected tone peaks')),
+        ('squeal' in kinds, Line2D([], [], color='green', lw=2.2, label='squeal event (dotted: harmonics)')),
+        ('struck' in kinds, Line2D([], [], color='tab:brown', lw=2.2, label='struck tone (bell)')),
+        (bool(predicted), Line2D([], [], color='magenta', ls='--', label='predicted tone')),
+        ('squeal' in kinds, Patch(color='tab:green', alpha=0.75, label='squeal span (bottom strip)')),
+        ('flanging' in kinds, Patch(color='tab:orange', alpha=0.75, label='flanging span (top strip)')),
+        (bool(result['requests']), Line2D([], [], color='red', label='friction-modifier request'))) if shown]
+    if handles:
+        ax.legend(handles=handles, loc='upper center', bbox_to_anchor=(0.5, -0.09), fontsize=8, ncol=4,
+                  frameon=False)
     sm = result.get('_summary')
     if sm is not None:
         lv = ', '.join(f'{k} {v:.1f}' for k, v in (('LAeq', sm.laeq_db), ('LAFmax', sm.lafmax_db),

@@ -302,13 +302,20 @@ def _plot_report(result: AnalysisResult, path: Path, title: str) -> Path:
         _draw_spectrogram(ax, *spectrogram)
     ax.set_ylabel('frequency [Hz]')
     ax.set_xlabel('time [s]')
-    ax.legend(handles=[Line2D([], [], color='tab:blue', ls='--', label='predicted tone (dotted: harmonic)'),
-                       Line2D([], [], color='tab:red', lw=3, label='matched squeal'),
-                       Line2D([], [], color='tab:purple', lw=3, label='unmatched squeal'),
-                       Line2D([], [], color='tab:brown', lw=3, label='struck tone (bell)'),
-                       Line2D([], [], color='tab:orange', lw=3, label='flanging'),
-                       Line2D([], [], color='tab:green', lw=2, label='friction-modifier request')],
-              loc='upper center', bbox_to_anchor=(0.5, 1.075), ncol=6, fontsize=8, frameon=False)
+    # The key to what the picture shows, nothing else (an entry without its mark reads as a mark missed).
+    squeal = [e for e in result.events if e.kind == 'squeal']
+    kinds = {e.kind for e in result.events}
+    shown = [h for drawn, h in (
+        (any(np.asarray(rows).size for _, rows in result.predictions),
+         Line2D([], [], color='tab:blue', ls='--', label='predicted tone (dotted: harmonic)')),
+        (any(e.matched_frequency_hz for e in squeal), Line2D([], [], color='tab:red', lw=3, label='matched squeal')),
+        (any(not e.matched_frequency_hz for e in squeal),
+         Line2D([], [], color='tab:purple', lw=3, label='unmatched squeal')),
+        ('struck' in kinds, Line2D([], [], color='tab:brown', lw=3, label='struck tone (bell)')),
+        ('flanging' in kinds, Line2D([], [], color='tab:orange', lw=3, label='flanging')),
+        (bool(result.requests), Line2D([], [], color='tab:green', lw=2, label='friction-modifier request'))) if drawn]
+    if shown:
+        ax.legend(handles=shown, loc='upper center', bbox_to_anchor=(0.5, 1.075), ncol=6, fontsize=8, frameon=False)
     ax.set_title(title or result.source, fontsize=10, loc='left', pad=22, y=1.0)
     row = 1
     if has_traces:
