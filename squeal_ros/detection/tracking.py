@@ -608,7 +608,8 @@ class _Pending:
 @dataclass
 class _Plan:
     """The pending tracks split into strong and weak ones, the strong ones chained into episodes
-    (with each episode's latest edge, s, last detection plus one hop, s, and first detection, s),
+    (with each episode's latest edge, s, last detection plus one hop, s, that of its tracks not
+    released (the reach to a tone that follows a released one), s, and first detection, s),
     per weak track whether a pending strong one overlaps it, and the smallest last detection plus
     hop (with that episode's first detection), edge and end of a weak track no strong one
     overlaps, s (inf when there is none)."""
@@ -618,6 +619,7 @@ class _Plan:
     episodes: list[list[_Pending]]
     ends: list[float]
     lasts: list[float]
+    lasts_kept: list[float]
     firsts: list[float]
     weak_overlapped: list[bool]
     min_last: float
@@ -683,12 +685,16 @@ class EventBuilder:
             # A dropout is the time between detections, less the hop: frames missing.
             ends = [max(p.end_s for p in ep) for ep in episodes]
             lasts = [max(p.track.ruled_end_s for p in ep) + self.hop_s for ep in episodes]
+            # The reach of an episode to a tone that follows a released one: its other tracks' (_chain).
+            lasts_kept = [max((p.track.ruled_end_s for p in ep if not p.track.released), default=-math.inf)
+                          + self.hop_s for ep in episodes]
             firsts = [min(p.track.times_s[0] for p in ep) for ep in episodes]
             overlapped = [any(p.start_s < w.end_s and p.end_s > w.start_s for p in strong) for w in weak]
             free_ends = [w.end_s for w, o in zip(weak, overlapped) if not o]
             min_last = min(lasts, default=math.inf)
             first_of_min_last = firsts[lasts.index(min_last)] if lasts else math.inf
-            self._plan = _Plan(strong, weak, episodes, ends, lasts, firsts, overlapped, min_last, first_of_min_last,
+            self._plan = _Plan(strong, weak, episodes, ends, lasts, lasts_kept, firsts, overlapped, min_last,
+                               first_of_min_last,
                                min(ends, default=math.inf), min(free_ends, default=math.inf))
         return self._plan
 
@@ -698,10 +704,15 @@ class EventBuilder:
             return []
         cfg = self.config
         plan = self._planned()
-        # Strong open tracks started before an episode's end plus the gap will chain with it (not one
-        # that follows a released tone: see _chain).
-        first_open = min((tr.times_s[0] for tr in open_tracks if tr.n_strong > 0 and not tr.follows_release),
-                         default=math.inf)
+        # Strong open tracks started before an episode's end plus the gap will chain with it; one that
+        # follows a released tone, before the end of the episode's other tracks plus the gap (_chain).
+        first_open = first_follow = math.inf
+        for tr in open_tracks:
+            if tr.n_strong > 0:
+                if tr.follows_release:
+                    first_follow = min(first_follow, tr.times_s[0])
+                else:
+                    first_open = min(first_open, tr.times_s[0])
         # So will a weak open track that started during the episode or within the gap after its
         # last detection, once it passes the narrowband criterion: the episode's tone faded below
         # the criterion through a dropout and came back, or a partner tone rises (_chain counts a
@@ -716,7 +727,8 @@ class EventBuilder:
             # first: the episode's first detection, s; last: its last one plus one hop, s
             return any(first <= t0 <= last + gap + 1e-9 for t0 in weak_starts)
 
-        if not flush:
+        if not flush and first_follow == math.inf:
+            # (with a strong follower open the episodes are judged one by one below: rare)
             # Nothing settles while the earliest episode still grows and waited no longer than the
             # delay, and the earliest weak track of no episode is reached or recent: the tests below
             # are monotonic in an episode's last detection and end, and in a weak track's end.
@@ -728,8 +740,9 @@ class EventBuilder:
                 return []
         out: list[Event] = []
         done: set[int] = set()
-        for ep, end, last, first in zip(plan.episodes, plan.ends, plan.lasts, plan.firsts):
-            growing = first_open - last <= gap or now_s - last <= gap or resumed(first, last)
+        for ep, end, last, kept, first in zip(plan.episodes, plan.ends, plan.lasts, plan.lasts_kept, plan.firsts):
+            growing = (first_open - last <= gap or first_follow - kept <= gap or now_s - last <= gap
+                       or resumed(first, last))
             if not flush and growing and now_s - end <= cfg.max_event_delay_s:
                 continue
             start = min(p.start_s for p in ep)
@@ -742,7 +755,7 @@ class EventBuilder:
         for w, overlapped in zip(plan.weak, plan.weak_overlapped):
             if id(w) in done:
                 continue
-            reached = first_open < w.end_s or overlapped
+            reached = min(first_open, first_follow) < w.end_s or overlapped
             if flush or (not reached and now_s - w.end_s > cfg.episode_gap_s):
                 done.add(id(w))
         if done:

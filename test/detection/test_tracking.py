@@ -485,3 +485,15 @@ def test_a_released_tone_does_not_chain_with_the_tone_that_follows_it():
     assert [(round(e.start_s, 3), round(e.end_s, 3)) for _, e in events] == [(pytest.approx(0.975, abs=HOP),
                                                                                5.025), (5.025, 6.975)]
     assert live[4.95] == [2000.0] and live[5.2] == [] and live[5.25] == [2000.0]   # 4 strong: 5.1-5.25 s
+
+
+def test_a_tone_that_follows_a_release_holds_its_own_episode_open():
+    # The follower of a released 2000 Hz tone (from 5.05 s) is a squeal of its own from 5.5 s to 6.5 s; a
+    # partner tone at 3100 Hz starts in it (5.6 s) and ends before it (6.2 s): one event with that
+    # partner, not the partner settled alone while the follower was still open.
+    cfg = TrackingConfig()
+    events, _ = _episodes(cfg, [(2000.0, lambda t: 1.0 - 1e-9 <= t < 6.5 - 1e-9,
+                                 lambda t: 1.0 <= t < 2.0 - 1e-9 or t >= 5.5 - 1e-9),
+                                (3100.0, lambda t: 5.6 - 1e-9 <= t < 6.2, lambda t: True)])
+    assert [(round(e.start_s, 2), round(e.end_s, 2)) for e in events] == [(0.97, 5.03), (5.03, 6.47)]
+    assert events[1].frequency_hz == 2000.0 and events[1].partner_tones_hz == (3100.0,)
