@@ -86,3 +86,27 @@ def test_issues_are_counted_with_the_last_one():
     core.note_issue(0.2, 'dropped', 'queue full')
     assert core.issues['dropped'] == 1 and sum(core.issues.values()) == 2
     assert core.last_issue == 'dropped: queue full' and core.last_issue_s == 0.2
+
+
+def test_a_request_releases_though_a_weak_steady_tone_stays_at_the_squeal_frequency():
+    # Squeal 1-5 s (2 kHz, 90 dB) in 75 dB rolling noise and a steady 2002 Hz tone 30 dB under it (under
+    # the narrowband criterion there) from 0 to 20 s, onboard
+    # (where a steady tone counts): the squeal's track goes on with the steady tone (weaker band-rule
+    # and held detections) and is released 3 s after its last detection passing the narrowband
+    # criterion (TrackingConfig.release_s); the latch then releases after the decision's release_s
+    # (2 s): about 5 + 3 + 2 s. Without the track release the request stood to the end (and past it).
+    from dataclasses import replace
+
+    from squeal_ros.detection.matching import MatchingConfig
+    from squeal_ros.detection.tracking import TrackingConfig
+    x = (syn.tone(20.0, FS, 2000.0, 90.0, start_s=1.0, end_s=5.0) + syn.rolling_noise(20.0, FS, 75.0, seed=3)
+         + syn.tone(20.0, FS, 2002.0, 60.0))
+    base = replace(_config(), matching=MatchingConfig(mounting='onboard'))
+    changes, _ = _run(DetectorCore(base), x)
+    assert [c.requested for c in changes] == [True, False]
+    assert changes[1].reason == RELEASED and 9.8 <= changes[1].time_s <= 10.5
+    kept = []
+    core = DetectorCore(replace(base, tracking=TrackingConfig(release_s=0.0)))
+    for k in range(0, x.size, BLOCK):
+        kept += core.push(x[k:k + BLOCK], now_s=(k + BLOCK) / FS).changes
+    assert [c.requested for c in kept] == [True]   # to the end of the 20 s
