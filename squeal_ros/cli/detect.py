@@ -293,7 +293,7 @@ def plot(result: dict[str, Any], path: Path) -> None:
     """Spectrogram to 10 kHz with detected and predicted tones, squeal and flanging spans, requests."""
     # A Figure without pyplot: no global figure manager, no backend switched for a program that
     # imports this module (savefig writes through Agg).
-    from squeal_ros.cli.report import import_matplotlib
+    from squeal_ros.cli.report import COLOURS, event_colour, import_matplotlib
     import_matplotlib()
     from matplotlib.figure import Figure
     from matplotlib.lines import Line2D
@@ -312,9 +312,8 @@ def plot(result: dict[str, Any], path: Path) -> None:
         fig.colorbar(mesh, ax=ax, pad=0.01, label=f'narrowband level (4096-point FFT bin) [{ref}]')
     # Spans as shaded strips along the bottom (squeal) and top (flanging) edges: full-height shading
     # would hide the spectrogram where they overlap. A struck tone has its line only (no squeal time).
-    # The colours of report.png (squeal-analyze): matched squeal red, unmatched purple, struck brown,
-    # flanging orange, predicted tones blue, requests green; the tonal peaks cyan.
-    strips = {'squeal': (0.0, 0.045, 'tab:red'), 'flanging': (0.955, 1.0, 'tab:orange')}
+    # The colours of report.png (squeal-analyze), report.COLOURS.
+    strips = {'squeal': (0.0, 0.045, COLOURS['matched']), 'flanging': (0.955, 1.0, COLOURS['flanging'])}
     for e in result['events']:
         if e['kind'] in strips:
             lo, hi, color = strips[e['kind']]
@@ -322,15 +321,14 @@ def plot(result: dict[str, Any], path: Path) -> None:
     tf = [(fr.time_s, f) for fr in result['_frames'] for f in fr.tone_frequencies_hz]
     if tf:
         t_, f_ = zip(*tf)
-        ax.plot(t_, f_, '.', color='tab:cyan', ms=2.5, alpha=0.7)
+        ax.plot(t_, f_, '.', color=COLOURS['peaks'], ms=2.5, alpha=0.7)
     # A squeal event's dominant tone and its harmonics along the tone's detections: the event spans
     # its whole episode (partner tones included), the tone may sound in part of it only.
     cfg = result['_config']
     gap = cfg.tracking.episode_gap_s + cfg.hop_s
     for e in result['_events']:
         if e.kind in ('squeal', 'struck'):
-            color = ('tab:brown' if e.kind == 'struck' else 'tab:red' if e.matched_frequency_hz is not None
-                     else 'tab:purple')
+            color = event_colour(e.kind, e.matched_frequency_hz is not None)
             for ratio, lw, ls in ((1.0, 2.2, '-'), *((h / e.frequency_hz, 1.0, ':') for h in e.harmonics_hz)):
                 for t, f in e.tone_path(gap, 0.5 * cfg.hop_s, ratio):
                     ax.plot(t, f, color=color, lw=lw, ls=ls)
@@ -342,15 +340,15 @@ def plot(result: dict[str, Any], path: Path) -> None:
                                     -(t['spl_db'] if t['spl_db'] is not None else -math.inf)))[:PLOT_LABELLED_TONES]
     for t in predicted:
         labelled = t in loudest
-        ax.axhline(t['frequency_hz'], color='tab:blue', ls='--', lw=1.1 if labelled else 0.5,
+        ax.axhline(t['frequency_hz'], color=COLOURS['predicted'], ls='--', lw=1.1 if labelled else 0.5,
                    alpha=0.9 if labelled else 0.45)
         if labelled:
             level = '' if t['spl_db'] is None else f', {t["spl_db"]:.0f} dB'
             ax.text(dur * 0.995, t['frequency_hz'], f'{t["label"] or "predicted"} {t["frequency_hz"]:.0f} Hz{level}',
-                    color='tab:blue', fontsize=7, va='bottom', ha='right',
+                    color=COLOURS['predicted'], fontsize=7, va='bottom', ha='right',
                     bbox={'facecolor': 'white', 'alpha': 0.6, 'lw': 0, 'pad': 1})
     for r in result['requests']:
-        ax.axvline(r['time_s'], color='tab:green', lw=1.5)
+        ax.axvline(r['time_s'], color=COLOURS['request'], lw=1.5)
     ax.set_yscale('log')
     ax.set_ylim(100.0, f_top)
     ax.set_xlim(0.0, dur)
@@ -360,16 +358,16 @@ def plot(result: dict[str, Any], path: Path) -> None:
     kinds = {e['kind'] for e in result['events']}
     squeal = [e for e in result['_events'] if e.kind == 'squeal']
     handles = [h for shown, h in (
-        (bool(tf), Line2D([], [], color='tab:cyan', marker='.', ls='', label='detected tone peaks')),
+        (bool(tf), Line2D([], [], color=COLOURS['peaks'], marker='.', ls='', label='detected tone peaks')),
         (any(e.matched_frequency_hz is not None for e in squeal),
-         Line2D([], [], color='tab:red', lw=2.2, label='matched squeal (dotted: harmonics)')),
+         Line2D([], [], color=COLOURS['matched'], lw=2.2, label='matched squeal (dotted: harmonics)')),
         (any(e.matched_frequency_hz is None for e in squeal),
-         Line2D([], [], color='tab:purple', lw=2.2, label='unmatched squeal (dotted: harmonics)')),
-        ('struck' in kinds, Line2D([], [], color='tab:brown', lw=2.2, label='struck tone (bell)')),
-        (bool(predicted), Line2D([], [], color='tab:blue', ls='--', label='predicted tone')),
-        ('squeal' in kinds, Patch(color='tab:red', alpha=0.75, label='squeal span (bottom strip)')),
-        ('flanging' in kinds, Patch(color='tab:orange', alpha=0.75, label='flanging span (top strip)')),
-        (bool(result['requests']), Line2D([], [], color='tab:green', label='friction-modifier request'))) if shown]
+         Line2D([], [], color=COLOURS['unmatched'], lw=2.2, label='unmatched squeal (dotted: harmonics)')),
+        ('struck' in kinds, Line2D([], [], color=COLOURS['struck'], lw=2.2, label='struck tone (bell)')),
+        (bool(predicted), Line2D([], [], color=COLOURS['predicted'], ls='--', label='predicted tone')),
+        ('squeal' in kinds, Patch(color=COLOURS['matched'], alpha=0.75, label='squeal span (bottom strip)')),
+        ('flanging' in kinds, Patch(color=COLOURS['flanging'], alpha=0.75, label='flanging span (top strip)')),
+        (bool(result['requests']), Line2D([], [], color=COLOURS['request'], label='friction-modifier request'))) if shown]
     if handles:
         ax.legend(handles=handles, loc='upper center', bbox_to_anchor=(0.5, -0.09), fontsize=8, ncol=4,
                   frameon=False)

@@ -212,6 +212,18 @@ def _no_properties(_artist: Any) -> str:
     return ''
 
 
+#: The colours of both pictures (``report.png`` and ``squeal-detect --plot``): one meaning each.
+COLOURS = {'matched': 'tab:red', 'unmatched': 'tab:purple', 'struck': 'tab:brown', 'flanging': 'tab:orange',
+           'predicted': 'tab:blue', 'request': 'tab:green', 'peaks': 'tab:cyan'}
+
+
+def event_colour(kind: str, matched: bool) -> str:
+    """The colour of an event of ``kind`` ('squeal', 'struck', 'flanging'), matched or not."""
+    if kind in ('struck', 'flanging'):
+        return COLOURS[kind]
+    return COLOURS['matched' if matched else 'unmatched']
+
+
 def import_matplotlib() -> None:
     """Import the matplotlib modules the report draws with (the figure and the Agg canvas; no pyplot),
     without the property lists matplotlib writes into the docstrings of its artists while it loads.
@@ -297,7 +309,7 @@ def _plot_report(result: AnalysisResult, path: Path, title: str) -> Path:
     _draw_tone_lines(ax, result.predictions, result.events, dur, result.episode_gap_s + result.hop_s,
                      0.5 * result.hop_s)
     for r in result.requests:
-        ax.axvline(r.time_s, color='tab:green', lw=2)
+        ax.axvline(r.time_s, color=COLOURS['request'], lw=2)
     if spectrogram is not None:
         _draw_spectrogram(ax, *spectrogram)
     ax.set_ylabel('frequency [Hz]')
@@ -307,13 +319,15 @@ def _plot_report(result: AnalysisResult, path: Path, title: str) -> Path:
     kinds = {e.kind for e in result.events}
     shown = [h for drawn, h in (
         (any(np.asarray(rows).size for _, rows in result.predictions),
-         Line2D([], [], color='tab:blue', ls='--', label='predicted tone (dotted: harmonic)')),
-        (any(e.matched_frequency_hz for e in squeal), Line2D([], [], color='tab:red', lw=3, label='matched squeal')),
+         Line2D([], [], color=COLOURS['predicted'], ls='--', label='predicted tone (dotted: harmonic)')),
+        (any(e.matched_frequency_hz for e in squeal),
+         Line2D([], [], color=COLOURS['matched'], lw=3, label='matched squeal')),
         (any(not e.matched_frequency_hz for e in squeal),
-         Line2D([], [], color='tab:purple', lw=3, label='unmatched squeal')),
-        ('struck' in kinds, Line2D([], [], color='tab:brown', lw=3, label='struck tone (bell)')),
-        ('flanging' in kinds, Line2D([], [], color='tab:orange', lw=3, label='flanging')),
-        (bool(result.requests), Line2D([], [], color='tab:green', lw=2, label='friction-modifier request'))) if drawn]
+         Line2D([], [], color=COLOURS['unmatched'], lw=3, label='unmatched squeal')),
+        ('struck' in kinds, Line2D([], [], color=COLOURS['struck'], lw=3, label='struck tone (bell)')),
+        ('flanging' in kinds, Line2D([], [], color=COLOURS['flanging'], lw=3, label='flanging')),
+        (bool(result.requests),
+         Line2D([], [], color=COLOURS['request'], lw=2, label='friction-modifier request'))) if drawn]
     if shown:
         ax.legend(handles=shown, loc='upper center', bbox_to_anchor=(0.5, 1.075), ncol=6, fontsize=8, frameon=False)
     ax.set_title(title or result.source, fontsize=10, loc='left', pad=22, y=1.0)
@@ -371,13 +385,12 @@ def _draw_tone_lines(ax: Any, predictions: Sequence[tuple[float, NDArray]], even
             (fundamentals if math.isnan(r[col]) else harmonics).append([(t, r[0]), (t_end, r[0])])
     for segments, lw, ls in ((fundamentals, 1.2, '--'), (harmonics, 0.6, ':')):
         if segments:   # one colour and alpha: the order of overlapping lines does not show
-            ax.add_collection(LineCollection(segments, colors='tab:blue', linewidths=lw, linestyles=ls, alpha=0.8,
+            ax.add_collection(LineCollection(segments, colors=COLOURS['predicted'], linewidths=lw, linestyles=ls, alpha=0.8,
                                              capstyle='butt', zorder=2), autolim=False)
     if events:
         paths, colors = [], []
         for e in events:
-            color = ('tab:orange' if e.kind == 'flanging' else 'tab:brown' if e.kind == 'struck'
-                     else 'tab:red' if e.matched_frequency_hz else 'tab:purple')
+            color = event_colour(e.kind, bool(e.matched_frequency_hz))
             runs = (e.tone_path(gap_s, half_frame_s) if e.kind in ('squeal', 'struck')
                     else [((e.start_s, e.end_s), (e.frequency_hz, e.frequency_hz))])
             for run_t, run_f in runs:
