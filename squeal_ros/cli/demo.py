@@ -146,6 +146,7 @@ def live_summary(live_bag: Path, truth: dict, rate: float) -> tuple[list[dict], 
         return (t - t0) * rate
 
     rising = [bag_time(t) for (t, v), prev in zip(requests, [(0, False)] + requests[:-1]) if v and not prev[1]]
+    detected = [(bag_time(t), rows) for t, rows in detections]   # in bag time, once for every event
     out = []
     fcol = PREDICTED_COLUMNS.index('frequency_hz')
     hcol = PREDICTED_COLUMNS.index('harmonic_of_hz')
@@ -155,7 +156,7 @@ def live_summary(live_bag: Path, truth: dict, rate: float) -> tuple[list[dict], 
         pred = [rows for t, rows in tones if bag_time(t) <= b]
         last = pred[-1] if pred else np.zeros((0, len(PREDICTED_COLUMNS)))
         fund = [row[fcol] for row in last if row.size and math.isnan(row[hcol])]
-        det = [rows for t, rows in detections if a - 1.0 <= bag_time(t) <= b + 1.0]
+        det = [rows for t, rows in detected if a - 1.0 <= t <= b + 1.0]
         freqs = [float(row[0]) for rows in det for row in rows]
         matched = any(not math.isnan(row[mcol]) for rows in det for row in rows)
         emitted = ev.get('frequencies_hz', []) + ev.get('harmonics_hz', [])
@@ -164,7 +165,7 @@ def live_summary(live_bag: Path, truth: dict, rate: float) -> tuple[list[dict], 
                     'friction_modifier': ev.get('friction_modifier', False), 'emitted_hz': ev.get('frequencies_hz', []),
                     'predicted_fundamentals': len(fund),
                     # the offline table's rule on the same rows (compare_with_truth): the two compare
-                    'detected_hz': tones_heard([(bag_time(t), rows) for t, rows in detections], a, b),
+                    'detected_hz': tones_heard(detected, a, b),
                     'found': found if ev['kind'] == 'squeal_train' else None, 'matched': matched,
                     'flanging_detected': None, 'request': any(a <= t <= b + 5.0 for t in rising)})
     return out, len(rising)
