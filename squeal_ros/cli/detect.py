@@ -291,18 +291,14 @@ PLOT_LABELLED_TONES = 3
 
 def plot(result: dict[str, Any], path: Path) -> None:
     """Spectrogram to 10 kHz with detected and predicted tones, squeal and flanging spans, requests."""
-    # A Figure without pyplot: no global figure manager, no backend switched for a program that
-    # imports this module (savefig writes through Agg).
-    from squeal_ros.cli.report import COLOURS, event_colour, import_matplotlib
-    import_matplotlib()
-    from matplotlib.figure import Figure
+    from squeal_ros.cli.report import COLOURS, event_colour, new_figure
+    fig = new_figure((12, 6.5))
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
     ref = result['level_reference']
     dur = max(result['duration_s'], 1e-3)
     f_top = min(10000.0, result['sample_rate_hz'] / 2.0)
-    fig = Figure(figsize=(12, 6.5))
     ax = fig.subplots()
     times, freqs, db = result['_picture'] if result.get('_picture') else (None, None, None)
     if db is not None and times is not None and freqs is not None:

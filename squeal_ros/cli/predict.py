@@ -141,12 +141,9 @@ def write_mobilities(path: Path, f, parts, h) -> None:
 
 
 def _figure(size_in: tuple[float, float]) -> Any:
-    """A matplotlib Figure of ``size_in`` inches, without pyplot: no global figure manager and no
-    backend switched for a program that imports this module (savefig writes through Agg)."""
-    from squeal_ros.cli.report import import_matplotlib
-    import_matplotlib()
-    from matplotlib.figure import Figure
-    return Figure(figsize=size_in)
+    """:func:`squeal_ros.cli.report.new_figure` (imported where a picture is drawn: not at start-up)."""
+    from squeal_ros.cli.report import new_figure
+    return new_figure(size_in)
 
 
 def plot_mobilities(path: Path, scenario: Scenario, f, parts, h, pred: Prediction | None = None) -> None:

@@ -248,6 +248,14 @@ def import_matplotlib() -> None:
             setattr(artist, 'kwdoc', kwdoc)   # noqa: B010
 
 
+def new_figure(size_in: tuple[float, float]) -> Any:
+    """A matplotlib Figure of ``size_in`` inches, without pyplot: no global figure manager and no
+    backend switched for a program that imports this module (savefig writes through Agg)."""
+    import_matplotlib()
+    from matplotlib.figure import Figure
+    return Figure(figsize=size_in)
+
+
 def plot_report(result: AnalysisResult, path: Path, title: str = '') -> Path:
     """Report picture: spectrogram with predicted and detected tones and requests (colour bar in the
     level reference); speed and radius where the input has them; one-third-octave Leq spectrum of the
@@ -262,8 +270,6 @@ def plot_report(result: AnalysisResult, path: Path, title: str = '') -> Path:
 
 
 def _plot_report(result: AnalysisResult, path: Path, title: str) -> Path:
-    # The figure without pyplot (its import and figure manager are not needed to write a file).
-    from matplotlib.figure import Figure
     from matplotlib.lines import Line2D
     from matplotlib.ticker import FuncFormatter
 
@@ -272,7 +278,7 @@ def _plot_report(result: AnalysisResult, path: Path, title: str) -> Path:
 
     ref = result.level_reference
     has_traces = bool(result.speed) or bool(result.radius)
-    fig = Figure(figsize=(15, 11 if has_traces else 9.5))
+    fig = new_figure((15, 11 if has_traces else 9.5))
     ratios = [3.0, 1.0, 1.9] if has_traces else [3.0, 1.9]
     gs = fig.add_gridspec(len(ratios), 2, height_ratios=ratios, width_ratios=[1.0, 1.25],
                           hspace=0.42 if has_traces else 0.3,
