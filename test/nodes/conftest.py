@@ -79,11 +79,27 @@ def domain_id(monkeypatch) -> int:
     return d
 
 
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    """Keep each phase's report on the test item (the ``nodes`` fixture reads whether the test failed)."""
+    outcome = yield
+    report = outcome.get_result()
+    setattr(item, f'rep_{report.when}', report)
+
+
 @pytest.fixture
-def nodes(domain_id, tmp_path):
+def nodes(domain_id, tmp_path, request):
     procs = NodeProcesses(domain_id, tmp_path)
     yield procs
     procs.stop_all()
+    # A failed test shows what its nodes wrote (the logs live in tmp_path, gone after the run): a
+    # restart that never came back, under a loaded CI host, is told from the logs alone.
+    call = getattr(request.node, 'rep_call', None)
+    if call is not None and call.failed:
+        for proc, path in procs.procs:
+            lines = path.read_text(errors='replace').splitlines() if path.is_file() else []
+            print(f'--- {path.name} (exit code {proc.returncode}), last {min(len(lines), 200)} of {len(lines)} lines:',
+                  *lines[-200:], sep='\n', file=sys.stderr)
 
 
 @pytest.fixture
